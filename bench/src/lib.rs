@@ -1,0 +1,1 @@
+//! Benchmark support for sarbox (the benches live in benches/).

@@ -1,0 +1,1 @@
+//! A* and Dijkstra on the fine obstacle raster.

@@ -1,0 +1,5 @@
+//! The paper's non-POMCP baselines.
+
+pub mod greedy;
+pub mod lawnmower;
+

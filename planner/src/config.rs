@@ -1,0 +1,123 @@
+//! Planner choice and parameters, as written in world files and CLI configs.
+
+use crate::height::HeightParams;
+use crate::pomcp::PomcpConfig;
+use crate::PlannerError;
+use serde::{Deserialize, Serialize};
+
+/// Which planner flies the mission.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum PlannerKind {
+    /// The paper's Shrinking POMCP: an action sequence per epoch.
+    Shrinking,
+    /// Plain POMCP ("MCTS" in the paper): one action per epoch.
+    Mcts,
+    /// Boustrophedon sweep of the non-zero belief region.
+    Lawnmower,
+    /// Move to the adjacent cell of highest belief.
+    Greedy,
+}
+
+impl PlannerKind {
+    /// All planners, in the paper's order.
+    pub const ALL: [PlannerKind; 4] = [PlannerKind::Shrinking, PlannerKind::Mcts, PlannerKind::Lawnmower, PlannerKind::Greedy];
+    /// Lower-case name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Shrinking => "shrinking",
+            PlannerKind::Mcts => "mcts",
+            PlannerKind::Lawnmower => "lawnmower",
+            PlannerKind::Greedy => "greedy",
+        }
+    }
+    /// Parses a lower-case name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == s.to_ascii_lowercase())
+    }
+}
+
+/// Leaf evaluation used by the POMCP planners.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum RolloutKind {
+    /// The paper's: shortest path length L on the fine raster to the nearest sampled target's
+    /// cell, valued f(L) = gamma^(L / cell size).
+    AStar,
+    /// Follow the highest-belief unvisited neighbour for `depth` steps, collecting real rewards.
+    Greedy {
+        /// Rollout length in moves.
+        depth: usize,
+    },
+    /// Uniformly random legal moves to the search horizon (classic POMCP).
+    Random,
+}
+
+/// Everything that configures a planner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Which planner.
+    pub kind: PlannerKind,
+    /// Search settings (Shrinking and MCTS).
+    pub pomcp: PomcpConfig,
+    /// Weight alpha of the first-visit belief token in R = R_target + alpha R_token.
+    pub alpha: f64,
+    /// Sparsity threshold P_eps on the normalised belief: a cell with P > P_eps is non-sparse.
+    pub p_eps: f64,
+    /// Longest action sequence Shrinking emits per epoch (the paper's max_level).
+    pub max_level: usize,
+    /// Leaf evaluation.
+    pub rollout: RolloutKind,
+    /// Probability that entering a target's cell captures it, inside the search model.
+    pub p_detect: f64,
+    /// Pixel size of the fine obstacle raster used by the rollout, metres.
+    pub raster_m: f64,
+    /// Valid positions and height adjustment.
+    pub height: HeightParams,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            kind: PlannerKind::Shrinking,
+            pomcp: PomcpConfig::default(),
+            alpha: 1.0,
+            p_eps: 0.005,
+            max_level: 10,
+            rollout: RolloutKind::AStar,
+            p_detect: 1.0,
+            raster_m: 1.0,
+            height: HeightParams::default(),
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// The default configuration of one planner.
+    pub fn of(kind: PlannerKind) -> Self {
+        Self { kind, ..Self::default() }
+    }
+    /// Checks every parameter, naming the bad one.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        self.pomcp.validate()?;
+        self.height.validate()?;
+        if !(self.alpha.is_finite() && self.alpha >= 0.0) {
+            return Err(PlannerError::param("alpha", format!("is {}; must be finite and >= 0", self.alpha)));
+        }
+        if !(0.0..=1.0).contains(&self.p_eps) {
+            return Err(PlannerError::param("p_eps", format!("is {}; must be in [0, 1]", self.p_eps)));
+        }
+        if self.max_level == 0 {
+            return Err(PlannerError::param("max_level", "must be at least 1"));
+        }
+        if !(self.p_detect > 0.0 && self.p_detect <= 1.0) {
+            return Err(PlannerError::param("p_detect", format!("is {}; must be in (0, 1]", self.p_detect)));
+        }
+        if !(self.raster_m.is_finite() && self.raster_m >= 0.05) {
+            return Err(PlannerError::param("raster_m", format!("is {}; must be at least 0.05 m", self.raster_m)));
+        }
+        if let RolloutKind::Greedy { depth: 0 } = self.rollout {
+            return Err(PlannerError::param("rollout.depth", "must be at least 1"));
+        }
+        Ok(())
+    }
+}

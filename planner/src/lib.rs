@@ -1,0 +1,32 @@
+//! sarbox-planner: the planning half of "Shrinking POMCP: A Framework for Real-Time UAV
+//! Search and Rescue" — the search POMDP, a generic POMCP, the Shrinking action sequence,
+//! A* rollouts, valid positions with height adjustment, and the Lawnmower and Greedy
+//! baselines. No I/O: time and randomness come in as arguments.
+
+#![warn(missing_docs)]
+
+pub mod airspace;
+pub mod astar;
+pub mod baselines;
+pub mod belief;
+pub mod config;
+pub mod error;
+pub mod geom;
+pub mod grid;
+pub mod height;
+pub mod models;
+pub mod planner;
+pub mod pomcp;
+pub mod rollout;
+pub mod search_pomdp;
+pub mod shrinking;
+
+pub use airspace::{Airspace, ObstacleRaster, RasterAirspace};
+pub use belief::{Belief, BeliefShape, Peak};
+pub use config::{PlannerConfig, PlannerKind, RolloutKind};
+pub use error::PlannerError;
+pub use geom::{Vec2, Vec3};
+pub use grid::{Cell, Grid, Move};
+pub use height::{CellAirspace, CellSlot, HeightParams};
+pub use planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
+pub use pomcp::{Pomcp, PomcpConfig, Pomdp, SearchStats, Step};

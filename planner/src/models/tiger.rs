@@ -1,0 +1,1 @@
+//! The Tiger problem (Kaelbling, Littman & Cassandra 1998).

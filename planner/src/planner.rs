@@ -1,0 +1,71 @@
+//! The `Planner` trait all four planners implement, and what goes in and out of a decision epoch.
+
+use crate::airspace::Airspace;
+use crate::belief::Belief;
+use crate::geom::Vec3;
+use crate::grid::Cell;
+use crate::PlannerError;
+use serde::{Deserialize, Serialize};
+
+/// The seeded random generator every planner and simulator draws from.
+pub type SimRng = rand_chacha::ChaCha8Rng;
+
+/// Everything the planner is told at a decision epoch: what a real drone would know.
+#[derive(Clone, Copy)]
+pub struct Observation<'a> {
+    /// Mission time, seconds.
+    pub time_s: f64,
+    /// The drone's exact position.
+    pub position: Vec3,
+    /// The current belief map.
+    pub belief: &'a Belief,
+    /// Cells already visited in this mission (row-major), for the first-visit token.
+    pub visited: &'a [bool],
+    /// Targets of interest still to be found.
+    pub targets_remaining: usize,
+    /// Cells the navigator found unreachable; the planner treats them as no-fly.
+    pub unreachable: &'a [Cell],
+    /// Obstacles and the no-fly volumes, queried at `time_s`.
+    pub airspace: &'a dyn Airspace,
+}
+
+/// One step of a plan: the cell to enter and the exact waypoint in it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanStep {
+    /// The cell entered.
+    pub cell: Cell,
+    /// The waypoint (valid position closest to the previous one, at the cell's height).
+    pub waypoint: Vec3,
+}
+
+/// What a decision epoch cost.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlanStats {
+    /// Search iterations (0 for Lawnmower and Greedy).
+    pub iterations: u32,
+    /// Belief nodes in the search tree.
+    pub tree_nodes: u32,
+    /// Deepest tree node, in actions.
+    pub max_depth: u32,
+    /// Wall time of the call, seconds (a measurement, never part of deterministic results).
+    pub time_s: f64,
+    /// Cells the height adjustment declared no-fly in this epoch.
+    pub no_fly_cells: u32,
+}
+
+/// The plan of one decision epoch: one or more steps, flown in order.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Steps in flight order.
+    pub steps: Vec<PlanStep>,
+    /// Cost of computing it.
+    pub stats: PlanStats,
+}
+
+/// A search planner: Shrinking POMCP, MCTS, Lawnmower, Greedy, or your own.
+pub trait Planner {
+    /// Short name used in tables and files.
+    fn name(&self) -> &str;
+    /// Computes the plan of one decision epoch.
+    fn plan(&mut self, obs: &Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError>;
+}

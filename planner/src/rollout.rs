@@ -1,0 +1,1 @@
+//! Leaf evaluations (rollouts) of the search POMDP.

@@ -1,0 +1,1 @@
+//! cop (to be written).

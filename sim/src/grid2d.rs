@@ -1,0 +1,1 @@
+//! grid2d (to be written).

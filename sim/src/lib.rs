@@ -1,0 +1,18 @@
+//! sarbox-sim: the simulators that fly sarbox's planners — a rapier3d/parry3d world that
+//! stands in for AirSim (buildings, trees, timed no-fly volumes, a kinematic quadrotor, a
+//! navigator, a forward camera with occlusion and noisy perception, the Bayesian world
+//! model and COP bookkeeping), and the paper's 2D surrogate simulator.
+
+#![warn(missing_docs)]
+
+pub mod camera;
+pub mod cop;
+pub mod experiment;
+pub mod grid2d;
+pub mod mission;
+pub mod navigator;
+pub mod perception;
+pub mod quadrotor;
+pub mod scene;
+pub mod world;
+pub mod worldmodel;

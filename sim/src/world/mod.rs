@@ -1,0 +1,1 @@
+//! World files: the RON schema, its validation and error reporting.
