@@ -1,1 +1,294 @@
-//! A* and Dijkstra on the fine obstacle raster.
+//! A* and Dijkstra on the fine obstacle raster (8-connected, no corner cutting).
+//!
+//! Costs are integers (straight step 70, diagonal 99 per pixel), so A*
+//! and Dijkstra agree exactly and results never depend on float rounding.
+//! The search keeps its scratch arrays between calls (a generation stamp
+//! marks what is current), so a query allocates nothing after warm-up.
+
+use crate::airspace::ObstacleRaster;
+use crate::geom::Vec2;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Cost of a straight pixel step (99/70 = 1.41429 approximates sqrt 2 to 0.007%).
+pub const STRAIGHT: u32 = 70;
+/// Cost of a diagonal pixel step.
+pub const DIAGONAL: u32 = 99;
+/// Marker for "not reached".
+pub const UNREACHED: u32 = u32::MAX;
+
+const NB: [(i32, i32, u32); 8] = [
+    (1, 0, STRAIGHT),
+    (-1, 0, STRAIGHT),
+    (0, 1, STRAIGHT),
+    (0, -1, STRAIGHT),
+    (1, 1, DIAGONAL),
+    (1, -1, DIAGONAL),
+    (-1, 1, DIAGONAL),
+    (-1, -1, DIAGONAL),
+];
+
+/// Octile distance in cost units between two pixels (admissible and consistent).
+pub fn octile(a: (usize, usize), b: (usize, usize)) -> u32 {
+    let dx = (a.0 as i64 - b.0 as i64).unsigned_abs() as u32;
+    let dy = (a.1 as i64 - b.1 as i64).unsigned_abs() as u32;
+    let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
+    DIAGONAL * lo + STRAIGHT * (hi - lo)
+}
+
+/// Reusable A*/Dijkstra workspace for one raster size.
+#[derive(Clone, Debug, Default)]
+pub struct RasterSearch {
+    g: Vec<u32>,
+    parent: Vec<u32>,
+    stamp: Vec<u32>,
+    closed: Vec<u32>,
+    generation: u32,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    expanded: u64,
+}
+
+impl RasterSearch {
+    /// Pixels expanded by all searches so far (a cost counter for benchmarks).
+    pub fn expanded(&self) -> u64 {
+        self.expanded
+    }
+
+    /// An empty workspace; it sizes itself on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn reset(&mut self, n: usize) {
+        if self.g.len() != n {
+            self.g = vec![UNREACHED; n];
+            self.parent = vec![u32::MAX; n];
+            self.stamp = vec![0; n];
+            self.closed = vec![0; n];
+            self.generation = 0;
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.closed.iter_mut().for_each(|s| *s = 0);
+            self.generation = 1;
+        }
+        self.heap.clear();
+    }
+
+    #[inline]
+    fn g_of(&self, k: usize) -> u32 {
+        if self.stamp[k] == self.generation { self.g[k] } else { UNREACHED }
+    }
+
+    /// Successor pixels of `k` with their step cost (8-connected, no cutting blocked corners).
+    #[inline]
+    fn for_neighbours(r: &ObstacleRaster, k: usize, mut f: impl FnMut(usize, u32)) {
+        let w = r.w as i32;
+        let x = (k % r.w) as i32;
+        let y = (k / r.w) as i32;
+        for (dx, dy, c) in NB {
+            let nx = x + dx;
+            let ny = y + dy;
+            if nx < 0 || ny < 0 || nx >= w || ny >= w {
+                continue;
+            }
+            let nk = (ny * w + nx) as usize;
+            if r.blocked[nk] {
+                continue;
+            }
+            if dx != 0 && dy != 0 && (r.blocked[(y * w + nx) as usize] || r.blocked[(ny * w + x) as usize]) {
+                continue;
+            }
+            f(nk, c);
+        }
+    }
+
+    /// Shortest path cost (in cost units) and pixel path from `start` to `goal` by A*.
+    ///
+    /// None when either end is blocked or the goal is unreachable.
+    pub fn astar(&mut self, r: &ObstacleRaster, start: (usize, usize), goal: (usize, usize)) -> Option<(u32, Vec<(usize, usize)>)> {
+        let cost = self.astar_cost(r, start, goal)?;
+        let w = r.w;
+        let mut path = vec![goal];
+        let mut k = goal.1 * w + goal.0;
+        let s = start.1 * w + start.0;
+        while k != s {
+            k = self.parent[k] as usize;
+            path.push((k % w, k / w));
+        }
+        path.reverse();
+        Some((cost, path))
+    }
+
+    /// Shortest path cost only, by A* with the octile heuristic.
+    pub fn astar_cost(&mut self, r: &ObstacleRaster, start: (usize, usize), goal: (usize, usize)) -> Option<u32> {
+        if goal.0 >= r.w || goal.1 >= r.w || r.blocked[goal.1 * r.w + goal.0] {
+            return None;
+        }
+        self.astar_to_rect(r, start, (goal.0, goal.1, goal.0, goal.1)).map(|(c, _)| c)
+    }
+
+    /// A* from `start` to the nearest free pixel of the inclusive pixel rectangle
+    /// `(x0, y0, x1, y1)`; returns the cost and the goal pixel reached.
+    pub fn astar_to_rect(&mut self, r: &ObstacleRaster, start: (usize, usize), rect: (usize, usize, usize, usize)) -> Option<(u32, (usize, usize))> {
+        let w = r.w;
+        if start.0 >= w || start.1 >= w {
+            return None;
+        }
+        let s = start.1 * w + start.0;
+        if r.blocked[s] {
+            return None;
+        }
+        let (x0, y0, x1, y1) = rect;
+        let h = |x: usize, y: usize| octile((x, y), (x.clamp(x0, x1), y.clamp(y0, y1)));
+        self.reset(w * w);
+        let gen_ = self.generation;
+        self.stamp[s] = gen_;
+        self.g[s] = 0;
+        self.parent[s] = s as u32;
+        // Ties on f are broken towards larger g (deeper nodes) to expand fewer pixels.
+        let key = |f: u32, g: u32| ((f as u64) << 32) | (u32::MAX - g) as u64;
+        self.heap.push(Reverse((key(h(start.0, start.1), 0), s as u32)));
+        while let Some(Reverse((_, k))) = self.heap.pop() {
+            let k = k as usize;
+            if self.closed[k] == gen_ {
+                continue;
+            }
+            self.closed[k] = gen_;
+            self.expanded += 1;
+            let gk = self.g[k];
+            let (kx, ky) = (k % w, k / w);
+            if kx >= x0 && kx <= x1 && ky >= y0 && ky <= y1 {
+                return Some((gk, (kx, ky)));
+            }
+            let mut pushes: [(usize, u32); 8] = [(0, 0); 8];
+            let mut np = 0;
+            Self::for_neighbours(r, k, |nk, c| {
+                pushes[np] = (nk, c);
+                np += 1;
+            });
+            for &(nk, c) in &pushes[..np] {
+                let ng = gk + c;
+                if ng < self.g_of(nk) {
+                    self.stamp[nk] = gen_;
+                    self.g[nk] = ng;
+                    self.parent[nk] = k as u32;
+                    self.heap.push(Reverse((key(ng + h(nk % w, nk / w), ng), nk as u32)));
+                }
+            }
+        }
+        None
+    }
+
+    /// Multi-source Dijkstra: cost from the nearest source to every pixel ([`UNREACHED`] if none).
+    ///
+    /// Uses a circular bucket queue (Dial's algorithm): step costs are the two integers
+    /// [`STRAIGHT`] and [`DIAGONAL`], so buckets replace the heap and a whole field costs
+    /// O(pixels) rather than O(pixels log pixels).
+    pub fn distance_field(&mut self, r: &ObstacleRaster, sources: &[(usize, usize)]) -> Vec<u32> {
+        let w = r.w;
+        let nb = DIAGONAL as usize + 1;
+        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nb];
+        let mut out = vec![UNREACHED; w * w];
+        let mut pending = 0usize;
+        for &(x, y) in sources {
+            if x >= w || y >= w {
+                continue;
+            }
+            let k = y * w + x;
+            if r.blocked[k] || out[k] == 0 {
+                continue;
+            }
+            out[k] = 0;
+            buckets[0].push(k as u32);
+            pending += 1;
+        }
+        let mut d: u32 = 0;
+        let mut cur = Vec::new();
+        while pending > 0 {
+            let b = d as usize % nb;
+            std::mem::swap(&mut cur, &mut buckets[b]);
+            for &k in &cur {
+                pending -= 1;
+                let k = k as usize;
+                if out[k] != d {
+                    continue; // a stale entry: the pixel was settled cheaper
+                }
+                Self::for_neighbours(r, k, |nk, c| {
+                    let nd = d + c;
+                    if nd < out[nk] {
+                        out[nk] = nd;
+                        buckets[nd as usize % nb].push(nk as u32);
+                        pending += 1;
+                    }
+                });
+            }
+            cur.clear();
+            d += 1;
+        }
+        self.expanded += (w * w) as u64;
+        out
+    }
+}
+
+/// Converts a raster path cost to metres.
+pub fn cost_to_m(cost: u32, res_m: f64) -> f64 {
+    cost as f64 / STRAIGHT as f64 * res_m
+}
+
+/// Shortest collision-free path length in metres between two map points on the raster,
+/// or None when one end is blocked or no path exists.
+///
+/// The path runs between the pixels holding the two points; the ends are joined
+/// to their pixel centres by straight lines.
+pub fn path_length_m(search: &mut RasterSearch, r: &ObstacleRaster, from: Vec2, to: Vec2) -> Option<f64> {
+    let a = r.pixel_of(from)?;
+    let b = r.pixel_of(to)?;
+    let c = search.astar_cost(r, a, b)?;
+    Some(cost_to_m(c, r.res_m) + from.dist(r.center(a.0, a.1)) + to.dist(r.center(b.0, b.1)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn raster(w: usize, blocked: &[(usize, usize)]) -> ObstacleRaster {
+        let mut r = ObstacleRaster::free(w as f64, 1.0);
+        for &(x, y) in blocked {
+            r.blocked[y * w + x] = true;
+        }
+        r
+    }
+
+    #[test]
+    fn straight_and_diagonal_costs() {
+        let r = raster(10, &[]);
+        let mut s = RasterSearch::new();
+        assert_eq!(s.astar_cost(&r, (0, 0), (5, 0)), Some(5 * STRAIGHT));
+        assert_eq!(s.astar_cost(&r, (0, 0), (3, 3)), Some(3 * DIAGONAL));
+        assert_eq!(s.astar_cost(&r, (0, 0), (4, 2)), Some(2 * DIAGONAL + 2 * STRAIGHT));
+    }
+
+    #[test]
+    fn wall_forces_detour_and_enclosure_is_unreachable() {
+        // Vertical wall at x = 5 from y = 0..8, gap at the top (y = 8, 9).
+        let wall: Vec<_> = (0..8).map(|y| (5, y)).collect();
+        let r = raster(10, &wall);
+        let mut s = RasterSearch::new();
+        let (c, path) = s.astar(&r, (0, 0), (9, 0)).unwrap();
+        assert!(c > 9 * STRAIGHT);
+        assert!(path.iter().all(|&(x, y)| !r.is_blocked(x, y)));
+        let ring = [(3, 3), (4, 3), (5, 3), (3, 4), (5, 4), (3, 5), (4, 5), (5, 5)];
+        let r = raster(10, &ring);
+        assert_eq!(s.astar_cost(&r, (0, 0), (4, 4)), None);
+        assert_eq!(s.distance_field(&r, &[(0, 0)])[4 * 10 + 4], UNREACHED);
+    }
+
+    #[test]
+    fn no_corner_cutting() {
+        let r = raster(3, &[(1, 0), (0, 1)]);
+        let mut s = RasterSearch::new();
+        assert_eq!(s.astar_cost(&r, (0, 0), (1, 1)), None);
+    }
+}

@@ -153,3 +153,30 @@ impl CellAirspace {
         best.map(|b| b.1)
     }
 }
+
+/// Per-planner cache of the [`CellAirspace`], recomputed only when the airspace's active set changes.
+#[derive(Clone, Debug, Default)]
+pub struct CellCache {
+    cached: Option<(u64, HeightParams, Grid, CellAirspace)>,
+}
+
+impl CellCache {
+    /// The cell airspace for this epoch, with the observation's unreachable cells forbidden.
+    pub fn get(&mut self, air: &dyn Airspace, grid: &Grid, p: &HeightParams, t_s: f64, unreachable: &[Cell]) -> CellAirspace {
+        let v = air.version_at(t_s);
+        let fresh = match &self.cached {
+            Some((cv, cp, cg, _)) => *cv != v || cp != p || cg != grid,
+            None => true,
+        };
+        if fresh {
+            self.cached = Some((v, p.clone(), *grid, CellAirspace::compute(air, grid, p, t_s)));
+        }
+        let mut cells = self.cached.as_ref().map(|c| c.3.clone()).expect("filled above");
+        for c in unreachable {
+            if c.i < grid.n && c.j < grid.n {
+                cells.forbid(*c);
+            }
+        }
+        cells
+    }
+}

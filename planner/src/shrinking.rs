@@ -1,1 +1,228 @@
-//! Shrinking POMCP.
+//! Shrinking POMCP (the paper's planner) and plain POMCP ("MCTS"), as [`Planner`]s.
+//!
+//! Both build the same POMCP tree over the [`SearchPomdp`]. MCTS then emits
+//! the best root action only. Shrinking follows `argmax_a Q` down the tree
+//! (through the "nothing captured" observation branch) and emits the whole
+//! action sequence until it enters a non-sparse cell (normalised belief
+//! `P > P_eps`) or holds `max_level` actions — the paper's GetActionSequence.
+//! Two edge cases the paper leaves open: the sequence always holds at least
+//! one action (the root cell's own sparsity is not tested), and it stops
+//! early where the tree has no deeper node to follow.
+
+use crate::baselines::{Greedy, Lawnmower};
+use crate::belief::CellSampler;
+use crate::config::{PlannerConfig, PlannerKind};
+use crate::grid::Grid;
+use crate::height::{CellAirspace, CellCache};
+use crate::planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
+use crate::pomcp::Pomcp;
+use crate::rollout::DistanceTable;
+use crate::search_pomdp::{SearchObs, SearchPomdp, SearchState};
+use crate::{Cell, PlannerError};
+use std::cell::RefCell;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Builds the planner a config names, checking the config first.
+pub fn build_planner(cfg: &PlannerConfig, grid: &Grid) -> Result<Box<dyn Planner + Send>, PlannerError> {
+    cfg.validate()?;
+    grid.validate()?;
+    Ok(match cfg.kind {
+        PlannerKind::Shrinking | PlannerKind::Mcts => Box::new(ShrinkingPomcp::new(cfg.clone())?),
+        PlannerKind::Lawnmower => Box::new(Lawnmower::new(cfg.clone())),
+        PlannerKind::Greedy => Box::new(Greedy::new(cfg.clone())),
+    })
+}
+
+/// Checks an observation against the belief's grid; returns the drone's cell.
+pub(crate) fn check_observation(obs: &Observation<'_>) -> Result<Cell, PlannerError> {
+    let grid = obs.belief.grid();
+    let p = obs.position;
+    if !p.is_finite() {
+        return Err(PlannerError::Start { x: p.x, y: p.y, why: "position is not finite".into() });
+    }
+    let Some(cell) = grid.cell_of(p.xy()) else {
+        return Err(PlannerError::Start { x: p.x, y: p.y, why: format!("outside the {} m map", grid.size_m) });
+    };
+    if obs.visited.len() != grid.len() {
+        return Err(PlannerError::param("visited", format!("has {} cells, grid has {}", obs.visited.len(), grid.len())));
+    }
+    Ok(cell)
+}
+
+/// Turns a cell sequence into waypoints: each the valid position closest to the previous one.
+pub(crate) fn waypoints(cells: &CellAirspace, from: crate::Vec2, seq: &[Cell]) -> Vec<PlanStep> {
+    let mut pos = from;
+    seq.iter()
+        .filter_map(|c| {
+            let w = cells.waypoint(*c, pos)?;
+            pos = w.xy();
+            Some(PlanStep { cell: *c, waypoint: w })
+        })
+        .collect()
+}
+
+/// The Shrinking POMCP planner; with `kind = Mcts` it is the plain POMCP baseline.
+pub struct ShrinkingPomcp {
+    cfg: PlannerConfig,
+    cells: CellCache,
+    distances: RefCell<DistanceTable>,
+    shared: Option<Arc<DistanceTable>>,
+}
+
+impl ShrinkingPomcp {
+    /// A planner with this config (`kind` must be Shrinking or Mcts).
+    pub fn new(cfg: PlannerConfig) -> Result<Self, PlannerError> {
+        cfg.validate()?;
+        if !matches!(cfg.kind, PlannerKind::Shrinking | PlannerKind::Mcts) {
+            return Err(PlannerError::param("kind", "ShrinkingPomcp plays only Shrinking or Mcts"));
+        }
+        Ok(Self { cfg, cells: CellCache::default(), distances: RefCell::new(DistanceTable::new()), shared: None })
+    }
+    /// Shares a completed shortest-path table (see [`DistanceTable::complete`]) between planners
+    /// flying the same static airspace; it is used whenever it matches the epoch's airspace.
+    pub fn with_shared_distances(mut self, table: Arc<DistanceTable>) -> Self {
+        self.shared = Some(table);
+        self
+    }
+    /// The configuration.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.cfg
+    }
+    /// How many shortest-path fields the A* rollout has computed so far (cache misses).
+    pub fn distance_fields_computed(&self) -> usize {
+        self.distances.borrow().fields_computed()
+    }
+    /// How many single A* searches the rollout has run so far (memo misses).
+    pub fn astar_calls(&self) -> u64 {
+        self.distances.borrow().astar_calls()
+    }
+    fn max_level(&self) -> usize {
+        if self.cfg.kind == PlannerKind::Mcts { 1 } else { self.cfg.max_level }
+    }
+}
+
+/// The paper's GetActionSequence: from the root follow `argmax_a Q` while the entered cell is
+/// sparse (`P <= p_eps`), stopping after `max_level` actions or where the tree ends.
+/// Returns the actions and the cells they enter.
+pub fn action_sequence(
+    tree: &Pomcp<SearchPomdp<'_>>,
+    model: &SearchPomdp<'_>,
+    root_cell: Cell,
+    p_eps: f64,
+    max_level: usize,
+) -> (Vec<usize>, Vec<Cell>) {
+    let mut node = Pomcp::<SearchPomdp<'_>>::ROOT;
+    let mut cell = root_cell;
+    let (mut actions, mut cells) = (Vec::new(), Vec::new());
+    while actions.len() < max_level {
+        let Some(a) = tree.best_action(node) else { break };
+        let Some(next) = model.target_cell(cell, a) else { break };
+        actions.push(a);
+        cells.push(next);
+        cell = next;
+        let k = model.grid.index(next);
+        if model.p_norm[k] > p_eps {
+            break;
+        }
+        // Continue along the branch where nothing was captured (the search goes on there).
+        let obs = SearchObs { cell: k as u32, captured: false };
+        match tree.child(node, a, &obs).or_else(|| tree.likeliest_child(node, a).map(|c| c.1)) {
+            Some(c) => node = c,
+            None => break,
+        }
+    }
+    (actions, cells)
+}
+
+impl Planner for ShrinkingPomcp {
+    fn name(&self) -> &str {
+        self.cfg.kind.name()
+    }
+
+    fn plan(&mut self, obs: &Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError> {
+        let start = Instant::now();
+        let root_cell = check_observation(obs)?;
+        let grid = *obs.belief.grid();
+        if obs.targets_remaining == 0 {
+            return Ok(Plan::default());
+        }
+        let cells = self.cells.get(obs.airspace, &grid, &self.cfg.height, obs.time_s, obs.unreachable);
+        let no_fly = cells.slots.iter().filter(|s| s.is_none()).count() as u32;
+        self.distances.borrow_mut().prepare(
+            obs.airspace,
+            &grid,
+            self.cfg.height.samples_per_side,
+            self.cfg.raster_m,
+            self.cfg.height.h_init_m,
+            obs.time_s,
+        );
+        let shared = {
+            let own = self.distances.borrow();
+            self.shared.as_deref().filter(|t| t.same_key(&own))
+        };
+        // With no belief mass left, search as if every unvisited cell were equally likely.
+        let mut weights_belief = obs.belief.clone();
+        if obs.belief.mass() <= 0.0 {
+            let p: Vec<f64> = obs.visited.iter().map(|v| if *v { 0.0 } else { 1.0 }).collect();
+            let p = if p.iter().all(|x| *x == 0.0) { vec![1.0; grid.len()] } else { p };
+            weights_belief = crate::Belief::from_probabilities(&grid, p)?;
+        }
+        let p_norm = weights_belief.normalized();
+        let model = SearchPomdp {
+            grid,
+            cells: &cells,
+            p_norm: &p_norm,
+            alpha: self.cfg.alpha,
+            p_detect: self.cfg.p_detect,
+            rollout: self.cfg.rollout,
+            distances: &self.distances,
+            shared,
+        };
+        let m = obs.targets_remaining.min(64);
+        let sampler = CellSampler::new(&weights_belief);
+        let words = grid.len().div_ceil(64);
+        let mut visited = vec![0u64; words];
+        for (k, v) in obs.visited.iter().enumerate() {
+            if *v {
+                visited[k / 64] |= 1 << (k % 64);
+            }
+        }
+        let rk = grid.index(root_cell);
+        visited[rk / 64] |= 1 << (rk % 64);
+        let root = SearchState { cell: root_cell, pos: obs.position.xy(), visited, targets: Vec::with_capacity(m), captured: 0 };
+        if !(0..4).any(|a| model.target_cell(root_cell, a).is_some()) {
+            return Err(PlannerError::Boxed { i: root_cell.i, j: root_cell.j });
+        }
+        let mut tree = Pomcp::new(&model, self.cfg.pomcp.clone());
+        let mut scratch = Vec::with_capacity(m);
+        let stats = tree.search(
+            &model,
+            |r: &mut SimRng| {
+                let mut s = root.clone();
+                sampler.sample_distinct(m, r, &mut scratch);
+                s.targets.extend_from_slice(&scratch);
+                s
+            },
+            rng,
+        );
+        let (_, mut seq) = action_sequence(&tree, &model, root_cell, self.cfg.p_eps, self.max_level());
+        if seq.is_empty() {
+            // The search never tried an action (a zero-iteration budget): take the first legal move.
+            if let Some(c) = (0..4).find_map(|a| model.target_cell(root_cell, a)) {
+                seq.push(c);
+            }
+        }
+        let steps = waypoints(&cells, obs.position.xy(), &seq);
+        Ok(Plan {
+            steps,
+            stats: PlanStats {
+                iterations: stats.iterations,
+                tree_nodes: stats.tree_nodes,
+                max_depth: stats.max_depth,
+                time_s: start.elapsed().as_secs_f64(),
+                no_fly_cells: no_fly,
+            },
+        })
+    }
+}

@@ -1,0 +1,235 @@
+//! The search POMDP's reward bookkeeping, the Shrinking sequence rule, and the belief.
+
+use proptest::prelude::*;
+use rand::SeedableRng;
+use sarbox_planner::pomcp::Pomdp;
+use sarbox_planner::rollout::DistanceTable;
+use sarbox_planner::search_pomdp::{SearchObs, SearchPomdp, SearchState};
+use sarbox_planner::shrinking::action_sequence;
+use sarbox_planner::*;
+use std::cell::RefCell;
+
+fn open_air(size: f64) -> RasterAirspace {
+    RasterAirspace { raster: ObstacleRaster::free(size, 1.0), radius_m: 0.5 }
+}
+
+fn state(grid: &Grid, cell: Cell, targets: Vec<u32>) -> SearchState {
+    let mut visited = vec![0u64; grid.len().div_ceil(64)];
+    let k = grid.index(cell);
+    visited[k / 64] |= 1 << (k % 64);
+    SearchState { cell, pos: grid.center(cell), visited, targets, captured: 0 }
+}
+
+#[test]
+fn reward_is_capture_plus_alpha_times_first_visit_token() {
+    let grid = Grid::new(4, 40.0);
+    let air = open_air(40.0);
+    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let mut p = vec![1.0; 16];
+    p[grid.index(Cell::new(1, 0))] = 5.0;
+    let total: f64 = p.iter().sum();
+    let p_norm: Vec<f64> = p.iter().map(|x| x / total).collect();
+    let table = RefCell::new(DistanceTable::new());
+    let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 10.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, shared: None };
+    let target = grid.index(Cell::new(2, 0)) as u32;
+    let mut s = state(&grid, Cell::new(0, 0), vec![target]);
+    let mut rng = SimRng::seed_from_u64(1);
+    let east = Move::East.index();
+    // First visit of (1,0): token only, alpha * P = 10 * 5/20.
+    let st = model.step(&mut s, east, &mut rng);
+    assert_eq!(st.obs, SearchObs { cell: grid.index(Cell::new(1, 0)) as u32, captured: false });
+    assert!((st.reward - 10.0 * 5.0 / 20.0).abs() < 1e-12);
+    assert!(!st.terminal);
+    // Back west to the (already visited) start: no token.
+    let st = model.step(&mut s, Move::West.index(), &mut rng);
+    assert_eq!(st.reward, 0.0);
+    // East again: (1,0) was visited, no token the second time.
+    let st = model.step(&mut s, east, &mut rng);
+    assert_eq!(st.reward, 0.0);
+    // Into the target's cell: capture (1) plus its first-visit token, and terminal.
+    let st = model.step(&mut s, east, &mut rng);
+    assert!((st.reward - (1.0 + 10.0 * 1.0 / 20.0)).abs() < 1e-12);
+    assert!(st.obs.captured && st.terminal);
+    // Moves off the map are illegal.
+    let s0 = state(&grid, Cell::new(0, 0), vec![target]);
+    assert!(!model.legal(&s0, Move::West.index()) && !model.legal(&s0, Move::South.index()));
+    assert!(model.legal(&s0, Move::North.index()));
+}
+
+#[test]
+fn no_fly_cells_are_illegal_moves() {
+    let grid = Grid::new(4, 40.0);
+    let mut raster = ObstacleRaster::free(40.0, 1.0);
+    raster.block_rect(10.0, 0.0, 20.0, 10.0); // cell (1,0) is solid
+    let air = RasterAirspace { raster, radius_m: 0.5 };
+    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    assert!(cells.is_no_fly(Cell::new(1, 0)));
+    let p_norm = vec![1.0 / 16.0; 16];
+    let table = RefCell::new(DistanceTable::new());
+    let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, shared: None };
+    let s = state(&grid, Cell::new(0, 0), vec![5]);
+    assert!(!model.legal(&s, Move::East.index()));
+}
+
+fn peaked_setup(n: u16, peak: Cell) -> (Grid, RasterAirspace, Belief) {
+    let grid = Grid::new(n, n as f64 * 20.0);
+    let air = open_air(grid.size_m);
+    let shape = BeliefShape::Peaks(vec![Peak { center: grid.center(peak), sigma_m: 15.0, weight: 1.0 }]);
+    let belief = Belief::from_shape(&grid, &shape, 1.0).unwrap();
+    (grid, air, belief)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// GetActionSequence: every cell before the last is sparse, and the sequence stops at the
+    /// first non-sparse cell or at max_level (or where the tree has nothing deeper).
+    #[test]
+    fn shrinking_sequence_stops_at_first_non_sparse_cell_or_max_level(
+        seed in 0u64..1000, pi in 0u16..10, pj in 0u16..10, max_level in 1usize..12, p_eps in 0.0f64..0.05) {
+        let (grid, air, belief) = peaked_setup(10, Cell::new(pi, pj));
+        let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+        let p_norm = belief.normalized();
+        let table = RefCell::new(DistanceTable::new());
+        table.borrow_mut().prepare(&air, &grid, 5, 1.0, 10.0, 0.0);
+        let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, shared: None };
+        let root = state(&grid, Cell::new(0, 0), vec![]);
+        let sampler = sarbox_planner::belief::CellSampler::new(&belief);
+        let mut rng = SimRng::seed_from_u64(seed);
+        let mut tree = Pomcp::new(&model, PomcpConfig { iterations: 1500, ..Default::default() });
+        let mut buf = vec![];
+        tree.search(&model, |r: &mut SimRng| { let mut s = root.clone(); sampler.sample_distinct(1, r, &mut buf); s.targets = buf.clone(); s }, &mut rng);
+        let (actions, seq) = action_sequence(&tree, &model, Cell::new(0, 0), p_eps, max_level);
+        prop_assert!(!seq.is_empty());
+        prop_assert_eq!(actions.len(), seq.len());
+        prop_assert!(seq.len() <= max_level);
+        let sparse = |c: &Cell| p_norm[grid.index(*c)] <= p_eps;
+        for c in &seq[..seq.len() - 1] {
+            prop_assert!(sparse(c), "sequence continued past non-sparse cell {:?}", c);
+        }
+        let last = seq.last().unwrap();
+        // Either it ended on the first non-sparse cell, or it is max_level long, or the tree
+        // has no node below the last step to follow.
+        let tree_ended = {
+            let mut node = Pomcp::<SearchPomdp<'_>>::ROOT;
+            let mut ok = true;
+            for (a, c) in actions.iter().zip(&seq) {
+                match tree.child(node, *a, &SearchObs { cell: grid.index(*c) as u32, captured: false }).or_else(|| tree.likeliest_child(node, *a).map(|x| x.1)) {
+                    Some(n) => node = n,
+                    None => { ok = false; break; }
+                }
+            }
+            !ok || tree.best_action(node).is_none()
+        };
+        prop_assert!(!sparse(last) || seq.len() == max_level || tree_ended);
+        // Each step is a real move to a 4-neighbour.
+        let mut prev = Cell::new(0, 0);
+        for c in &seq { prop_assert_eq!(prev.manhattan(*c), 1); prev = *c; }
+    }
+
+    /// The belief stays a probability grid under any sequence of Bayesian updates.
+    #[test]
+    fn belief_stays_a_probability_grid(updates in proptest::collection::vec((0usize..100, 0.0f64..=1.0, 0.0f64..0.3, any::<bool>()), 0..200)) {
+        let grid = Grid::new(10, 200.0);
+        let mut b = Belief::from_shape(&grid, &BeliefShape::three_peaks(&grid), 2.0).unwrap();
+        for (k, pd, pfa, det) in updates {
+            let c = grid.cell(k);
+            if det { b.observe_detection(c, pd, pfa) } else { b.observe_empty(c, pd) }
+            prop_assert!(b.values().iter().all(|p| p.is_finite() && (0.0..=1.0).contains(p)));
+            if b.mass() > 0.0 {
+                let s: f64 = b.normalized().iter().sum();
+                prop_assert!((s - 1.0).abs() < 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn searched_cell_loses_mass_and_detection_raises_it() {
+    let grid = Grid::new(5, 100.0);
+    let mut b = Belief::from_shape(&grid, &BeliefShape::Uniform, 1.0).unwrap();
+    let c = Cell::new(2, 2);
+    let before = b.get(c);
+    b.observe_empty(c, 0.8);
+    // Bayes: b' = b (1 - pd) / (1 - pd b).
+    assert!((b.get(c) - before * 0.2 / (1.0 - 0.8 * before)).abs() < 1e-12);
+    let other = Cell::new(0, 0);
+    b.observe_detection(other, 0.9, 0.01);
+    assert!(b.get(other) > before);
+    b.observe_empty(c, 1.0);
+    assert_eq!(b.get(c), 0.0);
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    let grid = Grid::new(10, 200.0);
+    let err = |cfg: PlannerConfig| build_planner(&cfg, &grid).err().map(|e| e.to_string()).unwrap_or_default();
+    let mut c = PlannerConfig::default();
+    c.pomcp.discount = 0.0;
+    assert!(err(c.clone()).contains("`discount`"));
+    c.pomcp.discount = 1.5;
+    assert!(err(c).contains("`discount`"));
+    let mut c = PlannerConfig::default();
+    c.p_eps = -0.1;
+    assert!(err(c.clone()).contains("`p_eps`"));
+    c.p_eps = 1.1;
+    assert!(err(c).contains("`p_eps`"));
+    assert!(build_planner(&PlannerConfig::default(), &Grid::new(0, 100.0)).err().unwrap().to_string().contains("`grid.n`"));
+    let e = Belief::from_shape(&grid, &BeliefShape::Raster(vec![0.0; 100]), 1.0).unwrap_err().to_string();
+    assert!(e.contains("no mass"), "{e}");
+    let mut neg = vec![1.0; 100];
+    neg[3] = -1.0;
+    assert!(Belief::from_shape(&grid, &BeliefShape::Raster(neg), 1.0).unwrap_err().to_string().contains("cell 3"));
+    // Start outside the map is refused by every planner, not a panic.
+    let air = open_air(200.0);
+    let belief = Belief::from_shape(&grid, &BeliefShape::Uniform, 1.0).unwrap();
+    let visited = vec![false; 100];
+    for kind in PlannerKind::ALL {
+        let mut p = build_planner(&PlannerConfig::of(kind), &grid).unwrap();
+        let obs = Observation { time_s: 0.0, position: Vec3::new(-5.0, 10.0, 10.0), belief: &belief, visited: &visited, targets_remaining: 1, unreachable: &[], airspace: &air };
+        let e = p.plan(&obs, &mut SimRng::seed_from_u64(0)).unwrap_err();
+        assert!(matches!(e, PlannerError::Start { .. }), "{kind:?}: {e}");
+    }
+}
+
+#[test]
+fn mcts_emits_one_action_and_shrinking_a_sequence_towards_the_peak() {
+    let (grid, air, belief) = peaked_setup(10, Cell::new(8, 8));
+    let visited = vec![false; grid.len()];
+    let obs = Observation { time_s: 0.0, position: Vec3::new(10.0, 10.0, 10.0), belief: &belief, visited: &visited, targets_remaining: 1, unreachable: &[], airspace: &air };
+    let mut mcts = build_planner(&PlannerConfig::of(PlannerKind::Mcts), &grid).unwrap();
+    assert_eq!(mcts.plan(&obs, &mut SimRng::seed_from_u64(3)).unwrap().steps.len(), 1);
+    let mut sh = build_planner(&PlannerConfig::of(PlannerKind::Shrinking), &grid).unwrap();
+    let plan = sh.plan(&obs, &mut SimRng::seed_from_u64(3)).unwrap();
+    assert!(plan.steps.len() > 1, "{plan:?}");
+    // The sequence makes progress towards the peak (Manhattan distance shrinks).
+    let last = plan.steps.last().unwrap().cell;
+    assert!(last.manhattan(Cell::new(8, 8)) < Cell::new(0, 0).manhattan(Cell::new(8, 8)));
+    // Waypoints are inside their cells, at the mission altitude.
+    for s in &plan.steps {
+        assert_eq!(grid.cell_of(s.waypoint.xy()), Some(s.cell));
+        assert_eq!(s.waypoint.z, 10.0);
+    }
+}
+
+#[test]
+fn height_adjustment_climbs_over_low_obstacles_and_forbids_tall_ones() {
+    // A 3D airspace: a 14 m tall block fills cell (1,1); a 100 m tower fills cell (2,2).
+    struct Blocks;
+    impl Airspace for Blocks {
+        fn drone_radius(&self) -> f64 { 0.5 }
+        fn map_size_m(&self) -> f64 { 100.0 }
+        fn is_free(&self, p: Vec3, _t: f64) -> bool {
+            let inside = |x0: f64, y0: f64, x1: f64, y1: f64, h: f64| p.x >= x0 - 0.5 && p.x <= x1 + 0.5 && p.y >= y0 - 0.5 && p.y <= y1 + 0.5 && p.z <= h + 0.5;
+            !(inside(20.0, 20.0, 40.0, 40.0, 14.0) || inside(40.0, 40.0, 60.0, 60.0, 100.0))
+        }
+    }
+    let grid = Grid::new(5, 100.0);
+    let hp = HeightParams::default(); // 10 m, +3 m, max 30 m
+    let low = sarbox_planner::height::adjust_height(&Blocks, &grid, Cell::new(1, 1), &hp, 0.0).unwrap();
+    assert_eq!(low.height_m, 16.0, "10 -> 13 (still hits the 14 m block with a 0.5 m ball) -> 16");
+    assert!(low.valid.len() >= hp.tau);
+    assert!(sarbox_planner::height::adjust_height(&Blocks, &grid, Cell::new(2, 2), &hp, 0.0).is_none());
+    let free = sarbox_planner::height::adjust_height(&Blocks, &grid, Cell::new(4, 0), &hp, 0.0).unwrap();
+    assert_eq!((free.height_m, free.valid.len()), (10.0, 25));
+}
