@@ -1,1 +1,241 @@
-//! worldmodel (to be written).
+//! The probabilistic world model: the Bayesian belief update on the planning grid and the
+//! tracks that turn noisy detections into COP reports.
+//!
+//! Each camera frame:
+//! 1. every cell whose ground the camera sees, and where no detection of interest fell,
+//!    gets the "searched, nothing found" update `b' = b (1 - pd) / (1 - pd b)` with the
+//!    frame's detection probability for that cell;
+//! 2. every detection that *looks like* an entity of interest raises its cell with
+//!    `b' = b pd / (b pd + (1 - b) pfa)`, where `pfa` is the chance that this cell shows
+//!    such a detection without a target (false positives spread over the seen cells plus
+//!    confusion of a distractor into the class and colour of interest);
+//! 3. detections are associated with tracks (nearest within `assoc_radius_m`); a track's
+//!    existence log-odds grows with each hit and shrinks each frame it is in view and
+//!    missed; its class, colour and position are the majority vote and the running mean.
+//!    A track whose posterior reaches `report_threshold` becomes a COP report; a reported
+//!    track whose vote or position changes re-issues (corrects) its report.
+//!
+//! A reported track's cell is set to 0 in the belief: that target is found, and the
+//! planner looks for the rest.
+
+use crate::perception::Detection;
+use crate::world::{Colour, EntityOfInterest, VehicleClass};
+use sarbox_planner::{Belief, Cell, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// One COP report as the world model issues it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelReport {
+    /// Track id; a later report with the same id corrects the earlier one.
+    pub track: usize,
+    /// Mission time of the report, seconds.
+    pub time_s: f64,
+    /// Reported class.
+    pub class: VehicleClass,
+    /// Reported colour.
+    pub colour: Colour,
+    /// Reported location, metres.
+    pub position: Vec2,
+    /// The track's existence posterior when reported.
+    pub confidence: f64,
+}
+
+/// A hypothesis that a vehicle of interest stands near `position`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Track {
+    /// Running mean of associated detection positions.
+    pub position: Vec2,
+    /// Detections associated so far.
+    pub hits: u32,
+    /// Existence log-odds.
+    pub log_odds: f64,
+    /// Votes per (class, colour) as perceived.
+    pub votes: Vec<((VehicleClass, Colour), u32)>,
+    /// The last report issued for this track, if any: (class, colour, position).
+    pub reported: Option<(VehicleClass, Colour, Vec2)>,
+}
+
+impl Track {
+    /// Existence probability.
+    pub fn probability(&self) -> f64 {
+        1.0 / (1.0 + (-self.log_odds).exp())
+    }
+    fn majority(&self) -> (VehicleClass, Colour) {
+        // Highest vote; ties to the earliest seen, so the result never depends on hashing.
+        let mut best = self.votes[0];
+        for v in &self.votes[1..] {
+            if v.1 > best.1 {
+                best = *v;
+            }
+        }
+        best.0
+    }
+}
+
+/// Settings of the world model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldModelConfig {
+    /// Detections closer than this to a track join it, metres.
+    pub assoc_radius_m: f64,
+    /// Existence posterior at which a track is reported.
+    pub report_threshold: f64,
+    /// Prior existence probability of a new track.
+    pub track_prior: f64,
+    /// A reported track whose mean moves more than this re-issues its report, metres.
+    pub correction_distance_m: f64,
+}
+
+impl Default for WorldModelConfig {
+    fn default() -> Self {
+        Self { assoc_radius_m: 6.0, report_threshold: 0.8, track_prior: 0.3, correction_distance_m: 3.0 }
+    }
+}
+
+/// The belief grid plus the detection tracks.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorldModel {
+    /// The belief the planner sees.
+    pub belief: Belief,
+    /// Tracks of candidate targets.
+    pub tracks: Vec<Track>,
+    interest: Vec<EntityOfInterest>,
+    cfg: WorldModelConfig,
+    /// Per cell: probability that every frame so far missed a target standing there
+    /// (for the probability-of-success curve).
+    miss: Vec<f64>,
+    prior_norm: Vec<f64>,
+}
+
+/// Per-frame detection statistics the model needs from the perception model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameNoise {
+    /// Expected false detections per frame.
+    pub false_positives_per_frame: f64,
+    /// Probability that a detection reports the wrong class.
+    pub class_confusion: f64,
+    /// Probability that a detection reports the wrong colour.
+    pub colour_confusion: f64,
+}
+
+impl WorldModel {
+    /// A world model starting from the prior belief.
+    pub fn new(prior: Belief, interest: Vec<EntityOfInterest>, cfg: WorldModelConfig) -> Self {
+        let n = prior.values().len();
+        let prior_norm = prior.normalized();
+        Self { belief: prior, tracks: Vec::new(), interest, cfg, miss: vec![1.0; n], prior_norm }
+    }
+
+    /// True when a perceived class and colour match an entity of interest.
+    pub fn looks_like_interest(&self, class: VehicleClass, colour: Colour) -> bool {
+        self.interest.iter().any(|e| e.class == class && e.colour == colour)
+    }
+
+    /// Probability of success so far: prior mass weighted by the chance it was detected,
+    /// `sum_i P0_i (1 - prod_frames (1 - pd_i))`.
+    pub fn probability_of_success(&self) -> f64 {
+        self.prior_norm.iter().zip(&self.miss).map(|(p, m)| p * (1.0 - m)).sum()
+    }
+
+    /// Folds one camera frame in; returns the reports (new or corrected) it produced.
+    ///
+    /// `seen` lists the cells whose ground was seen with their detection probability.
+    pub fn update(&mut self, time_s: f64, seen: &[(Cell, f64)], detections: &[Detection], noise: FrameNoise) -> Vec<ModelReport> {
+        let grid = *self.belief.grid();
+        let of_interest: Vec<&Detection> = detections.iter().filter(|d| self.looks_like_interest(d.class, d.colour)).collect();
+        let hit_cells: Vec<Cell> = of_interest.iter().filter_map(|d| grid.cell_of(d.position_estimate)).collect();
+        // Chance a seen cell shows a look-alike detection without a target in it: false
+        // positives spread over the seen cells, plus a confused distractor (bounded guess:
+        // one distractor per cell, confused into the one class-and-colour of interest).
+        let n_seen = seen.len().max(1) as f64;
+        let n_classes = VehicleClass::ALL.len() as f64;
+        let n_colours = Colour::ALL.len() as f64;
+        let confusion = (noise.class_confusion / (n_classes - 1.0)) * (noise.colour_confusion / (n_colours - 1.0))
+            + noise.class_confusion / (n_classes - 1.0) * 0.1
+            + noise.colour_confusion / (n_colours - 1.0) * 0.1;
+        let pfa = (noise.false_positives_per_frame / n_seen / (n_classes * n_colours) + confusion).clamp(1e-6, 0.5);
+        for &(cell, pd) in seen {
+            let k = grid.index(cell);
+            self.miss[k] *= 1.0 - pd.clamp(0.0, 1.0);
+            if !hit_cells.contains(&cell) {
+                self.belief.observe_empty(cell, pd);
+            }
+        }
+        for d in &of_interest {
+            if let Some(c) = grid.cell_of(d.position_estimate) {
+                let pd = seen.iter().find(|s| s.0 == c).map(|s| s.1).unwrap_or(0.5).max(0.05);
+                self.belief.observe_detection(c, pd, pfa);
+            }
+        }
+        // Track association and existence update.
+        let mut touched = vec![false; self.tracks.len()];
+        for d in &of_interest {
+            let near = self
+                .tracks
+                .iter()
+                .enumerate()
+                .map(|(k, t)| (k, t.position.dist(d.position_estimate)))
+                .filter(|(_, r)| *r <= self.cfg.assoc_radius_m)
+                .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            let pd = seen.iter().find(|s| Some(s.0) == grid.cell_of(d.position_estimate)).map(|s| s.1).unwrap_or(0.5).max(0.05);
+            let llr = (pd / pfa).ln();
+            match near {
+                Some((k, _)) => {
+                    let t = &mut self.tracks[k];
+                    t.hits += 1;
+                    let w = 1.0 / t.hits as f64;
+                    t.position = Vec2::new(t.position.x + w * (d.position_estimate.x - t.position.x), t.position.y + w * (d.position_estimate.y - t.position.y));
+                    t.log_odds += llr;
+                    match t.votes.iter_mut().find(|v| v.0 == (d.class, d.colour)) {
+                        Some(v) => v.1 += 1,
+                        None => t.votes.push(((d.class, d.colour), 1)),
+                    }
+                    touched[k] = true;
+                }
+                None => {
+                    let p0 = self.cfg.track_prior;
+                    self.tracks.push(Track {
+                        position: d.position_estimate,
+                        hits: 1,
+                        log_odds: (p0 / (1.0 - p0)).ln() + llr,
+                        votes: vec![((d.class, d.colour), 1)],
+                        reported: None,
+                    });
+                    touched.push(true);
+                }
+            }
+        }
+        // A track in view and not detected this frame loses evidence.
+        for (k, t) in self.tracks.iter_mut().enumerate() {
+            if touched[k] {
+                continue;
+            }
+            if let Some(c) = grid.cell_of(t.position)
+                && let Some(&(_, pd)) = seen.iter().find(|s| s.0 == c)
+            {
+                t.log_odds += ((1.0 - pd).max(1e-6) / (1.0 - pfa)).ln();
+            }
+        }
+        let mut out = Vec::new();
+        for (k, t) in self.tracks.iter_mut().enumerate() {
+            let p = t.probability();
+            let (class, colour) = t.majority();
+            let issue = match t.reported {
+                None => p >= self.cfg.report_threshold,
+                Some((c, col, pos)) => c != class || col != colour || pos.dist(t.position) > self.cfg.correction_distance_m,
+            };
+            if issue {
+                t.reported = Some((class, colour, t.position));
+                out.push(ModelReport { track: k, time_s, class, colour, position: t.position, confidence: p });
+                if let Some(c) = grid.cell_of(t.position) {
+                    self.belief.set(c, 0.0);
+                }
+            }
+        }
+        out
+    }
+
+    /// Number of tracks that have been reported.
+    pub fn reported_count(&self) -> usize {
+        self.tracks.iter().filter(|t| t.reported.is_some()).count()
+    }
+}

@@ -1,0 +1,214 @@
+//! Small 2D geometry used by validation and the belief prior: rotated rectangles,
+//! point-in-polygon, simple-polygon tests and polygon coverage of grid cells.
+
+use super::schema::RegionOfInterest;
+use sarbox_planner::{Grid, Vec2};
+
+/// True when `p` lies inside the rectangle of `size` centred at `c`, rotated by `yaw_deg`,
+/// grown by `margin_m` on every side (boundary counts as inside).
+pub fn in_rotated_rect(p: Vec2, c: Vec2, size: Vec2, yaw_deg: f64, margin_m: f64) -> bool {
+    let (s, co) = yaw_deg.to_radians().sin_cos();
+    let dx = p.x - c.x;
+    let dy = p.y - c.y;
+    // Rotate the offset into the rectangle's own frame.
+    let lx = co * dx + s * dy;
+    let ly = -s * dx + co * dy;
+    lx.abs() <= size.x / 2.0 + margin_m && ly.abs() <= size.y / 2.0 + margin_m
+}
+
+/// Distance from `p` to the rotated rectangle (0 inside).
+pub fn dist_to_rotated_rect(p: Vec2, c: Vec2, size: Vec2, yaw_deg: f64) -> f64 {
+    let (s, co) = yaw_deg.to_radians().sin_cos();
+    let dx = p.x - c.x;
+    let dy = p.y - c.y;
+    let lx = (co * dx + s * dy).abs() - size.x / 2.0;
+    let ly = (-s * dx + co * dy).abs() - size.y / 2.0;
+    lx.max(0.0).hypot(ly.max(0.0))
+}
+
+/// The four corners of a rotated rectangle, counter-clockwise.
+pub fn rect_corners(c: Vec2, size: Vec2, yaw_deg: f64) -> [Vec2; 4] {
+    let (s, co) = yaw_deg.to_radians().sin_cos();
+    let hx = size.x / 2.0;
+    let hy = size.y / 2.0;
+    let at = |lx: f64, ly: f64| Vec2::new(c.x + co * lx - s * ly, c.y + s * lx + co * ly);
+    [at(-hx, -hy), at(hx, -hy), at(hx, hy), at(-hx, hy)]
+}
+
+/// Even-odd point-in-polygon test (the polygon is implicitly closed).
+pub fn point_in_polygon(p: Vec2, poly: &[Vec2]) -> bool {
+    let n = poly.len();
+    if n < 3 {
+        return false;
+    }
+    let mut inside = false;
+    let mut j = n - 1;
+    for i in 0..n {
+        let a = poly[i];
+        let b = poly[j];
+        if (a.y > p.y) != (b.y > p.y) {
+            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if p.x < x {
+                inside = !inside;
+            }
+        }
+        j = i;
+    }
+    inside
+}
+
+/// Signed area of a polygon (positive when counter-clockwise), square metres.
+pub fn signed_area(poly: &[Vec2]) -> f64 {
+    let n = poly.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let mut a = 0.0;
+    for i in 0..n {
+        let p = poly[i];
+        let q = poly[(i + 1) % n];
+        a += p.x * q.y - q.x * p.y;
+    }
+    a / 2.0
+}
+
+fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)
+}
+
+fn on_segment(a: Vec2, b: Vec2, p: Vec2) -> bool {
+    p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
+}
+
+/// True when the closed segments ab and cd share at least one point.
+pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let o1 = orient(a, b, c);
+    let o2 = orient(a, b, d);
+    let o3 = orient(c, d, a);
+    let o4 = orient(c, d, b);
+    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0))
+        && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0))
+    {
+        return true;
+    }
+    (o1 == 0.0 && on_segment(a, b, c))
+        || (o2 == 0.0 && on_segment(a, b, d))
+        || (o3 == 0.0 && on_segment(c, d, a))
+        || (o4 == 0.0 && on_segment(c, d, b))
+}
+
+/// Why a polygon is not simple, or None when it is: fewer than 3 points, repeated
+/// consecutive points, zero area, or two edges that touch or cross (other than neighbours
+/// at their shared vertex).
+pub fn polygon_problem(poly: &[Vec2]) -> Option<String> {
+    let n = poly.len();
+    if n < 3 {
+        return Some(format!("has {n} point(s); a polygon needs at least 3"));
+    }
+    for i in 0..n {
+        let j = (i + 1) % n;
+        if poly[i] == poly[j] {
+            return Some(if j == 0 {
+                "the last point repeats the first; polygons close implicitly, drop the last point"
+                    .to_string()
+            } else {
+                format!("points {i} and {j} are equal (zero-length edge)")
+            });
+        }
+    }
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        for j in (i + 1)..n {
+            let (c, d) = (poly[j], poly[(j + 1) % n]);
+            let adjacent_next = j == i + 1;
+            let adjacent_wrap = i == 0 && j == n - 1;
+            if adjacent_next {
+                // Shared vertex b == c: only a fold-back (collinear overlap) is a problem.
+                if orient(a, b, d) == 0.0 && on_segment(a, b, d)
+                    || orient(c, d, a) == 0.0 && on_segment(c, d, a)
+                {
+                    return Some(format!(
+                        "edges {i} and {j} overlap (the outline folds back on itself)"
+                    ));
+                }
+            } else if adjacent_wrap {
+                // Shared vertex a == d.
+                if orient(a, b, c) == 0.0 && on_segment(a, b, c)
+                    || orient(c, d, b) == 0.0 && on_segment(c, d, b)
+                {
+                    return Some(format!(
+                        "edges {j} and {i} overlap (the outline folds back on itself)"
+                    ));
+                }
+            } else if segments_intersect(a, b, c, d) {
+                return Some(format!(
+                    "is self-intersecting: edge {i} (points {i}-{}) crosses edge {j} (points {j}-{})",
+                    (i + 1) % n,
+                    (j + 1) % n
+                ));
+            }
+        }
+    }
+    if signed_area(poly).abs() <= 1e-9 {
+        return Some("has zero area (all points on a line)".to_string());
+    }
+    None
+}
+
+/// Sample points per cell side used for polygon coverage.
+pub const COVERAGE_SAMPLES: usize = 8;
+
+/// Belief weight per cell from polygons: sum over regions of weight x covered share of the
+/// cell, the share estimated on a `COVERAGE_SAMPLES`² lattice of cell points. Row-major.
+pub fn polygon_weights(grid: &Grid, regions: &[RegionOfInterest]) -> Vec<f64> {
+    let n = grid.n as usize;
+    let mut w = vec![0.0; grid.len()];
+    let cs = grid.cell_size();
+    if !(cs.is_finite() && cs > 0.0) {
+        return w;
+    }
+    let k = COVERAGE_SAMPLES;
+    let share = 1.0 / (k * k) as f64;
+    for r in regions {
+        if r.points.len() < 3 || !(r.weight.is_finite()) {
+            continue;
+        }
+        // Only visit cells overlapping the polygon's bounding box.
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for p in &r.points {
+            x0 = x0.min(p.x);
+            y0 = y0.min(p.y);
+            x1 = x1.max(p.x);
+            y1 = y1.max(p.y);
+        }
+        if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
+            continue;
+        }
+        let lo = |v: f64| ((v / cs).floor().max(0.0) as usize).min(n);
+        let hi = |v: f64| ((v / cs).floor().max(-1.0) + 1.0).min(n as f64).max(0.0) as usize;
+        let (i0, i1, j0, j1) = (lo(x0), hi(x1), lo(y0), hi(y1));
+        for j in j0..j1 {
+            for i in i0..i1 {
+                let mut inside = 0usize;
+                for b in 0..k {
+                    for a in 0..k {
+                        let p = Vec2::new(
+                            (i as f64 + (a as f64 + 0.5) / k as f64) * cs,
+                            (j as f64 + (b as f64 + 0.5) / k as f64) * cs,
+                        );
+                        if point_in_polygon(p, &r.points) {
+                            inside += 1;
+                        }
+                    }
+                }
+                w[j * n + i] += r.weight * inside as f64 * share;
+            }
+        }
+    }
+    w
+}

@@ -1,0 +1,594 @@
+//! The world-file schema: plain serde types, one per RON section.
+//!
+//! Every struct denies unknown fields; optional sections and fields have the
+//! defaults listed in `docs/world-format.md`. Units are metres, seconds and
+//! degrees (x east, y north, z up). 2D points are [`Vec2`] written in struct
+//! form, `(x: 10, y: 20)`, the same form the planner's [`Peak`] uses.
+
+use sarbox_planner::{Peak, PlannerConfig, Vec2};
+use serde::{Deserialize, Serialize};
+
+fn f64_0() -> f64 {
+    0.0
+}
+fn f64_1000() -> f64 {
+    1000.0
+}
+fn f64_1() -> f64 {
+    1.0
+}
+fn trunk_radius() -> f64 {
+    0.3
+}
+fn trunk_height() -> f64 {
+    4.0
+}
+fn canopy_radius() -> f64 {
+    3.0
+}
+fn canopy_height() -> f64 {
+    5.0
+}
+
+/// A whole scenario: map, start, mission, obstacles, vehicles, prior, sensors and planner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct World {
+    /// Short name of the scenario.
+    pub name: String,
+    /// One-line description (listed by `sarbox worlds`).
+    #[serde(default)]
+    pub description: String,
+    /// Map extent and planning grid.
+    #[serde(default)]
+    pub map: Map,
+    /// Where the drone takes off.
+    pub start: Start,
+    /// Time limit, altitudes and simulation step.
+    #[serde(default)]
+    pub mission: Mission,
+    /// Box-shaped buildings.
+    #[serde(default)]
+    pub buildings: Vec<Building>,
+    /// Trees: a trunk cylinder with a canopy cylinder on top.
+    #[serde(default)]
+    pub trees: Vec<Tree>,
+    /// No-fly volumes, each with an altitude band and an optional time window.
+    #[serde(default)]
+    pub no_fly: Vec<NoFlyZone>,
+    /// Every vehicle on the ground, targets and distractors alike.
+    #[serde(default)]
+    pub vehicles: Vec<Vehicle>,
+    /// What the mission searches for: vehicles matching any entry are targets.
+    #[serde(default)]
+    pub interest: Vec<EntityOfInterest>,
+    /// Initial belief over the planning grid.
+    #[serde(default)]
+    pub belief: BeliefSpec,
+    /// Forward camera.
+    #[serde(default)]
+    pub camera: Camera,
+    /// Perception noise model.
+    #[serde(default)]
+    pub perception: Perception,
+    /// Quadrotor motion limits.
+    #[serde(default)]
+    pub quadrotor: Quadrotor,
+    /// Planner choice and parameters (`planner.height` is taken from `mission`).
+    #[serde(default)]
+    pub planner: PlannerConfig,
+}
+
+/// Map extent and planning grid; the map is the square [0, size_m] x [0, size_m].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Map {
+    /// Side length L of the square map, metres.
+    pub size_m: f64,
+    /// Cells per side N of the planning grid.
+    pub grid_n: u16,
+    /// Optional geographic anchor of the map's south-west corner (for exports only).
+    pub origin: Option<GeoOrigin>,
+}
+
+impl Default for Map {
+    fn default() -> Self {
+        Self {
+            size_m: 400.0,
+            grid_n: 20,
+            origin: None,
+        }
+    }
+}
+
+/// WGS-84 position of the map's south-west corner.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeoOrigin {
+    /// Latitude, degrees north.
+    pub lat_deg: f64,
+    /// Longitude, degrees east.
+    pub lon_deg: f64,
+}
+
+/// The drone's take-off pose on the ground.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    /// Take-off point, metres.
+    pub position: Vec2,
+    /// Initial heading, degrees counter-clockwise from east (x axis).
+    #[serde(default = "f64_0")]
+    pub heading_deg: f64,
+}
+
+/// Mission settings: clock, altitudes (the paper's height adjustment) and reporting.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Mission {
+    /// Mission time limit, seconds.
+    pub time_limit_s: f64,
+    /// Initial search altitude h_init, metres.
+    pub h_init_m: f64,
+    /// Climb step dh of the height adjustment, metres.
+    pub dh_m: f64,
+    /// Highest altitude h_max, metres.
+    pub h_max_m: f64,
+    /// Obstacle tolerance tau: fewest valid positions a usable cell needs.
+    pub tau: usize,
+    /// Valid-position sample lattice side k (k x k points per cell).
+    pub samples_per_side: usize,
+    /// Fixed simulation step, seconds.
+    pub sim_dt_s: f64,
+    /// Modelled planner latency charged to the mission clock per planner call, seconds (None = 0).
+    pub planning_latency_s: Option<f64>,
+    /// Posterior probability at which a detection becomes a COP report.
+    pub report_threshold: f64,
+    /// Number of targets the mission briefing announces (prior mass); None = number of targets in the file.
+    pub expected_targets: Option<f64>,
+}
+
+impl Default for Mission {
+    fn default() -> Self {
+        Self {
+            time_limit_s: 300.0,
+            h_init_m: 10.0,
+            dh_m: 3.0,
+            h_max_m: 30.0,
+            tau: 3,
+            samples_per_side: 5,
+            sim_dt_s: 0.05,
+            planning_latency_s: None,
+            report_threshold: 0.8,
+            expected_targets: None,
+        }
+    }
+}
+
+/// A box building standing on the ground.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Building {
+    /// Footprint centre, metres.
+    pub center: Vec2,
+    /// Footprint size before rotation: x = width along the building's own x axis, y = depth, metres.
+    pub size: Vec2,
+    /// Roof height above ground, metres.
+    pub height_m: f64,
+    /// Rotation of the footprint, degrees counter-clockwise.
+    #[serde(default = "f64_0")]
+    pub yaw_deg: f64,
+}
+
+/// A tree: trunk cylinder from the ground, canopy cylinder on top of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tree {
+    /// Trunk axis position, metres.
+    pub position: Vec2,
+    /// Trunk radius, metres.
+    #[serde(default = "trunk_radius")]
+    pub trunk_radius_m: f64,
+    /// Trunk height (canopy bottom), metres.
+    #[serde(default = "trunk_height")]
+    pub trunk_height_m: f64,
+    /// Canopy radius, metres (0 = no canopy).
+    #[serde(default = "canopy_radius")]
+    pub canopy_radius_m: f64,
+    /// Canopy height (thickness), metres; the tree top is trunk_height_m + canopy_height_m.
+    #[serde(default = "canopy_height")]
+    pub canopy_height_m: f64,
+}
+
+/// A no-fly volume: a 2D shape extruded over an altitude band, active in a time window.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoFlyZone {
+    /// Unique name, used in reports and violations.
+    pub name: String,
+    /// Horizontal shape.
+    pub shape: NoFlyShape,
+    /// Bottom of the altitude band, metres.
+    #[serde(default = "f64_0")]
+    pub z_min_m: f64,
+    /// Top of the altitude band, metres.
+    #[serde(default = "f64_1000")]
+    pub z_max_m: f64,
+    /// The zone becomes active at this mission time, seconds (None = from the start).
+    #[serde(default)]
+    pub no_earlier_than_s: Option<f64>,
+    /// The zone stops being active after this mission time, seconds (None = until the end).
+    #[serde(default)]
+    pub no_later_than_s: Option<f64>,
+}
+
+impl NoFlyZone {
+    /// True when the zone is active at mission time `t_s` (closed window).
+    pub fn active_at(&self, t_s: f64) -> bool {
+        self.no_earlier_than_s.is_none_or(|a| t_s >= a)
+            && self.no_later_than_s.is_none_or(|b| t_s <= b)
+    }
+    /// True when the horizontal point `p` lies inside the zone's footprint (boundary included).
+    pub fn contains_xy(&self, p: Vec2) -> bool {
+        use super::geometry::{in_rotated_rect, point_in_polygon};
+        match &self.shape {
+            NoFlyShape::Box {
+                center,
+                size,
+                yaw_deg,
+            } => in_rotated_rect(p, *center, *size, *yaw_deg, 0.0),
+            NoFlyShape::Cylinder { center, radius_m } => p.dist(*center) <= *radius_m,
+            NoFlyShape::Polygon { points } => point_in_polygon(p, points),
+        }
+    }
+    /// True when the altitude `z_m` lies inside the zone's band.
+    pub fn covers_altitude(&self, z_m: f64) -> bool {
+        z_m >= self.z_min_m && z_m <= self.z_max_m
+    }
+}
+
+/// Horizontal shape of a no-fly zone.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum NoFlyShape {
+    /// A rotated rectangle.
+    Box {
+        /// Centre, metres.
+        center: Vec2,
+        /// Size before rotation (x width, y depth), metres.
+        size: Vec2,
+        /// Rotation, degrees counter-clockwise.
+        #[serde(default = "f64_0")]
+        yaw_deg: f64,
+    },
+    /// A vertical cylinder.
+    Cylinder {
+        /// Axis position, metres.
+        center: Vec2,
+        /// Radius, metres.
+        radius_m: f64,
+    },
+    /// A simple polygon (implicitly closed, at least 3 points, no self-intersection).
+    Polygon {
+        /// Vertices in order, metres.
+        points: Vec<Vec2>,
+    },
+}
+
+/// Vehicle body types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum VehicleClass {
+    /// A saloon car.
+    Sedan,
+    /// A sport-utility vehicle.
+    Suv,
+    /// A lorry.
+    Truck,
+    /// A van.
+    Van,
+    /// A pickup truck.
+    Pickup,
+}
+
+impl VehicleClass {
+    /// All classes, in file order.
+    pub const ALL: [VehicleClass; 5] = [
+        VehicleClass::Sedan,
+        VehicleClass::Suv,
+        VehicleClass::Truck,
+        VehicleClass::Van,
+        VehicleClass::Pickup,
+    ];
+}
+
+/// Vehicle paint colours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Colour {
+    /// Red.
+    Red,
+    /// Blue.
+    Blue,
+    /// White.
+    White,
+    /// Black.
+    Black,
+    /// Silver.
+    Silver,
+    /// Green.
+    Green,
+    /// Yellow.
+    Yellow,
+}
+
+impl Colour {
+    /// All colours, in file order.
+    pub const ALL: [Colour; 7] = [
+        Colour::Red,
+        Colour::Blue,
+        Colour::White,
+        Colour::Black,
+        Colour::Silver,
+        Colour::Green,
+        Colour::Yellow,
+    ];
+}
+
+/// A vehicle on the ground (a target if it matches an entity of interest, else a distractor).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vehicle {
+    /// Body type.
+    pub class: VehicleClass,
+    /// Paint colour.
+    pub colour: Colour,
+    /// Position of the vehicle's centre, metres.
+    pub position: Vec2,
+    /// Heading, degrees counter-clockwise from east.
+    #[serde(default = "f64_0")]
+    pub yaw_deg: f64,
+    /// Mission time at which the vehicle appears (a "target change" for COP latency), seconds.
+    #[serde(default = "f64_0")]
+    pub appears_at_s: f64,
+}
+
+/// What the mission looks for, e.g. a red sedan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EntityOfInterest {
+    /// Body type sought.
+    pub class: VehicleClass,
+    /// Colour sought.
+    pub colour: Colour,
+}
+
+impl EntityOfInterest {
+    /// True when a vehicle has this class and colour.
+    pub fn matches(&self, v: &Vehicle) -> bool {
+        self.class == v.class && self.colour == v.colour
+    }
+}
+
+/// A polygon region of interest with a relative weight, for [`BeliefSpec::Polygons`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionOfInterest {
+    /// Vertices in order, metres (implicitly closed, at least 3, simple).
+    pub points: Vec<Vec2>,
+    /// Relative weight per square metre covered.
+    #[serde(default = "f64_1")]
+    pub weight: f64,
+}
+
+/// The initial belief, turned into a grid by [`World::belief_prior`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum BeliefSpec {
+    /// Equal mass in every cell.
+    #[default]
+    Uniform,
+    /// Sum of Gaussian bumps.
+    Peaks(Vec<Peak>),
+    /// Mass proportional to the area each cell shares with weighted polygons; zero elsewhere.
+    Polygons(Vec<RegionOfInterest>),
+    /// Raw non-negative weights, row-major from the south-west cell (index j * N + i), N² values.
+    Raster(Vec<f64>),
+}
+
+/// Forward camera, fixed to the drone and yawing with it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Camera {
+    /// Horizontal field of view, degrees.
+    pub hfov_deg: f64,
+    /// Vertical field of view, degrees.
+    pub vfov_deg: f64,
+    /// Pitch of the optical axis, degrees (negative = looking down).
+    pub pitch_deg: f64,
+    /// Farthest distance seen, metres.
+    pub range_m: f64,
+    /// Frames per second.
+    pub frame_rate_hz: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self {
+            hfov_deg: 90.0,
+            vfov_deg: 60.0,
+            pitch_deg: -45.0,
+            range_m: 60.0,
+            frame_rate_hz: 5.0,
+        }
+    }
+}
+
+/// Environmental conditions of a scenario; they scale the perception model.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+pub enum Conditions {
+    /// Daylight, good visibility (no change).
+    #[default]
+    Clear,
+    /// Fog: much shorter detection range, more confusion.
+    Fog,
+    /// Night: shorter range, colours hard to tell apart.
+    Night,
+    /// Rain: somewhat shorter range, a little more confusion.
+    Rain,
+}
+
+/// Multipliers a [`Conditions`] value applies to the clear-weather perception parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConditionFactors {
+    /// Multiplies `p_detect_max` (result capped at 1).
+    pub p_detect: f64,
+    /// Multiplies `range_half_m`.
+    pub range: f64,
+    /// Multiplies `class_confusion` (result capped at 0.5).
+    pub class_confusion: f64,
+    /// Multiplies `colour_confusion` (result capped at 0.5).
+    pub colour_confusion: f64,
+    /// Multiplies `false_positives_per_frame`.
+    pub false_positives: f64,
+    /// Multiplies `location_sigma_m`.
+    pub location_sigma: f64,
+}
+
+impl Conditions {
+    /// The documented factors of each condition.
+    pub const fn factors(self) -> ConditionFactors {
+        match self {
+            Conditions::Clear => ConditionFactors {
+                p_detect: 1.0,
+                range: 1.0,
+                class_confusion: 1.0,
+                colour_confusion: 1.0,
+                false_positives: 1.0,
+                location_sigma: 1.0,
+            },
+            Conditions::Fog => ConditionFactors {
+                p_detect: 0.9,
+                range: 0.5,
+                class_confusion: 2.0,
+                colour_confusion: 2.0,
+                false_positives: 2.0,
+                location_sigma: 1.5,
+            },
+            Conditions::Night => ConditionFactors {
+                p_detect: 0.85,
+                range: 0.6,
+                class_confusion: 1.5,
+                colour_confusion: 3.0,
+                false_positives: 1.5,
+                location_sigma: 1.3,
+            },
+            Conditions::Rain => ConditionFactors {
+                p_detect: 0.95,
+                range: 0.8,
+                class_confusion: 1.5,
+                colour_confusion: 1.5,
+                false_positives: 1.5,
+                location_sigma: 1.2,
+            },
+        }
+    }
+}
+
+/// Seeded perception noise model (clear-weather values; see [`Perception::effective`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Perception {
+    /// Environmental conditions that scale the parameters below.
+    pub conditions: Conditions,
+    /// Detection probability at zero range.
+    pub p_detect_max: f64,
+    /// Range at which the detection probability halves, metres.
+    pub range_half_m: f64,
+    /// Probability that a detection reports the wrong class.
+    pub class_confusion: f64,
+    /// Probability that a detection reports the wrong colour.
+    pub colour_confusion: f64,
+    /// Expected false detections per camera frame.
+    pub false_positives_per_frame: f64,
+    /// Standard deviation of a detection's reported position, metres.
+    pub location_sigma_m: f64,
+}
+
+impl Default for Perception {
+    fn default() -> Self {
+        Self {
+            conditions: Conditions::Clear,
+            p_detect_max: 0.95,
+            range_half_m: 40.0,
+            class_confusion: 0.05,
+            colour_confusion: 0.05,
+            false_positives_per_frame: 0.01,
+            location_sigma_m: 1.5,
+        }
+    }
+}
+
+/// Perception parameters after the conditions' factors are applied.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PerceptionParams {
+    /// Detection probability at zero range, in [0, 1].
+    pub p_detect_max: f64,
+    /// Range at which the detection probability halves, metres.
+    pub range_half_m: f64,
+    /// Probability of a wrong class, in [0, 0.5].
+    pub class_confusion: f64,
+    /// Probability of a wrong colour, in [0, 0.5].
+    pub colour_confusion: f64,
+    /// Expected false detections per frame.
+    pub false_positives_per_frame: f64,
+    /// Position noise, metres.
+    pub location_sigma_m: f64,
+}
+
+impl PerceptionParams {
+    /// Detection probability at range `r_m`: p_max / (1 + (r / r_half)²), so it halves at r_half.
+    pub fn p_detect_at(&self, r_m: f64) -> f64 {
+        let q = r_m / self.range_half_m;
+        (self.p_detect_max / (1.0 + q * q)).clamp(0.0, 1.0)
+    }
+}
+
+impl Perception {
+    /// The effective parameters under this scenario's conditions.
+    pub fn effective(&self) -> PerceptionParams {
+        let f = self.conditions.factors();
+        PerceptionParams {
+            p_detect_max: (self.p_detect_max * f.p_detect).clamp(0.0, 1.0),
+            range_half_m: self.range_half_m * f.range,
+            class_confusion: (self.class_confusion * f.class_confusion).clamp(0.0, 0.5),
+            colour_confusion: (self.colour_confusion * f.colour_confusion).clamp(0.0, 0.5),
+            false_positives_per_frame: self.false_positives_per_frame * f.false_positives,
+            location_sigma_m: self.location_sigma_m * f.location_sigma,
+        }
+    }
+}
+
+/// Kinematic quadrotor limits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Quadrotor {
+    /// Highest horizontal speed, m/s.
+    pub max_speed_mps: f64,
+    /// Highest acceleration, m/s².
+    pub max_accel_mps2: f64,
+    /// Highest climb or descent rate, m/s.
+    pub max_climb_mps: f64,
+    /// Radius of the drone's collision ball, metres.
+    pub radius_m: f64,
+}
+
+impl Default for Quadrotor {
+    fn default() -> Self {
+        Self {
+            max_speed_mps: 8.0,
+            max_accel_mps2: 4.0,
+            max_climb_mps: 3.0,
+            radius_m: 0.6,
+        }
+    }
+}
