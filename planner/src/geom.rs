@@ -29,7 +29,12 @@ impl Vec2 {
     }
     /// Euclidean distance to `o`.
     pub fn dist(self, o: Vec2) -> f64 {
-        (self.x - o.x).hypot(self.y - o.y)
+        self.dist2(o).sqrt()
+    }
+    /// Squared Euclidean distance to `o` (for comparisons; no square root).
+    pub fn dist2(self, o: Vec2) -> f64 {
+        let (dx, dy) = (self.x - o.x, self.y - o.y);
+        dx * dx + dy * dy
     }
     /// Lifts to 3D at height `z`.
     pub fn at_height(self, z: f64) -> Vec3 {

@@ -133,7 +133,7 @@ impl CellAirspace {
         let s = self.slot(c)?;
         let mut best: Option<(f64, Vec2)> = None;
         for v in &s.valid {
-            let d = v.dist(from);
+            let d = v.dist2(from);
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, *v));
             }
@@ -145,7 +145,7 @@ impl CellAirspace {
         let s = self.slot(c)?;
         let mut best: Option<(f64, usize)> = None;
         for (k, v) in s.valid.iter().enumerate() {
-            let d = v.dist(from);
+            let d = v.dist2(from);
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, k));
             }

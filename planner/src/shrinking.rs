@@ -93,10 +93,6 @@ impl ShrinkingPomcp {
     pub fn distance_fields_computed(&self) -> usize {
         self.distances.borrow().fields_computed()
     }
-    /// How many single A* searches the rollout has run so far (memo misses).
-    pub fn astar_calls(&self) -> u64 {
-        self.distances.borrow().astar_calls()
-    }
     fn max_level(&self) -> usize {
         if self.cfg.kind == PlannerKind::Mcts { 1 } else { self.cfg.max_level }
     }

@@ -14,5 +14,6 @@ pub mod navigator;
 pub mod perception;
 pub mod quadrotor;
 pub mod scene;
+pub mod stats;
 pub mod world;
 pub mod worldmodel;

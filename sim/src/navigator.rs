@@ -1,1 +1,486 @@
-//! navigator (to be written).
+//! The navigator: a short collision-free path from the drone to a waypoint, checked with
+//! real shape casts, and a follower that flies it with the quadrotor.
+//!
+//! Algorithm, per call [`Navigator::plan`]:
+//! 1. Altitude: climb first when the waypoint is higher, descend last when it is lower, so
+//!    the horizontal leg is flown at the higher of the two heights (fewer obstacles up
+//!    there); if that fails the lower height is tried. Vertical legs are sweep-checked.
+//! 2. Horizontal leg: if the straight segment is sweep-free, that is the path. Otherwise
+//!    8-connected A* ([`sarbox_planner::astar::RasterSearch`]) on an obstacle raster at the
+//!    leg's height, inflated to `r + 2 margin + res·√2/2`: every step between two adjacent
+//!    free pixel centres is then free for a ball of `r + margin` (each point of the step is
+//!    within `res·√2/2` of a free centre). The ends are joined to the nearest free pixel
+//!    centres reachable by a sweep.
+//! 3. Line-of-sight smoothing (string pulling, forward scan) where each shortcut is
+//!    accepted only if a parry shape cast of the ball (`r + margin`) along it is free.
+//!    Segments touching the true ends fall back to the bare radius `r`, since a waypoint
+//!    is only promised free at `r`.
+//!
+//! Timed no-fly volumes, conservative choice: the path avoids every volume active at
+//! *any* time in `[t, t + T]`, where `T` bounds the flight time. `T` starts from the
+//! straight-line estimate and grows (x`horizon_slack`) until the found path's own
+//! rest-to-rest flight time (plus `horizon_slack`) fits inside it.
+//!
+//! Rasters are cached per (height, active set) for the scene; the cache is dropped when a
+//! different scene is passed. No path gives [`NavError::Unreachable`] with the reason.
+
+use crate::quadrotor::{Quadrotor, QuadrotorLimits};
+use crate::scene::{ActiveSet, Scene};
+use sarbox_planner::astar::RasterSearch;
+use sarbox_planner::{ObstacleRaster, Vec3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// Why no path exists.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum UnreachableReason {
+    /// The drone's own position is off the map or not free.
+    StartBlocked,
+    /// The waypoint is off the map or not free.
+    GoalBlocked,
+    /// A climb or descent leg is blocked at both candidate heights.
+    VerticalBlocked,
+    /// No horizontal path at either candidate height.
+    NoPath,
+}
+
+/// Errors of the navigator.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum NavError {
+    /// No collision-free path avoids the obstacles and the volumes active on the way.
+    #[error("waypoint ({:.1}, {:.1}, {:.1}) unreachable from ({:.1}, {:.1}, {:.1}): {reason:?}", to.x, to.y, to.z, from.x, from.y, from.z)]
+    Unreachable {
+        /// Drone position.
+        from: Vec3,
+        /// Waypoint.
+        to: Vec3,
+        /// What failed.
+        reason: UnreachableReason,
+    },
+    /// A configuration value or input point is invalid.
+    #[error("navigator `{name}`: {why}")]
+    BadInput {
+        /// Parameter or input name.
+        name: &'static str,
+        /// What is wrong.
+        why: String,
+    },
+}
+
+/// Navigator settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NavigatorConfig {
+    /// Raster pixel size, metres.
+    pub raster_res_m: f64,
+    /// Extra clearance kept from obstacles on planned segments, metres.
+    pub clearance_margin_m: f64,
+    /// Factor (> 1) the flight-time horizon is grown by and padded with.
+    pub horizon_slack: f64,
+    /// Most horizon enlargements before giving up on fitting the window.
+    pub max_horizon_rounds: usize,
+    /// Rasters kept in the cache.
+    pub cache_capacity: usize,
+    /// Pixels searched around an end point for a free, sweep-reachable pixel centre.
+    pub connect_radius_px: usize,
+}
+
+impl Default for NavigatorConfig {
+    fn default() -> Self {
+        Self {
+            raster_res_m: 1.0,
+            clearance_margin_m: 0.1,
+            horizon_slack: 1.25,
+            max_horizon_rounds: 4,
+            cache_capacity: 32,
+            connect_radius_px: 4,
+        }
+    }
+}
+
+/// A planned path: points to fly through in order, straight segments between them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NavPath {
+    /// Drone position first, waypoint last.
+    pub points: Vec<Vec3>,
+    /// Total length, metres.
+    pub length_m: f64,
+    /// Rest-to-rest flight time under the quadrotor limits (stopping at every point), seconds.
+    pub est_duration_s: f64,
+    /// The window `[t0, t1]` whose active no-fly volumes the path avoids, seconds.
+    pub avoid_window_s: (f64, f64),
+}
+
+/// Work counters of a navigator (for benchmarks and the speed split).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct NavStats {
+    /// Calls of [`Navigator::plan`].
+    pub plans: u64,
+    /// Horizontal legs solved by the straight segment alone.
+    pub direct: u64,
+    /// Rasters built (cache misses).
+    pub rasters_built: u64,
+    /// Raster cache hits.
+    pub cache_hits: u64,
+    /// A* searches run.
+    pub astar_runs: u64,
+    /// Shape-cast sweeps asked of the scene.
+    pub sweeps: u64,
+}
+
+/// The navigator with its raster cache and A* workspace.
+#[derive(Clone, Debug)]
+pub struct Navigator {
+    config: NavigatorConfig,
+    limits: QuadrotorLimits,
+    cache: BTreeMap<(i64, u64), (u64, Arc<ObstacleRaster>)>,
+    cache_clock: u64,
+    scene_fingerprint: Option<u64>,
+    search: RasterSearch,
+    stats: NavStats,
+}
+
+impl Navigator {
+    /// A navigator for a quadrotor with these limits.
+    pub fn new(limits: QuadrotorLimits, config: NavigatorConfig) -> Result<Self, NavError> {
+        let bad = |name, why: &str| Err(NavError::BadInput { name, why: why.to_string() });
+        if !(config.raster_res_m.is_finite() && config.raster_res_m > 0.0) {
+            return bad("raster_res_m", "must be a positive length");
+        }
+        if !(config.clearance_margin_m.is_finite() && config.clearance_margin_m >= 0.0) {
+            return bad("clearance_margin_m", "must be >= 0");
+        }
+        if !(config.horizon_slack.is_finite() && config.horizon_slack > 1.0) {
+            return bad("horizon_slack", "must be > 1");
+        }
+        if limits.validate().is_err() {
+            return bad("limits", "quadrotor limits must be positive and finite");
+        }
+        Ok(Self {
+            config,
+            limits,
+            cache: BTreeMap::new(),
+            cache_clock: 0,
+            scene_fingerprint: None,
+            search: RasterSearch::new(),
+            stats: NavStats::default(),
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &NavigatorConfig {
+        &self.config
+    }
+    /// Work counters so far.
+    pub fn stats(&self) -> NavStats {
+        self.stats
+    }
+
+    /// Radius the raster is inflated by: `r + 2 margin + res·√2/2`.
+    pub fn inflation_radius_m(&self, scene: &Scene) -> f64 {
+        scene.drone_radius_m() + 2.0 * self.config.clearance_margin_m + self.config.raster_res_m * std::f64::consts::FRAC_1_SQRT_2
+    }
+
+    /// The shortest (A* + smoothing) collision-free path from `from` to `to`, leaving at `t_s`.
+    pub fn plan(&mut self, scene: &Scene, from: Vec3, to: Vec3, t_s: f64) -> Result<NavPath, NavError> {
+        self.stats.plans += 1;
+        if !from.is_finite() || !to.is_finite() || !t_s.is_finite() {
+            return Err(NavError::BadInput { name: "from/to/t_s", why: "must be finite".into() });
+        }
+        if self.scene_fingerprint != Some(scene.fingerprint()) {
+            self.cache.clear();
+            self.scene_fingerprint = Some(scene.fingerprint());
+        }
+        let unreachable = |reason| NavError::Unreachable { from, to, reason };
+        let slack = self.config.horizon_slack;
+        let mut horizon = self.straight_time(from, to) * slack + 1.0;
+        let mut prev: Option<(ActiveSet, Vec<Vec3>)> = None;
+        for _ in 0..=self.config.max_horizon_rounds {
+            let window = (t_s, t_s + horizon);
+            let active = scene.active_during(window.0, window.1);
+            let points = match prev.take() {
+                // Same volumes over the longer window: the same path stays valid.
+                Some((a, pts)) if a == active => pts,
+                // A longer horizon only adds volumes: no path now means none later.
+                _ => self.plan_in(scene, from, to, &active).map_err(unreachable)?,
+            };
+            let (length_m, est) = self.path_time(&points);
+            if est * slack <= horizon {
+                return Ok(NavPath { points, length_m, est_duration_s: est, avoid_window_s: window });
+            }
+            horizon = horizon.max(est) * slack + 1.0;
+            prev = Some((active, points));
+        }
+        Err(unreachable(UnreachableReason::NoPath))
+    }
+
+    /// The inflated raster at height `h_m` for an active set (cached).
+    pub fn raster(&mut self, scene: &Scene, h_m: f64, active: &ActiveSet) -> Arc<ObstacleRaster> {
+        if self.scene_fingerprint != Some(scene.fingerprint()) {
+            self.cache.clear();
+            self.scene_fingerprint = Some(scene.fingerprint());
+        }
+        let key = ((h_m * 1000.0).round() as i64, active.key());
+        self.cache_clock += 1;
+        if let Some((stamp, r)) = self.cache.get_mut(&key) {
+            *stamp = self.cache_clock;
+            self.stats.cache_hits += 1;
+            return r.clone();
+        }
+        let r = Arc::new(rasterize(scene, self.config.raster_res_m, h_m, active, self.inflation_radius_m(scene)));
+        self.stats.rasters_built += 1;
+        if self.cache.len() >= self.config.cache_capacity.max(1) {
+            // Evict the least recently used (ties impossible: stamps are unique).
+            if let Some(old) = self.cache.iter().min_by_key(|(_, (s, _))| *s).map(|(k, _)| *k) {
+                self.cache.remove(&old);
+            }
+        }
+        self.cache.insert(key, (self.cache_clock, r.clone()));
+        r
+    }
+
+    fn plan_in(&mut self, scene: &Scene, from: Vec3, to: Vec3, active: &ActiveSet) -> Result<Vec<Vec3>, UnreachableReason> {
+        if !scene.is_free_with(from, active, 0.0) {
+            return Err(UnreachableReason::StartBlocked);
+        }
+        if !scene.is_free_with(to, active, 0.0) {
+            return Err(UnreachableReason::GoalBlocked);
+        }
+        let hi = from.z.max(to.z);
+        let lo = from.z.min(to.z);
+        let mut heights = vec![hi];
+        if (hi - lo).abs() > 1e-9 {
+            heights.push(lo);
+        }
+        let mut reason = UnreachableReason::NoPath;
+        for h in heights {
+            let a = from.xy().at_height(h);
+            let b = to.xy().at_height(h);
+            // Vertical legs at the ends (each either empty or a pure climb/descent).
+            if !self.los(scene, from, a, active, true, false) || !self.los(scene, b, to, active, false, true) {
+                reason = UnreachableReason::VerticalBlocked;
+                continue;
+            }
+            let ends_a = same(from, a);
+            let ends_b = same(b, to);
+            match self.horizontal(scene, a, b, active, ends_a, ends_b) {
+                Some(mid) => {
+                    let mut pts = vec![from];
+                    for p in mid {
+                        if !same(*pts.last().unwrap_or(&from), p) {
+                            pts.push(p);
+                        }
+                    }
+                    if !same(*pts.last().unwrap_or(&from), to) {
+                        pts.push(to);
+                    }
+                    return Ok(pts);
+                }
+                None => reason = UnreachableReason::NoPath,
+            }
+        }
+        Err(reason)
+    }
+
+    /// Horizontal leg a -> b at a's height; `a_is_end`/`b_is_end` say whether the bare radius may be used there.
+    fn horizontal(&mut self, scene: &Scene, a: Vec3, b: Vec3, active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> Option<Vec<Vec3>> {
+        if self.los(scene, a, b, active, a_is_end, b_is_end) {
+            self.stats.direct += 1;
+            return Some(vec![a, b]);
+        }
+        let h = a.z;
+        let raster = self.raster(scene, h, active);
+        let pa = self.connect(scene, &raster, a, active, a_is_end, true)?;
+        let pb = self.connect(scene, &raster, b, active, b_is_end, false)?;
+        self.stats.astar_runs += 1;
+        let (_, px) = self.search.astar(&raster, pa, pb)?;
+        let mut pts = Vec::with_capacity(px.len() + 2);
+        pts.push(a);
+        pts.extend(px.iter().map(|&(x, y)| raster.center(x, y).at_height(h)));
+        pts.push(b);
+        Some(self.smooth(scene, &pts, active, a_is_end, b_is_end))
+    }
+
+    /// The nearest free pixel around `p` whose centre a sweep reaches from (or to) `p`.
+    fn connect(&mut self, scene: &Scene, r: &ObstacleRaster, p: Vec3, active: &ActiveSet, p_is_end: bool, outward: bool) -> Option<(usize, usize)> {
+        let (px, py) = r.pixel_of(p.xy())?;
+        let k = self.config.connect_radius_px as i64;
+        let mut cands: Vec<(f64, usize, usize)> = Vec::new();
+        for dy in -k..=k {
+            for dx in -k..=k {
+                let (x, y) = (px as i64 + dx, py as i64 + dy);
+                if x < 0 || y < 0 || x >= r.w as i64 || y >= r.w as i64 {
+                    continue;
+                }
+                let (x, y) = (x as usize, y as usize);
+                if !r.is_blocked(x, y) {
+                    cands.push((r.center(x, y).dist(p.xy()), x, y));
+                }
+            }
+        }
+        cands.sort_by(|u, v| u.0.total_cmp(&v.0).then(u.2.cmp(&v.2)).then(u.1.cmp(&v.1)));
+        for (_, x, y) in cands {
+            let c = r.center(x, y).at_height(p.z);
+            let ok = if outward { self.los(scene, p, c, active, p_is_end, false) } else { self.los(scene, c, p, active, false, p_is_end) };
+            if ok {
+                return Some((x, y));
+            }
+        }
+        None
+    }
+
+    /// String pulling: keep the farthest point reachable by a free sweep, repeatedly.
+    fn smooth(&mut self, scene: &Scene, pts: &[Vec3], active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> Vec<Vec3> {
+        let n = pts.len();
+        let mut out = vec![pts[0]];
+        let mut i = 0;
+        while i + 1 < n {
+            let mut j = i + 1;
+            while j + 1 < n && self.los(scene, pts[i], pts[j + 1], active, i == 0 && a_is_end, j + 1 == n - 1 && b_is_end) {
+                j += 1;
+            }
+            out.push(pts[j]);
+            i = j;
+        }
+        out
+    }
+
+    /// Sweep test of a segment: radius `r + margin`, or bare `r` when it touches a true end.
+    fn los(&mut self, scene: &Scene, a: Vec3, b: Vec3, active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> bool {
+        if same(a, b) {
+            return true;
+        }
+        self.stats.sweeps += 1;
+        if scene.sweep_free_with(a, b, active, self.config.clearance_margin_m) {
+            return true;
+        }
+        if a_is_end || b_is_end {
+            self.stats.sweeps += 1;
+            return scene.sweep_free_with(a, b, active, 0.0);
+        }
+        false
+    }
+
+    fn straight_time(&self, from: Vec3, to: Vec3) -> f64 {
+        let h = from.xy().dist(to.xy());
+        let v = (to.z - from.z).abs();
+        h / self.limits.max_speed_mps + v / self.limits.max_climb_mps + 2.0 * self.limits.max_speed_mps / self.limits.max_accel_mps2
+    }
+
+    /// Length and rest-to-rest flight time of a polyline.
+    fn path_time(&self, pts: &[Vec3]) -> (f64, f64) {
+        let mut len = 0.0;
+        let mut t = 0.0;
+        for w in pts.windows(2) {
+            let d = w[0].dist(w[1]);
+            if d <= 0.0 {
+                continue;
+            }
+            let dir = Vec3::new((w[1].x - w[0].x) / d, (w[1].y - w[0].y) / d, (w[1].z - w[0].z) / d);
+            len += d;
+            t += self.limits.segment_time_s(d, dir);
+        }
+        (len, t)
+    }
+}
+
+/// True when two points coincide (within a micrometre).
+fn same(a: Vec3, b: Vec3) -> bool {
+    a.dist(b) < 1e-6
+}
+
+/// The obstacle raster at height `h`: a pixel is blocked when a ball of `r_inf` at its centre
+/// touches an obstacle prism or an active no-fly prism, or its centre is off the map.
+///
+/// This is the analytic twin of [`Scene::is_free_with`] (same prisms, exact distances),
+/// rasterised footprint by footprint instead of pixel by pixel.
+pub fn rasterize(scene: &Scene, res_m: f64, h: f64, active: &ActiveSet, r_inf: f64) -> ObstacleRaster {
+    let mut r = ObstacleRaster::free(scene.map_size_m(), res_m);
+    let w = r.w;
+    let l = scene.map_size_m();
+    for y in 0..w {
+        for x in 0..w {
+            let c = r.center(x, y);
+            if c.x > l || c.y > l {
+                r.blocked[y * w + x] = true;
+            }
+        }
+    }
+    let prisms = scene
+        .obstacles()
+        .iter()
+        .map(|o| &o.prism)
+        .chain(scene.no_fly().iter().enumerate().filter(|(i, _)| active.contains(*i)).map(|(_, v)| &v.prism));
+    for p in prisms {
+        let dz = (p.z_min - h).max(h - p.z_max).max(0.0);
+        if dz >= r_inf {
+            continue;
+        }
+        let rxy = (r_inf * r_inf - dz * dz).sqrt();
+        let (lo, hi) = p.footprint.bounds();
+        let to_px = |v: f64| ((v / res_m).floor().max(0.0) as usize).min(w - 1);
+        let (x0, x1) = (to_px(lo.x - rxy), to_px(hi.x + rxy));
+        let (y0, y1) = (to_px(lo.y - rxy), to_px(hi.y + rxy));
+        if lo.x - rxy > l || lo.y - rxy > l || hi.x + rxy < 0.0 || hi.y + rxy < 0.0 {
+            continue;
+        }
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let k = y * w + x;
+                if !r.blocked[k] && p.footprint.distance(r.center(x, y)) < rxy {
+                    r.blocked[k] = true;
+                }
+            }
+        }
+    }
+    r
+}
+
+/// What a [`PathFollower`] step did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FollowStatus {
+    /// Still flying towards point `next` of the path.
+    Flying {
+        /// Index of the point being approached.
+        next: usize,
+    },
+    /// The last point was reached, at rest.
+    Arrived,
+}
+
+/// Flies a [`NavPath`] with a quadrotor: straight to each point, arriving at rest.
+///
+/// Starting at rest at the path's first point, the drone stays on the planned segments
+/// (see [`Quadrotor::step_toward`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathFollower {
+    points: Vec<Vec3>,
+    next: usize,
+}
+
+impl PathFollower {
+    /// A follower for a path (its first point is where the drone is).
+    pub fn new(path: &NavPath) -> Self {
+        Self { points: path.points.clone(), next: 1.min(path.points.len()) }
+    }
+    /// The point being approached, if any.
+    pub fn target(&self) -> Option<Vec3> {
+        self.points.get(self.next).copied()
+    }
+    /// The points still to reach.
+    pub fn remaining(&self) -> &[Vec3] {
+        &self.points[self.next.min(self.points.len())..]
+    }
+    /// One fixed step of `dt_s` seconds.
+    pub fn step(&mut self, quad: &mut Quadrotor, dt_s: f64) -> FollowStatus {
+        let Some(t) = self.target() else { return FollowStatus::Arrived };
+        if quad.step_toward(t, dt_s) {
+            self.next += 1;
+            if self.next >= self.points.len() {
+                return FollowStatus::Arrived;
+            }
+        }
+        FollowStatus::Flying { next: self.next }
+    }
+}

@@ -1,1 +1,704 @@
-//! scene (to be written).
+//! The physics scene built from a [`World`]: static obstacles (buildings, tree trunks,
+//! canopies) and timed no-fly volumes, with the collision queries the planner, navigator,
+//! camera and invariant checks ask.
+//!
+//! Engine choice: parry3d 0.31 shapes in one [`Compound`] (its own BVH) rather than a
+//! rapier `PhysicsWorld`. The scene is static and kinematic, so rapier's pipeline adds
+//! nothing but a `step()` before the first query and sensor filtering; parry's composite
+//! queries are the same code rapier calls, minus its indirection (the stack notes measured
+//! ~330 ns vs ~450 ns per ray and ~150 ns vs ~190 ns per ball test; `benches/sim.rs`
+//! measures this scene).
+//!
+//! Every obstacle and no-fly volume is also a vertical prism (a 2D footprint extruded over
+//! `[z_min, z_max]`); that analytic form ([`Prism`]) is what the navigator rasterises, and
+//! what no-fly ball tests use. No-fly volumes are kept apart from the obstacles with
+//! their time windows: a volume is active at `t` when `no_earlier_than <= t <= no_later_than`
+//! (a missing bound is unbounded). Rays (camera occlusion) see obstacles only.
+//! The ground is not an obstacle (take-off touches it); outside the map is never free.
+
+use crate::world::{self, NoFlyShape, World};
+use parry3d::math::{Pose, Rot3, Vector};
+use parry3d::query::{DefaultQueryDispatcher, Ray, ShapeCastOptions};
+use parry3d::shape::{Ball, CompositeShapeRef, Compound, ConvexPolyhedron, Cuboid, Cylinder, SharedShape};
+use sarbox_planner::{Airspace, Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Errors building a scene.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SceneError {
+    /// A size, position or height is NaN, infinite or not positive where it must be.
+    #[error("{what}: {why}")]
+    BadGeometry {
+        /// The offending item, e.g. `buildings[3].height_m`.
+        what: String,
+        /// What is wrong.
+        why: String,
+    },
+}
+
+/// What an obstacle part of the scene is, by its index in the world file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum ObstacleKind {
+    /// `buildings[i]`.
+    Building(usize),
+    /// The trunk of `trees[i]`.
+    Trunk(usize),
+    /// The canopy of `trees[i]`.
+    Canopy(usize),
+}
+
+/// A horizontal shape: rotated rectangle, circle or simple polygon (metres).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Footprint {
+    /// Rectangle with half sizes `half` in its own frame, rotated by `yaw_rad`.
+    Rect {
+        /// Centre.
+        center: Vec2,
+        /// Half width (own x) and half depth (own y).
+        half: Vec2,
+        /// Rotation, radians counter-clockwise.
+        yaw_rad: f64,
+    },
+    /// Disc.
+    Circle {
+        /// Centre.
+        center: Vec2,
+        /// Radius.
+        radius: f64,
+    },
+    /// Simple polygon, implicitly closed.
+    Polygon {
+        /// Vertices in order.
+        points: Vec<Vec2>,
+    },
+}
+
+impl Footprint {
+    /// Distance from `p` to the footprint (0 inside or on it).
+    pub fn distance(&self, p: Vec2) -> f64 {
+        match self {
+            Footprint::Rect { center, half, yaw_rad } => {
+                let (s, c) = yaw_rad.sin_cos();
+                let dx = p.x - center.x;
+                let dy = p.y - center.y;
+                let lx = (c * dx + s * dy).abs() - half.x;
+                let ly = (-s * dx + c * dy).abs() - half.y;
+                lx.max(0.0).hypot(ly.max(0.0))
+            }
+            Footprint::Circle { center, radius } => (p.dist(*center) - radius).max(0.0),
+            Footprint::Polygon { points } => {
+                if world::geometry::point_in_polygon(p, points) {
+                    return 0.0;
+                }
+                let n = points.len();
+                let mut best = f64::INFINITY;
+                for i in 0..n {
+                    best = best.min(dist_point_segment(p, points[i], points[(i + 1) % n]));
+                }
+                best
+            }
+        }
+    }
+
+    /// Axis-aligned bounds (min, max) of the footprint.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        match self {
+            Footprint::Rect { center, half, yaw_rad } => {
+                let (s, c) = yaw_rad.sin_cos();
+                let ex = (c * half.x).abs() + (s * half.y).abs();
+                let ey = (s * half.x).abs() + (c * half.y).abs();
+                (Vec2::new(center.x - ex, center.y - ey), Vec2::new(center.x + ex, center.y + ey))
+            }
+            Footprint::Circle { center, radius } => {
+                (Vec2::new(center.x - radius, center.y - radius), Vec2::new(center.x + radius, center.y + radius))
+            }
+            Footprint::Polygon { points } => {
+                let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
+                let mut hi = Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+                for q in points {
+                    lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
+                    hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
+                }
+                (lo, hi)
+            }
+        }
+    }
+}
+
+/// A vertical prism: a footprint extruded over `[z_min, z_max]` metres.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Prism {
+    /// Horizontal shape.
+    pub footprint: Footprint,
+    /// Bottom, metres.
+    pub z_min: f64,
+    /// Top, metres.
+    pub z_max: f64,
+}
+
+impl Prism {
+    /// Euclidean distance from `p` to the solid prism (0 inside).
+    pub fn distance(&self, p: Vec3) -> f64 {
+        let dz = (self.z_min - p.z).max(p.z - self.z_max).max(0.0);
+        self.footprint.distance(p.xy()).hypot(dz)
+    }
+}
+
+/// One static obstacle: what it is and its prism.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Obstacle {
+    /// Which world item it comes from.
+    pub kind: ObstacleKind,
+    /// Its solid.
+    pub prism: Prism,
+}
+
+/// A no-fly volume with its active time window.
+#[derive(Clone, Debug)]
+pub struct NoFlyVolume {
+    /// Name from the world file.
+    pub name: String,
+    /// The solid (footprint over the altitude band).
+    pub prism: Prism,
+    /// Active from this mission time on, seconds (None = from the start).
+    pub no_earlier_than_s: Option<f64>,
+    /// Active until this mission time, seconds (None = to the end).
+    pub no_later_than_s: Option<f64>,
+    shape: SharedShape,
+    pose: Pose,
+}
+
+impl NoFlyVolume {
+    /// True when the volume is active at `t_s` (closed window).
+    pub fn active_at(&self, t_s: f64) -> bool {
+        self.active_during(t_s, t_s)
+    }
+    /// True when the volume is active at some time in `[t0_s, t1_s]`.
+    pub fn active_during(&self, t0_s: f64, t1_s: f64) -> bool {
+        self.no_earlier_than_s.is_none_or(|a| a <= t1_s) && self.no_later_than_s.is_none_or(|b| b >= t0_s)
+    }
+}
+
+/// A set of no-fly volumes (by index) considered active, e.g. at one time or over a window.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub struct ActiveSet {
+    bits: Vec<u64>,
+}
+
+impl ActiveSet {
+    /// True when volume `i` is in the set.
+    pub fn contains(&self, i: usize) -> bool {
+        self.bits.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)
+    }
+    /// True when no volume is in the set.
+    pub fn is_empty(&self) -> bool {
+        self.bits.iter().all(|w| *w == 0)
+    }
+    /// A 64-bit key: the bitmask itself for up to 64 volumes, else an FNV-1a hash of it.
+    pub fn key(&self) -> u64 {
+        match self.bits.len() {
+            0 => 0,
+            1 => self.bits[0],
+            _ => fnv(self.bits.iter().copied()),
+        }
+    }
+    fn insert(&mut self, i: usize) {
+        if self.bits.len() <= i / 64 {
+            self.bits.resize(i / 64 + 1, 0);
+        }
+        self.bits[i / 64] |= 1 << (i % 64);
+    }
+}
+
+/// The static scene: obstacles in a parry compound plus timed no-fly volumes.
+#[derive(Clone)]
+pub struct Scene {
+    map_size_m: f64,
+    drone_radius_m: f64,
+    obstacles: Vec<Obstacle>,
+    compound: Option<Compound>,
+    no_fly: Vec<NoFlyVolume>,
+    fingerprint: u64,
+}
+
+impl std::fmt::Debug for Scene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Scene")
+            .field("map_size_m", &self.map_size_m)
+            .field("drone_radius_m", &self.drone_radius_m)
+            .field("obstacles", &self.obstacles.len())
+            .field("no_fly", &self.no_fly.len())
+            .finish()
+    }
+}
+
+/// Distance below which a ray is considered to have reached its end point, metres.
+pub const RAY_END_TOLERANCE_M: f64 = 0.01;
+
+/// Slack of the invariant check [`Scene::intersects_obstacle`]: the ball tested is this much
+/// smaller than the drone, so f32 round-off on a path planned tangent to a corner
+/// (parry works in f32; 400 m coordinates carry ~3e-5 m) is not reported as a collision.
+pub const INVARIANT_TOLERANCE_M: f64 = 1e-3;
+
+impl Scene {
+    /// Builds the scene of a world: buildings, trunks, canopies and no-fly volumes.
+    pub fn build(world: &World) -> Result<Scene, SceneError> {
+        let mut obstacles = Vec::new();
+        for (i, b) in world.buildings.iter().enumerate() {
+            let what = format!("buildings[{i}]");
+            check_point(&what, b.center)?;
+            check_pos(&format!("{what}.size.x"), b.size.x)?;
+            check_pos(&format!("{what}.size.y"), b.size.y)?;
+            check_pos(&format!("{what}.height_m"), b.height_m)?;
+            check_finite(&format!("{what}.yaw_deg"), b.yaw_deg)?;
+            obstacles.push(Obstacle {
+                kind: ObstacleKind::Building(i),
+                prism: Prism {
+                    footprint: Footprint::Rect {
+                        center: b.center,
+                        half: Vec2::new(b.size.x / 2.0, b.size.y / 2.0),
+                        yaw_rad: b.yaw_deg.to_radians(),
+                    },
+                    z_min: 0.0,
+                    z_max: b.height_m,
+                },
+            });
+        }
+        for (i, t) in world.trees.iter().enumerate() {
+            let what = format!("trees[{i}]");
+            check_point(&what, t.position)?;
+            check_pos(&format!("{what}.trunk_radius_m"), t.trunk_radius_m)?;
+            check_pos(&format!("{what}.trunk_height_m"), t.trunk_height_m)?;
+            check_finite(&format!("{what}.canopy_radius_m"), t.canopy_radius_m)?;
+            check_finite(&format!("{what}.canopy_height_m"), t.canopy_height_m)?;
+            obstacles.push(Obstacle {
+                kind: ObstacleKind::Trunk(i),
+                prism: Prism {
+                    footprint: Footprint::Circle { center: t.position, radius: t.trunk_radius_m },
+                    z_min: 0.0,
+                    z_max: t.trunk_height_m,
+                },
+            });
+            if t.canopy_radius_m > 0.0 && t.canopy_height_m > 0.0 {
+                obstacles.push(Obstacle {
+                    kind: ObstacleKind::Canopy(i),
+                    prism: Prism {
+                        footprint: Footprint::Circle { center: t.position, radius: t.canopy_radius_m },
+                        z_min: t.trunk_height_m,
+                        z_max: t.trunk_height_m + t.canopy_height_m,
+                    },
+                });
+            }
+        }
+        let mut no_fly = Vec::new();
+        for (i, z) in world.no_fly.iter().enumerate() {
+            no_fly.push(no_fly_volume(i, z)?);
+        }
+        let r = world.quadrotor.radius_m;
+        if !(r.is_finite() && r >= 0.0) {
+            return Err(SceneError::BadGeometry { what: "quadrotor.radius_m".into(), why: "must be a non-negative length".into() });
+        }
+        check_pos("map.size_m", world.map.size_m)?;
+        Ok(Self::from_parts(world.map.size_m, r, obstacles, no_fly))
+    }
+
+    fn from_parts(map_size_m: f64, drone_radius_m: f64, obstacles: Vec<Obstacle>, no_fly: Vec<NoFlyVolume>) -> Self {
+        let parts: Vec<(Pose, SharedShape)> = obstacles.iter().map(|o| obstacle_shape(&o.prism)).collect();
+        let compound = if parts.is_empty() { None } else { Some(Compound::new(parts)) };
+        let mut words = vec![map_size_m.to_bits(), drone_radius_m.to_bits()];
+        for o in &obstacles {
+            prism_words(&o.prism, &mut words);
+        }
+        for v in &no_fly {
+            prism_words(&v.prism, &mut words);
+            words.push(v.no_earlier_than_s.map_or(u64::MAX, f64::to_bits));
+            words.push(v.no_later_than_s.map_or(u64::MAX, f64::to_bits));
+        }
+        let fingerprint = fnv(words.into_iter());
+        Self { map_size_m, drone_radius_m, obstacles, compound, no_fly, fingerprint }
+    }
+
+    /// Side of the square map, metres.
+    pub fn map_size_m(&self) -> f64 {
+        self.map_size_m
+    }
+    /// Radius of the drone ball, metres.
+    pub fn drone_radius_m(&self) -> f64 {
+        self.drone_radius_m
+    }
+    /// The obstacles, in part order (buildings, then each tree's trunk and canopy).
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+    /// The no-fly volumes in world-file order.
+    pub fn no_fly(&self) -> &[NoFlyVolume] {
+        &self.no_fly
+    }
+    /// A hash of the scene's geometry and windows (caches keyed on a scene use it).
+    pub fn fingerprint(&self) -> u64 {
+        self.fingerprint
+    }
+
+    /// True when the horizontal position lies on the map `[0, L]²`.
+    pub fn on_map(&self, p: Vec2) -> bool {
+        p.x >= 0.0 && p.y >= 0.0 && p.x <= self.map_size_m && p.y <= self.map_size_m
+    }
+
+    /// The volumes active at `t_s`.
+    pub fn active_at(&self, t_s: f64) -> ActiveSet {
+        self.active_during(t_s, t_s)
+    }
+    /// The volumes active at any time in `[t0_s, t1_s]`.
+    pub fn active_during(&self, t0_s: f64, t1_s: f64) -> ActiveSet {
+        let mut s = ActiveSet::default();
+        for (i, v) in self.no_fly.iter().enumerate() {
+            if v.active_during(t0_s, t1_s) {
+                s.insert(i);
+            }
+        }
+        s
+    }
+
+    /// True when a drone ball at `p` is on the map and touches no obstacle and no volume active at `t_s`.
+    pub fn is_free(&self, p: Vec3, t_s: f64) -> bool {
+        self.is_free_with(p, &self.active_at(t_s), 0.0)
+    }
+
+    /// [`Scene::is_free`] against a given active set, with the ball grown by `margin_m`.
+    pub fn is_free_with(&self, p: Vec3, active: &ActiveSet, margin_m: f64) -> bool {
+        if !p.is_finite() || !self.on_map(p.xy()) {
+            return false;
+        }
+        let r = self.drone_radius_m + margin_m;
+        !self.ball_hits_obstacle(p, r) && !self.ball_hits_no_fly(p, r, active)
+    }
+
+    /// True when a drone ball at `p` intersects an obstacle (the invariant check, see [`INVARIANT_TOLERANCE_M`]).
+    pub fn intersects_obstacle(&self, p: Vec3) -> bool {
+        self.obstacle_at(p).is_some()
+    }
+
+    /// The obstacle a drone ball at `p` (less [`INVARIANT_TOLERANCE_M`]) intersects, if any.
+    pub fn obstacle_at(&self, p: Vec3) -> Option<ObstacleKind> {
+        let c = self.compound.as_ref()?;
+        let ball = Ball::new((self.drone_radius_m - INVARIANT_TOLERANCE_M).max(1e-4) as f32);
+        let (part, _) = CompositeShapeRef(c).intersects_shape(&DefaultQueryDispatcher, &Pose::from_translation(v3(p)), &ball)?;
+        self.obstacles.get(part as usize).map(|o| o.kind)
+    }
+
+    /// The first volume active at `t_s` that contains the point `p` (the drone's centre), by index.
+    ///
+    /// The navigator keeps the whole drone ball out of active volumes; the invariant asks
+    /// only that the centre never enters one, so the drone radius is the safety margin.
+    pub fn in_no_fly(&self, p: Vec3, t_s: f64) -> Option<usize> {
+        self.no_fly.iter().position(|v| v.active_at(t_s) && v.prism.distance(p) <= 0.0)
+    }
+
+    /// True when the segment `from -> to` crosses an obstacle (camera occlusion; no-fly volumes are transparent).
+    ///
+    /// The last [`RAY_END_TOLERANCE_M`] before `to` is not tested, so a target lying on a
+    /// surface does not hide itself.
+    pub fn ray_blocked(&self, from: Vec3, to: Vec3) -> bool {
+        let Some(c) = self.compound.as_ref() else { return false };
+        let d = sub(to, from);
+        let len = norm(d);
+        if len <= RAY_END_TOLERANCE_M {
+            return false;
+        }
+        let ray = Ray::new(v3(from), v3(d));
+        let max_toi = ((len - RAY_END_TOLERANCE_M) / len) as f32;
+        CompositeShapeRef(c).cast_local_ray(&ray, max_toi, true).is_some()
+    }
+
+    /// True when the drone ball swept from `a` to `b` touches no obstacle and no volume active at `t_s`.
+    pub fn sweep_free(&self, a: Vec3, b: Vec3, t_s: f64) -> bool {
+        self.sweep_free_with(a, b, &self.active_at(t_s), 0.0)
+    }
+
+    /// [`Scene::sweep_free`] against a given active set, with the ball grown by `margin_m`.
+    ///
+    /// Obstacles and volumes are tested with parry shape casts of the ball along the
+    /// segment (exact up to f32 precision); both ends must be on the map (the map is
+    /// convex, so the whole segment then is).
+    pub fn sweep_free_with(&self, a: Vec3, b: Vec3, active: &ActiveSet, margin_m: f64) -> bool {
+        if !a.is_finite() || !b.is_finite() || !self.on_map(a.xy()) || !self.on_map(b.xy()) {
+            return false;
+        }
+        let r = self.drone_radius_m + margin_m;
+        let d = sub(b, a);
+        if norm(d) < 1e-6 {
+            return self.is_free_with(a, active, margin_m);
+        }
+        let ball = Ball::new(r.max(1e-4) as f32);
+        let start = Pose::from_translation(v3(a));
+        let vel = v3(d);
+        let opts = ShapeCastOptions { max_time_of_impact: 1.0, compute_impact_geometry_on_penetration: false, ..Default::default() };
+        if let Some(c) = self.compound.as_ref()
+            && CompositeShapeRef(c).cast_shape(&DefaultQueryDispatcher, &start, vel, &ball, opts).is_some()
+        {
+            return false;
+        }
+        for (i, v) in self.no_fly.iter().enumerate() {
+            if !active.contains(i) || !segment_near_prism_band(a, b, &v.prism, r) {
+                continue;
+            }
+            let hit = parry3d::query::cast_shapes(&v.pose, Vector::ZERO, &*v.shape, &start, vel, &ball, opts);
+            match hit {
+                Ok(None) => {}
+                // A hit, or a pair parry cannot cast (never for these shapes): not free.
+                _ => return false,
+            }
+        }
+        true
+    }
+
+    /// Distance from `p` to the nearest obstacle prism, metres (infinity without obstacles).
+    pub fn obstacle_distance(&self, p: Vec3) -> f64 {
+        self.obstacles.iter().map(|o| o.prism.distance(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    fn ball_hits_obstacle(&self, p: Vec3, r: f64) -> bool {
+        let Some(c) = self.compound.as_ref() else { return false };
+        let ball = Ball::new(r.max(1e-4) as f32);
+        CompositeShapeRef(c).intersects_shape(&DefaultQueryDispatcher, &Pose::from_translation(v3(p)), &ball).is_some()
+    }
+
+    fn ball_hits_no_fly(&self, p: Vec3, r: f64, active: &ActiveSet) -> bool {
+        self.no_fly.iter().enumerate().any(|(i, v)| active.contains(i) && v.prism.distance(p) < r.max(1e-9))
+    }
+}
+
+impl Airspace for Scene {
+    fn drone_radius(&self) -> f64 {
+        self.drone_radius_m
+    }
+    fn is_free(&self, p: Vec3, t_s: f64) -> bool {
+        Scene::is_free(self, p, t_s)
+    }
+    fn version_at(&self, t_s: f64) -> u64 {
+        self.active_at(t_s).key()
+    }
+    fn map_size_m(&self) -> f64 {
+        self.map_size_m
+    }
+}
+
+fn no_fly_volume(i: usize, z: &world::NoFlyZone) -> Result<NoFlyVolume, SceneError> {
+    let what = format!("no_fly[{i}]");
+    check_finite(&format!("{what}.z_min_m"), z.z_min_m)?;
+    check_finite(&format!("{what}.z_max_m"), z.z_max_m)?;
+    if z.z_max_m <= z.z_min_m {
+        return Err(SceneError::BadGeometry { what: format!("{what}.z_max_m"), why: "must be above z_min_m".into() });
+    }
+    let footprint = match &z.shape {
+        NoFlyShape::Box { center, size, yaw_deg } => {
+            check_point(&what, *center)?;
+            check_pos(&format!("{what}.shape.size.x"), size.x)?;
+            check_pos(&format!("{what}.shape.size.y"), size.y)?;
+            check_finite(&format!("{what}.shape.yaw_deg"), *yaw_deg)?;
+            Footprint::Rect { center: *center, half: Vec2::new(size.x / 2.0, size.y / 2.0), yaw_rad: yaw_deg.to_radians() }
+        }
+        NoFlyShape::Cylinder { center, radius_m } => {
+            check_point(&what, *center)?;
+            check_pos(&format!("{what}.shape.radius_m"), *radius_m)?;
+            Footprint::Circle { center: *center, radius: *radius_m }
+        }
+        NoFlyShape::Polygon { points } => {
+            if points.len() < 3 {
+                return Err(SceneError::BadGeometry { what: format!("{what}.shape.points"), why: "needs at least 3 points".into() });
+            }
+            for (k, q) in points.iter().enumerate() {
+                check_point(&format!("{what}.shape.points[{k}]"), *q)?;
+            }
+            Footprint::Polygon { points: points.clone() }
+        }
+    };
+    let prism = Prism { footprint, z_min: z.z_min_m, z_max: z.z_max_m };
+    let (pose, shape) = match &prism.footprint {
+        Footprint::Polygon { points } => {
+            let parts = polygon_prism_parts(points, prism.z_min, prism.z_max);
+            if parts.is_empty() {
+                return Err(SceneError::BadGeometry { what: format!("{what}.shape.points"), why: "polygon has no area".into() });
+            }
+            (Pose::identity(), SharedShape::new(Compound::new(parts)))
+        }
+        _ => obstacle_shape(&prism),
+    };
+    Ok(NoFlyVolume {
+        name: z.name.clone(),
+        prism,
+        no_earlier_than_s: z.no_earlier_than_s,
+        no_later_than_s: z.no_later_than_s,
+        shape,
+        pose,
+    })
+}
+
+/// The parry shape and pose of a rectangle or circle prism (cylinders turned Z-up).
+fn obstacle_shape(p: &Prism) -> (Pose, SharedShape) {
+    let zc = (p.z_min + p.z_max) / 2.0;
+    let hz = (p.z_max - p.z_min) / 2.0;
+    match &p.footprint {
+        Footprint::Rect { center, half, yaw_rad } => (
+            Pose::from_parts(Vector::new(center.x as f32, center.y as f32, zc as f32), Rot3::from_rotation_z(*yaw_rad as f32)),
+            SharedShape::new(Cuboid::new(Vector::new(half.x as f32, half.y as f32, hz as f32))),
+        ),
+        Footprint::Circle { center, radius } => (
+            // parry cylinders are Y-aligned: +90 degrees about X turns +Y into +Z.
+            Pose::from_parts(
+                Vector::new(center.x as f32, center.y as f32, zc as f32),
+                Rot3::from_rotation_x(std::f32::consts::FRAC_PI_2),
+            ),
+            SharedShape::new(Cylinder::new(hz as f32, *radius as f32)),
+        ),
+        Footprint::Polygon { points } => {
+            // Obstacles are never polygons; kept total for completeness.
+            let parts = polygon_prism_parts(points, p.z_min, p.z_max);
+            (Pose::identity(), SharedShape::new(Compound::new(parts)))
+        }
+    }
+}
+
+/// A simple polygon prism as convex triangular prisms (ear clipping).
+fn polygon_prism_parts(points: &[Vec2], z0: f64, z1: f64) -> Vec<(Pose, SharedShape)> {
+    let mut out = Vec::new();
+    for [a, b, c] in triangulate(points) {
+        let mut pts = Vec::with_capacity(6);
+        for q in [a, b, c] {
+            pts.push(Vector::new(q.x as f32, q.y as f32, z0 as f32));
+            pts.push(Vector::new(q.x as f32, q.y as f32, z1 as f32));
+        }
+        if let Some(poly) = ConvexPolyhedron::from_convex_hull(&pts) {
+            out.push((Pose::identity(), SharedShape::new(poly)));
+        }
+    }
+    out
+}
+
+/// Ear-clipping triangulation of a simple polygon (either orientation).
+fn triangulate(points: &[Vec2]) -> Vec<[Vec2; 3]> {
+    let mut idx: Vec<usize> = (0..points.len()).collect();
+    if world::geometry::signed_area(points) < 0.0 {
+        idx.reverse();
+    }
+    let cross = |o: Vec2, a: Vec2, b: Vec2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    let mut tris = Vec::new();
+    while idx.len() > 3 {
+        let n = idx.len();
+        let mut clipped = false;
+        for k in 0..n {
+            let (ia, ib, ic) = (idx[(k + n - 1) % n], idx[k], idx[(k + 1) % n]);
+            let (a, b, c) = (points[ia], points[ib], points[ic]);
+            if cross(a, b, c) <= 1e-12 {
+                continue;
+            }
+            let blocked = idx.iter().any(|&j| {
+                if j == ia || j == ib || j == ic {
+                    return false;
+                }
+                let p = points[j];
+                cross(a, b, p) >= 0.0 && cross(b, c, p) >= 0.0 && cross(c, a, p) >= 0.0
+            });
+            if !blocked {
+                tris.push([a, b, c]);
+                idx.remove(k);
+                clipped = true;
+                break;
+            }
+        }
+        if !clipped {
+            // Degenerate input (collinear runs): fan the rest, skipping flat triangles.
+            for k in 1..idx.len() - 1 {
+                let (a, b, c) = (points[idx[0]], points[idx[k]], points[idx[k + 1]]);
+                if cross(a, b, c).abs() > 1e-12 {
+                    tris.push([a, b, c]);
+                }
+            }
+            return tris;
+        }
+    }
+    if idx.len() == 3 {
+        let (a, b, c) = (points[idx[0]], points[idx[1]], points[idx[2]]);
+        if cross(a, b, c).abs() > 1e-12 {
+            tris.push([a, b, c]);
+        }
+    }
+    tris
+}
+
+/// Cheap reject: can a ball of radius `r` on segment `a -> b` come near the prism's bounds?
+fn segment_near_prism_band(a: Vec3, b: Vec3, p: &Prism, r: f64) -> bool {
+    let (lo, hi) = p.footprint.bounds();
+    let (zlo, zhi) = (a.z.min(b.z) - r, a.z.max(b.z) + r);
+    let (xlo, xhi) = (a.x.min(b.x) - r, a.x.max(b.x) + r);
+    let (ylo, yhi) = (a.y.min(b.y) - r, a.y.max(b.y) + r);
+    zhi >= p.z_min && zlo <= p.z_max && xhi >= lo.x && xlo <= hi.x && yhi >= lo.y && ylo <= hi.y
+}
+
+fn dist_point_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 { (((p.x - a.x) * dx + (p.y - a.y) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (p.x - a.x - t * dx).hypot(p.y - a.y - t * dy)
+}
+
+fn prism_words(p: &Prism, w: &mut Vec<u64>) {
+    match &p.footprint {
+        Footprint::Rect { center, half, yaw_rad } => {
+            w.extend([1, center.x.to_bits(), center.y.to_bits(), half.x.to_bits(), half.y.to_bits(), yaw_rad.to_bits()])
+        }
+        Footprint::Circle { center, radius } => w.extend([2, center.x.to_bits(), center.y.to_bits(), radius.to_bits()]),
+        Footprint::Polygon { points } => {
+            w.push(3);
+            for q in points {
+                w.extend([q.x.to_bits(), q.y.to_bits()]);
+            }
+        }
+    }
+    w.extend([p.z_min.to_bits(), p.z_max.to_bits()]);
+}
+
+fn fnv(words: impl Iterator<Item = u64>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for w in words {
+        for byte in w.to_le_bytes() {
+            h ^= byte as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+fn check_finite(what: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(SceneError::BadGeometry { what: what.to_string(), why: format!("is {v}; must be finite") })
+    }
+}
+fn check_pos(what: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::BadGeometry { what: what.to_string(), why: format!("is {v}; must be positive") })
+    }
+}
+fn check_point(what: &str, p: Vec2) -> Result<(), SceneError> {
+    if p.is_finite() {
+        Ok(())
+    } else {
+        Err(SceneError::BadGeometry { what: what.to_string(), why: "position must be finite".into() })
+    }
+}
+
+/// f64 point to parry's f32 vector.
+pub(crate) fn v3(p: Vec3) -> Vector {
+    Vector::new(p.x as f32, p.y as f32, p.z as f32)
+}
+fn sub(a: Vec3, b: Vec3) -> Vec3 {
+    Vec3::new(a.x - b.x, a.y - b.y, a.z - b.z)
+}
+fn norm(a: Vec3) -> f64 {
+    (a.x * a.x + a.y * a.y + a.z * a.z).sqrt()
+}

@@ -1,0 +1,105 @@
+//! Costs of the 3D sandbox's queries on the bundled neighbourhood (64 buildings, 48 trees,
+//! 3 no-fly zones): ball tests, rays, sweeps, one camera frame with occlusion, the
+//! navigator's raster and a cross-map navigator query.
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use rand::{RngExt, SeedableRng};
+use sarbox_planner::{SimRng, Vec3};
+use sarbox_sim::camera::{Camera, CoverageSampling};
+use sarbox_sim::navigator::{rasterize, Navigator, NavigatorConfig};
+use sarbox_sim::perception::PerceptionModel;
+use sarbox_sim::quadrotor::QuadrotorLimits;
+use sarbox_sim::scene::Scene;
+use sarbox_sim::world::World;
+use std::hint::black_box;
+
+fn world() -> World {
+    World::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/neighborhood.ron")).expect("bundled world loads")
+}
+
+fn points(n: usize, z: (f64, f64), seed: u64) -> Vec<Vec3> {
+    let mut rng = SimRng::seed_from_u64(seed);
+    (0..n).map(|_| Vec3::new(rng.random_range(0.0..400.0), rng.random_range(0.0..400.0), rng.random_range(z.0..=z.1))).collect()
+}
+
+fn bench_queries(c: &mut Criterion) {
+    let w = world();
+    let s = Scene::build(&w).unwrap();
+    let ps = points(1024, (1.0, 25.0), 1);
+    let qs = points(1024, (0.5, 25.0), 2);
+    let mut g = c.benchmark_group("scene");
+    g.bench_function("is_free x1024", |b| {
+        b.iter(|| ps.iter().filter(|p| s.is_free(**p, 60.0)).count())
+    });
+    g.bench_function("ray_blocked x1024 (random, up to 400 m)", |b| {
+        b.iter(|| ps.iter().zip(&qs).filter(|(p, q)| s.ray_blocked(**p, **q)).count())
+    });
+    let near: Vec<Vec3> = ps.iter().map(|p| Vec3::new((p.x + 30.0).min(400.0), p.y, 0.5)).collect();
+    g.bench_function("ray_blocked x1024 (camera-like, 30 m down)", |b| {
+        b.iter(|| ps.iter().zip(&near).filter(|(p, q)| s.ray_blocked(**p, **q)).count())
+    });
+    let ends: Vec<Vec3> = ps.iter().map(|p| Vec3::new((p.x + 20.0).min(400.0), p.y, p.z)).collect();
+    g.bench_function("sweep_free x1024 (20 m)", |b| {
+        b.iter(|| ps.iter().zip(&ends).filter(|(p, q)| s.sweep_free(**p, **q, 60.0)).count())
+    });
+    g.bench_function("build scene", |b| b.iter(|| Scene::build(black_box(&w)).unwrap()));
+    g.finish();
+}
+
+fn bench_camera(c: &mut Criterion) {
+    let w = world();
+    let s = Scene::build(&w).unwrap();
+    let grid = w.grid();
+    let model = PerceptionModel::new(&w.perception).unwrap();
+    let mut cam = Camera::new(&w.camera).unwrap();
+    let poses: Vec<(Vec3, f64)> =
+        points(64, (10.0, 10.0), 3).into_iter().enumerate().map(|(k, p)| (p, k as f64 * 0.7)).collect();
+    let mut g = c.benchmark_group("camera");
+    g.bench_function("seen_cells, one frame (mean of 64 poses)", |b| {
+        let mut k = 0;
+        b.iter(|| {
+            let (p, yaw) = poses[k % poses.len()];
+            k += 1;
+            cam.set_pose(p, yaw);
+            cam.seen_cells(&s, &grid, &CoverageSampling::default(), |r| model.p_detect(r)).len()
+        })
+    });
+    g.bench_function("perception observe, one frame (16 vehicles)", |b| {
+        let mut rng = SimRng::seed_from_u64(9);
+        let mut k = 0;
+        b.iter(|| {
+            let (p, yaw) = poses[k % poses.len()];
+            k += 1;
+            cam.set_pose(p, yaw);
+            model.observe(&cam, &s, &w.vehicles, 60.0, &mut rng).len()
+        })
+    });
+    g.finish();
+}
+
+fn bench_navigator(c: &mut Criterion) {
+    let w = world();
+    let s = Scene::build(&w).unwrap();
+    let limits = QuadrotorLimits::from(&w.quadrotor);
+    let cfg = NavigatorConfig::default();
+    let mut g = c.benchmark_group("navigator");
+    g.sample_size(20);
+    let active = s.active_at(60.0);
+    let r_inf = Navigator::new(limits, cfg).unwrap().inflation_radius_m(&s);
+    g.bench_function("rasterize 400x400 at 10 m", |b| b.iter(|| rasterize(&s, 1.0, 10.0, &active, r_inf)));
+    // Corner to corner at 10 m, through the streets and around the houses.
+    let (a, z) = (Vec3::new(5.0, 5.0, 10.0), Vec3::new(395.0, 385.0, 10.0));
+    g.bench_function("plan across the map, cold (raster build + A* + smoothing)", |b| {
+        b.iter_batched(|| Navigator::new(limits, cfg).unwrap(), |mut nav| nav.plan(&s, a, z, 60.0).unwrap(), BatchSize::SmallInput)
+    });
+    let mut nav = Navigator::new(limits, cfg).unwrap();
+    nav.plan(&s, a, z, 60.0).unwrap();
+    g.bench_function("plan across the map, cached raster", |b| b.iter(|| nav.plan(&s, a, z, 60.0).unwrap()));
+    // A typical epoch: the next cell, 20 m away.
+    let (p, q) = (Vec3::new(110.0, 110.0, 10.0), Vec3::new(130.0, 110.0, 10.0));
+    g.bench_function("plan to the adjacent cell", |b| b.iter(|| nav.plan(&s, p, q, 60.0).unwrap()));
+    g.finish();
+}
+
+criterion_group!(benches, bench_queries, bench_camera, bench_navigator);
+criterion_main!(benches);
