@@ -26,6 +26,9 @@ pub struct Peak {
     pub weight: f64,
 }
 
+/// Relative weight below which a cell of a peaked belief is zero.
+pub const PEAK_CUTOFF: f64 = 1e-3;
+
 fn one() -> f64 {
     1.0
 }
@@ -35,7 +38,9 @@ fn one() -> f64 {
 pub enum BeliefShape {
     /// Equal mass in every cell.
     Uniform,
-    /// A sum of Gaussian peaks (the paper's "one peak" and "three peaks").
+    /// A sum of Gaussian peaks (the paper's sparse "one peak" and "three peaks" beliefs).
+    /// Cells below [`PEAK_CUTOFF`] of the highest cell are exactly zero, so the belief is
+    /// sparse as in the paper and its non-zero region (the Lawnmower's sweep area) is finite.
     Peaks(Vec<Peak>),
     /// Raw non-negative weights per cell, row-major (j * N + i), N² values.
     Raster(Vec<f64>),
@@ -77,7 +82,8 @@ impl BeliefShape {
                         return Err(PlannerError::param(format!("belief.peaks[{k}].center"), "must be finite"));
                     }
                 }
-                grid.cells()
+                let mut w: Vec<f64> = grid
+                    .cells()
                     .map(|c| {
                         let x = grid.center(c);
                         peaks
@@ -85,7 +91,10 @@ impl BeliefShape {
                             .map(|p| p.weight * (-(x.dist(p.center).powi(2)) / (2.0 * p.sigma_m * p.sigma_m)).exp())
                             .sum()
                     })
-                    .collect()
+                    .collect();
+                let max = w.iter().cloned().fold(0.0, f64::max);
+                w.iter_mut().filter(|x| **x < PEAK_CUTOFF * max).for_each(|x| *x = 0.0);
+                w
             }
             BeliefShape::Raster(v) => {
                 if v.len() != n {
