@@ -8,11 +8,13 @@
 pub mod camera;
 pub mod cop;
 pub mod experiment;
+pub mod experiment3d;
 pub mod grid2d;
 pub mod mission;
 pub mod navigator;
 pub mod perception;
 pub mod quadrotor;
+pub mod randworld;
 pub mod scene;
 pub mod stats;
 pub mod world;

@@ -11,6 +11,7 @@
 //! step and every violation is recorded with time and place.
 
 use crate::camera::{Camera, CoverageSampling};
+use crate::cop::{Cop, CopMetrics, Report, ReportId};
 use crate::navigator::{FollowStatus, NavError, Navigator, NavigatorConfig, PathFollower};
 use crate::perception::{Detection, PerceptionModel};
 use crate::quadrotor::{Quadrotor, QuadrotorLimits};
@@ -166,6 +167,8 @@ pub struct MissionReport {
     pub unreachable: Vec<(f64, Cell)>,
     /// Invariant violations (empty in a correct run).
     pub violations: Vec<Violation>,
+    /// COP completeness, accuracy, latency and the rest, scored against the ground truth.
+    pub cop: CopMetrics,
     /// Wall-clock split (measurement only).
     pub timing: TimingSplit,
 }
@@ -231,6 +234,9 @@ pub fn run_mission(world: &World, planner: &mut dyn Planner, opts: &MissionOptio
     if let Some(c) = grid.cell_of(start.xy()) {
         visited[grid.index(c)] = true;
     }
+    // The COP scores the world model's reports against the truth the planner never sees.
+    let mut cop = Cop::for_world(world).map_err(|e| setup("cop")(e.to_string()))?;
+    let mut cop_ids: Vec<Option<ReportId>> = Vec::new();
     let mut report = MissionReport {
         world: world.name.clone(),
         planner: planner.name().to_string(),
@@ -247,6 +253,7 @@ pub fn run_mission(world: &World, planner: &mut dyn Planner, opts: &MissionOptio
         success_curve: vec![(0.0, 0.0)],
         unreachable: Vec::new(),
         violations: Vec::new(),
+        cop: cop.metrics(),
         timing,
     };
     let snap_every = if opts.belief_snapshots > 2 { limit / (opts.belief_snapshots - 1) as f64 } else { f64::INFINITY };
@@ -380,6 +387,19 @@ pub fn run_mission(world: &World, planner: &mut dyn Planner, opts: &MissionOptio
             timing.perception_s += (t2 - t1).as_secs_f64();
             let new_reports = wm.update(t, &seen, &dets, noise);
             timing.belief_s += t2.elapsed().as_secs_f64();
+            for r in &new_reports {
+                if cop_ids.len() <= r.track {
+                    cop_ids.resize(r.track + 1, None);
+                }
+                let item = Report { time_s: r.time_s, class: r.class, colour: r.colour, position: r.position };
+                // A report the COP refuses (e.g. past the limit) is simply not scored.
+                match cop_ids[r.track] {
+                    None => cop_ids[r.track] = cop.report(item).ok(),
+                    Some(id) => {
+                        let _ = cop.update(id, item);
+                    }
+                }
+            }
             report.detections.extend(dets);
             report.reports.extend(new_reports);
         }
@@ -399,6 +419,7 @@ pub fn run_mission(world: &World, planner: &mut dyn Planner, opts: &MissionOptio
     report.duration_s = t;
     report.belief_snapshots.push((t, wm.belief.values().to_vec()));
     report.success_curve.push((t, wm.probability_of_success()));
+    report.cop = cop.metrics();
     timing.total_s = wall.elapsed().as_secs_f64();
     report.timing = timing;
     Ok(report)

@@ -1,0 +1,1 @@
+//! 3D experiments (to be written).

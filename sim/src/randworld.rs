@@ -1,0 +1,1 @@
+//! Random valid worlds (to be written).
