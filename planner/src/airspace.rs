@@ -19,6 +19,23 @@ pub trait Airspace {
     }
     /// Side of the map, metres (the map spans [0, L] in x and y).
     fn map_size_m(&self) -> f64;
+    /// A key of the static layout (obstacles, zones, drone size), so caches never mix two
+    /// different airspaces that report the same [`Airspace::version_at`].
+    fn fingerprint(&self) -> u64 {
+        0
+    }
+}
+
+/// FNV-1a over 64-bit words: the fingerprint hash used by the airspaces.
+pub fn fnv1a(words: impl IntoIterator<Item = u64>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for w in words {
+        for b in w.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
 }
 
 /// A boolean obstacle raster over the map at a fixed resolution (true = blocked).
@@ -124,5 +141,11 @@ impl Airspace for RasterAirspace {
     }
     fn map_size_m(&self) -> f64 {
         self.raster.w as f64 * self.raster.res_m
+    }
+    fn fingerprint(&self) -> u64 {
+        // Blocked flags packed 64 to a word, then the size, resolution and radius.
+        let r = &self.raster;
+        let packed = r.blocked.chunks(64).map(|c| c.iter().enumerate().fold(0u64, |acc, (k, b)| acc | ((*b as u64) << k)));
+        fnv1a(packed.chain([r.w as u64, r.res_m.to_bits(), self.radius_m.to_bits()]))
     }
 }

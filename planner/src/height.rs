@@ -163,7 +163,7 @@ pub struct CellCache {
 impl CellCache {
     /// The cell airspace for this epoch, with the observation's unreachable cells forbidden.
     pub fn get(&mut self, air: &dyn Airspace, grid: &Grid, p: &HeightParams, t_s: f64, unreachable: &[Cell]) -> CellAirspace {
-        let v = air.version_at(t_s);
+        let v = air.version_at(t_s) ^ air.fingerprint().rotate_left(29);
         let fresh = match &self.cached {
             Some((cv, cp, cg, _)) => *cv != v || cp != p || cg != grid,
             None => true,

@@ -233,3 +233,24 @@ fn height_adjustment_climbs_over_low_obstacles_and_forbids_tall_ones() {
     let free = sarbox_planner::height::adjust_height(&Blocks, &grid, Cell::new(4, 0), &hp, 0.0).unwrap();
     assert_eq!((free.height_m, free.valid.len()), (10.0, 25));
 }
+
+#[test]
+fn caches_never_mix_two_airspaces_with_the_same_version() {
+    // Both raster airspaces report version 0; only their fingerprints differ.
+    let (grid, open, belief) = peaked_setup(10, Cell::new(8, 8));
+    let mut walled = open.clone();
+    walled.raster.block_rect(100.0, 0.0, 104.0, 180.0);
+    assert_eq!(open.version_at(0.0), walled.version_at(0.0));
+    assert_ne!(open.fingerprint(), walled.fingerprint());
+    let visited = vec![false; grid.len()];
+    let mut p = ShrinkingPomcp::new(PlannerConfig::of(PlannerKind::Shrinking)).unwrap();
+    let mut plan_on = |air: &RasterAirspace| {
+        let o = Observation { time_s: 0.0, position: Vec3::new(10.0, 10.0, 10.0), belief: &belief, visited: &visited, targets_remaining: 1, unreachable: &[], airspace: air };
+        p.plan(&o, &mut SimRng::seed_from_u64(9)).unwrap();
+        p.distance_fields_computed()
+    };
+    let after_open = plan_on(&open);
+    assert_eq!(plan_on(&open), after_open, "same airspace: fields reused");
+    let after_walled = plan_on(&walled);
+    assert!(after_walled > after_open, "a different airspace must get its own fields");
+}

@@ -482,6 +482,9 @@ impl Airspace for Scene {
     fn map_size_m(&self) -> f64 {
         self.map_size_m
     }
+    fn fingerprint(&self) -> u64 {
+        self.fingerprint
+    }
 }
 
 fn no_fly_volume(i: usize, z: &world::NoFlyZone) -> Result<NoFlyVolume, SceneError> {
