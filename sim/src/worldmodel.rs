@@ -9,11 +9,16 @@
 //!    `b' = b pd / (b pd + (1 - b) pfa)`, where `pfa` is the chance that this cell shows
 //!    such a detection without a target (false positives spread over the seen cells plus
 //!    confusion of a distractor into the class and colour of interest);
-//! 3. detections are associated with tracks (nearest within `assoc_radius_m`); a track's
-//!    existence log-odds grows with each hit and shrinks each frame it is in view and
-//!    missed; its class, colour and position are the majority vote and the running mean.
-//!    A track whose posterior reaches `report_threshold` becomes a COP report; a reported
-//!    track whose vote or position changes re-issues (corrects) its report.
+//! 3. every detection, whatever class and colour it shows, is associated with a track
+//!    (nearest within `assoc_radius_m`). A track's existence log-odds grows with each hit
+//!    and shrinks each frame its place is in view and missed. Its appearance posterior is
+//!    Bayes over all class x colour combinations given every look (each look is right with
+//!    probability (1 - class_confusion)(1 - colour_confusion), otherwise uniformly one of
+//!    the wrong ones), so a red SUV seen as a "red sedan" once and as an SUV ten times is
+//!    not reported. The track's probability of being a target of interest is
+//!    P(exists) x P(appearance is of interest); at `report_threshold` it becomes a COP
+//!    report (the most probable interest appearance, the mean position); a reported
+//!    track whose appearance or position changes re-issues (corrects) its report.
 //!
 //! A reported track's cell is set to 0 in the belief: that target is found, and the
 //! planner looks for the rest.
@@ -49,8 +54,10 @@ pub struct Track {
     pub hits: u32,
     /// Existence log-odds.
     pub log_odds: f64,
-    /// Votes per (class, colour) as perceived.
+    /// Looks per (class, colour) as perceived, in first-seen order.
     pub votes: Vec<((VehicleClass, Colour), u32)>,
+    /// Probability that the track is a target of interest, after the last update.
+    pub p_interest: f64,
     /// The last report issued for this track, if any: (class, colour, position).
     pub reported: Option<(VehicleClass, Colour, Vec2)>,
 }
@@ -60,15 +67,29 @@ impl Track {
     pub fn probability(&self) -> f64 {
         1.0 / (1.0 + (-self.log_odds).exp())
     }
-    fn majority(&self) -> (VehicleClass, Colour) {
-        // Highest vote; ties to the earliest seen, so the result never depends on hashing.
-        let mut best = self.votes[0];
-        for v in &self.votes[1..] {
-            if v.1 > best.1 {
-                best = *v;
+    /// Posterior over true appearances given the looks: (appearance, probability), in
+    /// `VehicleClass::ALL` x `Colour::ALL` order.
+    pub fn appearance_posterior(&self, class_confusion: f64, colour_confusion: f64) -> Vec<((VehicleClass, Colour), f64)> {
+        let nc = VehicleClass::ALL.len() as f64;
+        let ncol = Colour::ALL.len() as f64;
+        let p_class = |seen: VehicleClass, truth: VehicleClass| {
+            if seen == truth { 1.0 - class_confusion } else { class_confusion / (nc - 1.0) }
+        };
+        let p_col = |seen: Colour, truth: Colour| {
+            if seen == truth { 1.0 - colour_confusion } else { colour_confusion / (ncol - 1.0) }
+        };
+        let mut out = Vec::with_capacity(VehicleClass::ALL.len() * Colour::ALL.len());
+        for c in VehicleClass::ALL {
+            for col in Colour::ALL {
+                // Log-likelihood, floored so perfect perception (confusion 0) stays finite.
+                let ll: f64 = self.votes.iter().map(|((sc, scol), n)| *n as f64 * (p_class(*sc, c) * p_col(*scol, col)).max(1e-12).ln()).sum();
+                out.push(((c, col), ll));
             }
         }
-        best.0
+        let m = out.iter().map(|x| x.1).fold(f64::NEG_INFINITY, f64::max);
+        let z: f64 = out.iter().map(|x| (x.1 - m).exp()).sum();
+        out.iter_mut().for_each(|x| x.1 = (x.1 - m).exp() / z);
+        out
     }
 }
 
@@ -166,9 +187,10 @@ impl WorldModel {
                 self.belief.observe_detection(c, pd, pfa);
             }
         }
-        // Track association and existence update.
+        // Track association and existence update: every detection, any appearance.
+        let pfa_any = (noise.false_positives_per_frame / n_seen).clamp(1e-6, 0.5);
         let mut touched = vec![false; self.tracks.len()];
-        for d in &of_interest {
+        for d in detections {
             let near = self
                 .tracks
                 .iter()
@@ -177,14 +199,17 @@ impl WorldModel {
                 .filter(|(_, r)| *r <= self.cfg.assoc_radius_m)
                 .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
             let pd = seen.iter().find(|s| Some(s.0) == grid.cell_of(d.position_estimate)).map(|s| s.1).unwrap_or(0.5).max(0.05);
-            let llr = (pd / pfa).ln();
+            let llr = (pd / pfa_any).ln();
             match near {
                 Some((k, _)) => {
                     let t = &mut self.tracks[k];
                     t.hits += 1;
                     let w = 1.0 / t.hits as f64;
                     t.position = Vec2::new(t.position.x + w * (d.position_estimate.x - t.position.x), t.position.y + w * (d.position_estimate.y - t.position.y));
-                    t.log_odds += llr;
+                    // One hit per frame counts for existence; further looks only vote.
+                    if !touched[k] {
+                        t.log_odds += llr;
+                    }
                     match t.votes.iter_mut().find(|v| v.0 == (d.class, d.colour)) {
                         Some(v) => v.1 += 1,
                         None => t.votes.push(((d.class, d.colour), 1)),
@@ -198,6 +223,7 @@ impl WorldModel {
                         hits: 1,
                         log_odds: (p0 / (1.0 - p0)).ln() + llr,
                         votes: vec![((d.class, d.colour), 1)],
+                        p_interest: 0.0,
                         reported: None,
                     });
                     touched.push(true);
@@ -212,20 +238,29 @@ impl WorldModel {
             if let Some(c) = grid.cell_of(t.position)
                 && let Some(&(_, pd)) = seen.iter().find(|s| s.0 == c)
             {
-                t.log_odds += ((1.0 - pd).max(1e-6) / (1.0 - pfa)).ln();
+                t.log_odds += ((1.0 - pd).max(1e-6) / (1.0 - pfa_any)).ln();
             }
         }
         let mut out = Vec::new();
         for (k, t) in self.tracks.iter_mut().enumerate() {
-            let p = t.probability();
-            let (class, colour) = t.majority();
+            if !touched[k] && t.reported.is_none() {
+                continue; // nothing new to decide
+            }
+            let post = t.appearance_posterior(noise.class_confusion, noise.colour_confusion);
+            let best = post
+                .iter()
+                .filter(|(a, _)| self.interest.iter().any(|e| e.class == a.0 && e.colour == a.1))
+                .fold(None::<((VehicleClass, Colour), f64)>, |b, x| if b.is_none_or(|b| x.1 > b.1) { Some(*x) } else { b });
+            let p_app: f64 = post.iter().filter(|(a, _)| self.interest.iter().any(|e| e.class == a.0 && e.colour == a.1)).map(|x| x.1).sum();
+            t.p_interest = t.probability() * p_app;
+            let Some(((class, colour), _)) = best else { continue };
             let issue = match t.reported {
-                None => p >= self.cfg.report_threshold,
+                None => t.p_interest >= self.cfg.report_threshold,
                 Some((c, col, pos)) => c != class || col != colour || pos.dist(t.position) > self.cfg.correction_distance_m,
             };
             if issue {
                 t.reported = Some((class, colour, t.position));
-                out.push(ModelReport { track: k, time_s, class, colour, position: t.position, confidence: p });
+                out.push(ModelReport { track: k, time_s, class, colour, position: t.position, confidence: t.p_interest });
                 if let Some(c) = grid.cell_of(t.position) {
                     self.belief.set(c, 0.0);
                 }
