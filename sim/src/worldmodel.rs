@@ -17,7 +17,8 @@
 //!    the wrong ones), so a red SUV seen as a "red sedan" once and as an SUV ten times is
 //!    not reported. The track's probability of being a target of interest is
 //!    P(exists) x P(appearance is of interest); at `report_threshold` it becomes a COP
-//!    report (the most probable interest appearance, the mean position); a reported
+//!    report once seen in `min_frames` frames (the most probable interest appearance, the
+//!    mean position); a reported
 //!    track whose appearance or position changes re-issues (corrects) its report.
 //!
 //! A reported track's cell is set to 0 in the belief: that target is found, and the
@@ -52,6 +53,8 @@ pub struct Track {
     pub position: Vec2,
     /// Detections associated so far.
     pub hits: u32,
+    /// Frames in which the track was detected at least once.
+    pub frames_hit: u32,
     /// Existence log-odds.
     pub log_odds: f64,
     /// Looks per (class, colour) as perceived, in first-seen order.
@@ -104,11 +107,14 @@ pub struct WorldModelConfig {
     pub track_prior: f64,
     /// A reported track whose mean moves more than this re-issues its report, metres.
     pub correction_distance_m: f64,
+    /// Frames with a detection a track needs before it may be reported (M-of-N confirmation:
+    /// a lone false positive is never reported on its own).
+    pub min_frames: u32,
 }
 
 impl Default for WorldModelConfig {
     fn default() -> Self {
-        Self { assoc_radius_m: 6.0, report_threshold: 0.8, track_prior: 0.3, correction_distance_m: 3.0 }
+        Self { assoc_radius_m: 6.0, report_threshold: 0.8, track_prior: 0.05, correction_distance_m: 3.0, min_frames: 2 }
     }
 }
 
@@ -209,6 +215,7 @@ impl WorldModel {
                     // One hit per frame counts for existence; further looks only vote.
                     if !touched[k] {
                         t.log_odds += llr;
+                        t.frames_hit += 1;
                     }
                     match t.votes.iter_mut().find(|v| v.0 == (d.class, d.colour)) {
                         Some(v) => v.1 += 1,
@@ -221,6 +228,7 @@ impl WorldModel {
                     self.tracks.push(Track {
                         position: d.position_estimate,
                         hits: 1,
+                        frames_hit: 1,
                         log_odds: (p0 / (1.0 - p0)).ln() + llr,
                         votes: vec![((d.class, d.colour), 1)],
                         p_interest: 0.0,
@@ -255,7 +263,7 @@ impl WorldModel {
             t.p_interest = t.probability() * p_app;
             let Some(((class, colour), _)) = best else { continue };
             let issue = match t.reported {
-                None => t.p_interest >= self.cfg.report_threshold,
+                None => t.p_interest >= self.cfg.report_threshold && t.frames_hit >= self.cfg.min_frames,
                 Some((c, col, pos)) => c != class || col != colour || pos.dist(t.position) > self.cfg.correction_distance_m,
             };
             if issue {
