@@ -1,0 +1,670 @@
+//! Command definitions (clap derive) and their handlers.
+
+use anyhow::{Context as _, anyhow};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use sarbox::bundled;
+use sarbox::experiments::{self, ExperimentSpec, Outcome};
+use sarbox::export::{self, Format, PathSource};
+use sarbox::runfolder::{self, RunConfig, RunFolderError, RunFolderWriter, SavedRun};
+use sarbox_planner::PlannerKind;
+use sarbox_sim::experiment::{CompareSpec, SweepSpec};
+use sarbox_sim::grid2d::BeliefKind;
+use sarbox_sim::mission::{self, MissionError};
+use sarbox_sim::world::World;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// Why a command failed, which decides the exit code.
+enum Fail {
+    /// Bad input: a file or an argument (exit 2).
+    Input(anyhow::Error),
+    /// The run itself failed (exit 1).
+    Run(anyhow::Error),
+}
+
+type Res<T = ()> = Result<T, Fail>;
+
+trait FailExt<T> {
+    fn input(self) -> Res<T>;
+    fn failed(self) -> Res<T>;
+}
+
+impl<T, E: Into<anyhow::Error>> FailExt<T> for Result<T, E> {
+    fn input(self) -> Res<T> {
+        self.map_err(|e| Fail::Input(e.into()))
+    }
+    fn failed(self) -> Res<T> {
+        self.map_err(|e| Fail::Run(e.into()))
+    }
+}
+
+/// A folder error is bad input when the user pointed at the wrong place, else a failure.
+fn folder_fail(e: RunFolderError) -> Fail {
+    match e {
+        RunFolderError::NotARunFolder { .. } | RunFolderError::ConfigSyntax { .. } | RunFolderError::World(_) | RunFolderError::Report { .. } => {
+            Fail::Input(e.into())
+        }
+        RunFolderError::Io { ref source, .. } if source.kind() == std::io::ErrorKind::NotFound => Fail::Input(e.into()),
+        other => Fail::Run(other.into()),
+    }
+}
+
+const EXAMPLES: &str = "\
+Examples:
+  sarbox run                                 fly the bundled neighborhood world with its planner
+  sarbox run worlds/small.ron --planner lawnmower --seed 3 --out /tmp/run1
+  sarbox run --config /tmp/run1/config.ron   repeat a run exactly
+  sarbox check worlds/dense.ron              validate a world file
+  sarbox plot /tmp/run1                      redraw the figures of a run folder
+  sarbox compare --sim 2d --seeds 30 --jobs 2
+";
+
+/// Plan and evaluate UAV search missions: Shrinking POMCP and its baselines, flown in a 2D
+/// surrogate simulator and in a rapier3d sandbox.
+#[derive(Parser, Debug)]
+#[command(name = "sarbox", version, about, long_about = None, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Fly one 3D mission and write a run folder (config, report, CSVs, figures, exports).
+    #[command(after_help = "\
+Examples:
+  sarbox run                                    the bundled neighborhood world, its own planner, seed 0
+  sarbox run small --seed 1 --out /tmp/small    a bundled world by name
+  sarbox run worlds/one_peak.ron --planner lawnmower
+  sarbox run --config runs/small-shrinking-1-20261214T101500Z/config.ron
+
+The run folder (default runs/<world>-<planner>-<seed>-<UTC time>/) holds config.ron (the
+resolved world + planner + seed + sarbox version: `--config` repeats the run bit for bit),
+report.json, summary.txt, trajectory.csv, epochs.csv, reports.csv, success.csv, the figures
+path/belief/success as PNG and SVG, and path.plan / path.geojson when the world has
+map.origin. It is written into a temporary folder and renamed at the end.")]
+    Run(RunArgs),
+    /// Validate world files (syntax with line:column, then every semantic rule).
+    #[command(after_help = "\
+Examples:
+  sarbox check worlds/neighborhood.ron
+  sarbox check worlds/*.ron
+  sarbox check small                 a bundled world by name
+
+Prints `ok: <summary>` per good file on stdout, the errors on stderr; exit 2 if any is bad.")]
+    Check(CheckArgs),
+    /// List the bundled worlds with their one-line description.
+    #[command(after_help = "Example:\n  sarbox worlds\n  sarbox run uniform      then fly one of them by name")]
+    Worlds,
+    /// Redraw every figure of a run folder (or an experiment folder) from its saved results.
+    #[command(after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg")]
+    Plot(PlotArgs),
+    /// Export a run's path as a QGroundControl .plan mission or as GeoJSON (needs map.origin).
+    #[command(after_help = "\
+Examples:
+  sarbox export /tmp/run1 --format plan                  writes /tmp/run1/path.plan
+  sarbox export /tmp/run1 --format plan --source planned --output mission.plan
+  sarbox export /tmp/run1 --format geojson --output -    to stdout
+
+Map metres become latitude/longitude from the world's map.origin (its south-west corner) by
+the equirectangular approximation: lat = lat0 + y/R, lon = lon0 + x/(R cos lat0), R = 6371000 m.")]
+    Export(ExportArgs),
+    /// The paper's hyperparameter sweep (discount x alpha x belief) on the 2D simulator.
+    #[command(after_help = "\
+Examples:
+  sarbox sweep --jobs 2                                  the paper's table: 27 cells x 30 seeds, 3000 iterations
+  sarbox sweep --seeds 5 --iterations 500 --out /tmp/sweep
+  sarbox sweep --shard 0/3 --out /tmp/sweep-0            one of 3 shards; then `sarbox merge`
+  sarbox sweep --spec my_sweep.ron                       a full SweepSpec in RON
+
+Writes DIR/experiment.ron, records.json/.csv, table.md/.csv/.json and sweep.png/.svg; prints
+the Markdown table on stdout.")]
+    Sweep(SweepArgs),
+    /// The planner comparison (Shrinking, MCTS, Lawnmower, Greedy) on the 2D simulator.
+    #[command(after_help = "\
+Examples:
+  sarbox compare --sim 2d --jobs 2                       4 planners x 3 beliefs x 30 seeds
+  sarbox compare --planners shrinking,lawnmower --beliefs one_peak --seeds 10
+  sarbox compare --shard 1/4 --out /tmp/cmp-1            one of 4 shards; then `sarbox merge`
+
+Reports epochs, steps, distance and planning time (mean, SE, 95% CI) and paired differences
+against the first planner. `--sim 3d` (COP metrics in the rapier sandbox) is not available yet.")]
+    Compare(CompareArgs),
+    /// Join shard folders of one sweep or comparison into the same tables and figures.
+    #[command(after_help = "Example:\n  for k in 0 1 2; do sarbox compare --shard $k/3 --out /tmp/cmp-$k; done\n  sarbox merge /tmp/cmp-0 /tmp/cmp-1 /tmp/cmp-2 --out /tmp/cmp")]
+    Merge(MergeArgs),
+}
+
+#[derive(Args, Debug)]
+struct RunArgs {
+    /// World file or bundled world name (default: the bundled neighborhood world).
+    #[arg(conflicts_with = "config")]
+    world: Option<String>,
+    /// Planner: shrinking, mcts, lawnmower or greedy (default: the world's own).
+    #[arg(long, short, value_parser = parse_planner)]
+    planner: Option<PlannerKind>,
+    /// Master seed of the run (default 0, or the config's seed with --config).
+    #[arg(long, short)]
+    seed: Option<u64>,
+    /// Search iterations per decision epoch for shrinking/mcts (default: the world's).
+    #[arg(long)]
+    iterations: Option<u32>,
+    /// Run folder to write (default runs/<world>-<planner>-<seed>-<UTC time>/).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Repeat a run from its config.ron (world, planner, seed and options).
+    #[arg(long, short)]
+    config: Option<PathBuf>,
+    /// Do not draw the figures.
+    #[arg(long)]
+    no_figures: bool,
+}
+
+#[derive(Args, Debug)]
+struct CheckArgs {
+    /// World files (or bundled world names).
+    #[arg(required = true)]
+    worlds: Vec<String>,
+}
+
+#[derive(Args, Debug)]
+struct PlotArgs {
+    /// A run folder written by `sarbox run` (or an experiment folder).
+    dir: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FormatArg {
+    /// QGroundControl .plan (JSON mission).
+    Plan,
+    /// GeoJSON FeatureCollection.
+    Geojson,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum SourceArg {
+    /// The flown trajectory, thinned to every 2 s and heading changes over 20 degrees.
+    Flown,
+    /// The planner's waypoints.
+    Planned,
+}
+
+#[derive(Args, Debug)]
+struct ExportArgs {
+    /// A run folder written by `sarbox run`.
+    dir: PathBuf,
+    /// Output format.
+    #[arg(long, short, value_enum)]
+    format: FormatArg,
+    /// Which path goes into a .plan mission (GeoJSON holds both).
+    #[arg(long, value_enum, default_value = "flown")]
+    source: SourceArg,
+    /// Output file, `-` for stdout (default DIR/path.plan or DIR/path.geojson).
+    #[arg(long, short)]
+    output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum SimArg {
+    /// The paper's 2D surrogate simulator (decision epochs).
+    #[value(name = "2d")]
+    TwoD,
+    /// The rapier sandbox with COP metrics (not available yet).
+    #[value(name = "3d")]
+    ThreeD,
+}
+
+#[derive(Args, Debug)]
+struct ExpCommon {
+    /// Simulator.
+    #[arg(long, value_enum, default_value = "2d")]
+    sim: SimArg,
+    /// A full spec in RON (SweepSpec / CompareSpec of sarbox-sim); flags below override it.
+    #[arg(long)]
+    spec: Option<PathBuf>,
+    /// Seeds per cell (default 30).
+    #[arg(long)]
+    seeds: Option<u32>,
+    /// Seed of seed number 0 (default 0).
+    #[arg(long)]
+    seed_base: Option<u64>,
+    /// Search iterations per decision epoch (default 3000, the paper's).
+    #[arg(long)]
+    iterations: Option<u32>,
+    /// Belief types, comma-separated: uniform, one_peak, three_peaks (default all).
+    #[arg(long, value_delimiter = ',', value_parser = parse_belief)]
+    beliefs: Vec<BeliefKind>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, short)]
+    jobs: Option<usize>,
+    /// Run only shard K of N (0-based) of the deterministic job list, e.g. 0/3.
+    #[arg(long, value_parser = experiments::parse_shard)]
+    shard: Option<(usize, usize)>,
+    /// Output folder (default runs/<sweep|compare>-<UTC time>[-shardKofN]/).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+struct SweepArgs {
+    #[command(flatten)]
+    common: ExpCommon,
+    /// Discount factors, comma-separated (default 0.8,0.9,0.995).
+    #[arg(long, value_delimiter = ',')]
+    discounts: Vec<f64>,
+    /// Token weights alpha, comma-separated (default 0,1,10).
+    #[arg(long, value_delimiter = ',')]
+    alphas: Vec<f64>,
+}
+
+#[derive(Args, Debug)]
+struct CompareArgs {
+    #[command(flatten)]
+    common: ExpCommon,
+    /// Planners, comma-separated; the first is the paired reference (default shrinking,mcts,lawnmower,greedy).
+    #[arg(long, value_delimiter = ',', value_parser = parse_planner)]
+    planners: Vec<PlannerKind>,
+}
+
+#[derive(Args, Debug)]
+struct MergeArgs {
+    /// Shard folders of the same experiment.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Output folder (default runs/merged-<kind>-<UTC time>/).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+fn parse_planner(s: &str) -> Result<PlannerKind, String> {
+    PlannerKind::from_name(s).ok_or_else(|| format!("unknown planner `{s}`; expected one of shrinking, mcts, lawnmower, greedy"))
+}
+
+fn parse_belief(s: &str) -> Result<BeliefKind, String> {
+    BeliefKind::from_name(s).ok_or_else(|| format!("unknown belief `{s}`; expected one of uniform, one_peak, three_peaks"))
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let res = match cli.cmd {
+        Cmd::Run(a) => cmd_run(a),
+        Cmd::Check(a) => cmd_check(a),
+        Cmd::Worlds => cmd_worlds(),
+        Cmd::Plot(a) => cmd_plot(a),
+        Cmd::Export(a) => cmd_export(a),
+        Cmd::Sweep(a) => cmd_sweep(a),
+        Cmd::Compare(a) => cmd_compare(a),
+        Cmd::Merge(a) => cmd_merge(a),
+    };
+    match res {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Fail::Input(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+        Err(Fail::Run(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+// run
+// ------------------------------------------------------------------------------------------
+
+fn cmd_run(a: RunArgs) -> Res {
+    let mut cfg = match &a.config {
+        Some(p) => RunConfig::load(p).map_err(folder_fail)?,
+        None => {
+            let arg = a.world.clone().unwrap_or_else(|| bundled::DEFAULT_WORLD.to_string());
+            let path = bundled::resolve_world(&arg);
+            let world = World::load(&path).input()?;
+            RunConfig::new(world, 0)
+        }
+    };
+    if let Some(s) = a.seed {
+        cfg.seed = s;
+    }
+    if let Some(p) = a.planner {
+        cfg.world.planner.kind = p;
+    }
+    if let Some(n) = a.iterations {
+        cfg.world.planner.pomcp.iterations = n;
+    }
+    cfg.sarbox_version = sarbox::VERSION.to_string();
+    cfg.world.validate().input()?;
+    cfg.world.planner_config().validate().map_err(|e| anyhow!("planner: {e}")).input()?;
+
+    let planner = cfg.world.planner.kind.name();
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(runfolder::default_name(&cfg.world.name, planner, cfg.seed)));
+    let writer = RunFolderWriter::create(&out).map_err(folder_fail)?;
+
+    // Fly in a worker thread; a spinner on stderr shows that it is alive.
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_style(ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").expect("valid template"));
+    spinner.set_message(format!(
+        "flying `{}` with {planner}, seed {} (mission limit {:.0} s sim time)",
+        cfg.world.name, cfg.seed, cfg.world.mission.time_limit_s
+    ));
+    spinner.enable_steady_tick(Duration::from_millis(120));
+    let wall = Instant::now();
+    let (world, opts) = (cfg.world.clone(), cfg.options());
+    let result = std::thread::spawn(move || mission::run_world(&world, None, &opts)).join();
+    spinner.finish_and_clear();
+    let report = match result {
+        Ok(Ok(r)) => r,
+        Ok(Err(MissionError::World(e))) => return Err(Fail::Input(e.into())),
+        Ok(Err(e)) => return Err(Fail::Run(anyhow!(e).context("the mission could not be flown"))),
+        Err(_) => return Err(Fail::Run(anyhow!("the mission panicked (a bug: please report it with the world and seed)"))),
+    };
+    let tracks: std::collections::BTreeSet<usize> = report.reports.iter().map(|r| r.track).collect();
+    eprintln!(
+        "flown: {:.1} s sim time in {:.2} s wall ({:.0}x real time), {} epochs, {}/{} targets reported",
+        report.duration_s,
+        wall.elapsed().as_secs_f64(),
+        report.duration_s / wall.elapsed().as_secs_f64().max(1e-9),
+        report.epochs.len(),
+        tracks.len(),
+        report.expected_targets
+    );
+
+    runfolder::write_results(&writer, &cfg, &report).map_err(folder_fail)?;
+    if !a.no_figures
+        && let Err(e) = sarbox::plot::run_figures(writer.dir(), &cfg.world, &report)
+    {
+        eprintln!("warning: figures not drawn: {e}");
+    }
+    if cfg.world.map.origin.is_some() {
+        for f in [Format::Plan, Format::GeoJson] {
+            match export::export_text(&cfg.world, &report, f, PathSource::Flown) {
+                Ok(t) => writer.write(&format!("path.{}", f.extension()), t.as_bytes()).map_err(folder_fail)?,
+                Err(e) => eprintln!("warning: {} export skipped: {e}", f.extension()),
+            }
+        }
+    }
+    let dir = writer.commit().map_err(folder_fail)?;
+    if !report.violations.is_empty() {
+        eprintln!("warning: {} invariant violation(s) recorded (see report.json `violations`)", report.violations.len());
+    }
+    print!("{}", std::fs::read_to_string(dir.join("summary.txt")).unwrap_or_else(|_| runfolder::summary_text(&report)));
+    println!("run folder:  {}", dir.display());
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// check, worlds
+// ------------------------------------------------------------------------------------------
+
+fn cmd_check(a: CheckArgs) -> Res {
+    let mut bad = 0;
+    for w in &a.worlds {
+        let path = bundled::resolve_world(w);
+        match World::load(&path) {
+            Ok(world) => println!("ok: {}", bundled::summary(&world)),
+            Err(e) => {
+                eprintln!("{e}");
+                bad += 1;
+            }
+        }
+    }
+    if bad > 0 {
+        return Err(Fail::Input(anyhow!("{bad} of {} world file(s) invalid", a.worlds.len())));
+    }
+    Ok(())
+}
+
+fn cmd_worlds() -> Res {
+    let dir = bundled::worlds_dir().ok_or_else(|| anyhow!("no bundled worlds folder found (looked in ./worlds and {}/worlds)", env!("CARGO_MANIFEST_DIR"))).failed()?;
+    let list = bundled::list().failed()?;
+    let width = list.iter().map(|w| w.name.len()).max().unwrap_or(0);
+    println!("bundled worlds in {}:", dir.display());
+    for w in &list {
+        let file = w.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+        println!("  {:width$}  {:<20} {}", w.name, file, w.description);
+    }
+    if list.iter().any(|w| !w.ok) {
+        return Err(Fail::Run(anyhow!("some bundled worlds do not load")));
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// plot, export
+// ------------------------------------------------------------------------------------------
+
+/// Draws figures into a temporary folder inside `dir`, then renames each into `dir`.
+fn redraw_into(dir: &Path, draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>, sarbox::plot::PlotError>) -> Res<Vec<PathBuf>> {
+    let tmp = dir.join(format!(".plot-tmp-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).with_context(|| format!("cannot write into {}", dir.display())).failed()?;
+    let res = draw(&tmp);
+    let out = match res {
+        Ok(files) => {
+            let mut out = Vec::new();
+            for f in files {
+                let name = f.file_name().map(PathBuf::from).unwrap_or_default();
+                let dst = dir.join(&name);
+                if let Err(e) = std::fs::rename(&f, &dst) {
+                    let _ = std::fs::remove_dir_all(&tmp);
+                    return Err(Fail::Run(anyhow!("cannot move {} into place: {e}", dst.display())));
+                }
+                out.push(dst);
+            }
+            Ok(out)
+        }
+        Err(e) => Err(Fail::Run(e.into())),
+    };
+    let _ = std::fs::remove_dir_all(&tmp);
+    out
+}
+
+fn cmd_plot(a: PlotArgs) -> Res {
+    if !a.dir.is_dir() {
+        return Err(Fail::Input(anyhow!("{} is not a folder", a.dir.display())));
+    }
+    let files = if a.dir.join("experiment.ron").is_file() {
+        let (m, records) = experiments::load_folder(&a.dir).input()?;
+        let outcome = experiments::from_records(&m.spec, records);
+        redraw_into(&a.dir, |tmp| match &outcome {
+            Outcome::Sweep(t) => sarbox::plot::sweep_figure(&tmp.join("sweep"), t),
+            Outcome::Compare(t) => sarbox::plot::compare_figure(&tmp.join("compare"), t),
+        })?
+    } else {
+        let run = SavedRun::load(&a.dir).map_err(folder_fail)?;
+        redraw_into(&a.dir, |tmp| sarbox::plot::run_figures(tmp, &run.config.world, &run.report))?
+    };
+    for f in files {
+        println!("{}", f.display());
+    }
+    Ok(())
+}
+
+fn cmd_export(a: ExportArgs) -> Res {
+    let run = SavedRun::load(&a.dir).map_err(folder_fail)?;
+    let format = match a.format {
+        FormatArg::Plan => Format::Plan,
+        FormatArg::Geojson => Format::GeoJson,
+    };
+    let source = match a.source {
+        SourceArg::Flown => PathSource::Flown,
+        SourceArg::Planned => PathSource::Planned,
+    };
+    let text = export::export_text(&run.config.world, &run.report, format, source).input()?;
+    let out = a.output.unwrap_or_else(|| a.dir.join(format!("path.{}", format.extension())));
+    if out.as_os_str() == "-" {
+        print!("{text}");
+        return Ok(());
+    }
+    sarbox::write_atomic(&out, text.as_bytes()).with_context(|| format!("cannot write {}", out.display())).failed()?;
+    println!("{}", out.display());
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// sweep, compare, merge
+// ------------------------------------------------------------------------------------------
+
+fn read_spec<T: serde::de::DeserializeOwned>(path: &Path) -> Res<T> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display())).input()?;
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str(&text)
+        .map_err(|e| anyhow!("{}:{}:{}: error: {}", path.display(), e.span.start.line, e.span.start.col, e.code))
+        .input()
+}
+
+fn check_sim(c: &ExpCommon, what: &str) -> Res {
+    if c.sim == SimArg::ThreeD {
+        return Err(Fail::Input(anyhow!(
+            "not yet: `sarbox {what} --sim 3d` needs the 3D comparison harness (planners x worlds x seeds with COP metrics), which sarbox-sim does not provide yet; use `--sim 2d`, or fly single 3D missions with `sarbox run`"
+        )));
+    }
+    Ok(())
+}
+
+fn default_out(kind: &str, shard: Option<(usize, usize)>) -> PathBuf {
+    let mut name = format!("{kind}-{}", runfolder::utc_timestamp());
+    if let Some((k, n)) = shard {
+        name.push_str(&format!("-shard{k}of{n}"));
+    }
+    PathBuf::from("runs").join(name)
+}
+
+fn cmd_sweep(a: SweepArgs) -> Res {
+    check_sim(&a.common, "sweep")?;
+    let c = &a.common;
+    let mut spec: SweepSpec = match &c.spec {
+        Some(p) => read_spec(p)?,
+        None => SweepSpec::default(),
+    };
+    if let Some(s) = c.seeds {
+        spec.seeds = s;
+    }
+    if let Some(s) = c.seed_base {
+        spec.seed_base = s;
+    }
+    if let Some(n) = c.iterations {
+        spec.base.pomcp.iterations = n;
+    }
+    if !c.beliefs.is_empty() {
+        spec.beliefs = c.beliefs.clone();
+    }
+    if !a.discounts.is_empty() {
+        spec.discounts = a.discounts.clone();
+    }
+    if !a.alphas.is_empty() {
+        spec.alphas = a.alphas.clone();
+    }
+    if c.shard.is_some() {
+        spec.shard = c.shard;
+    }
+    run_experiment(ExperimentSpec::Sweep(spec), c)
+}
+
+fn cmd_compare(a: CompareArgs) -> Res {
+    check_sim(&a.common, "compare")?;
+    let c = &a.common;
+    let mut spec: CompareSpec = match &c.spec {
+        Some(p) => read_spec(p)?,
+        None => CompareSpec::default(),
+    };
+    if let Some(s) = c.seeds {
+        spec.seeds = s;
+    }
+    if let Some(s) = c.seed_base {
+        spec.seed_base = s;
+    }
+    if let Some(n) = c.iterations {
+        spec.base.pomcp.iterations = n;
+    }
+    if !c.beliefs.is_empty() {
+        spec.beliefs = c.beliefs.clone();
+    }
+    if !a.planners.is_empty() {
+        spec.planners = a.planners.clone();
+    }
+    if c.shard.is_some() {
+        spec.shard = c.shard;
+    }
+    run_experiment(ExperimentSpec::Compare(spec), c)
+}
+
+fn run_experiment(spec: ExperimentSpec, c: &ExpCommon) -> Res {
+    match &spec {
+        ExperimentSpec::Sweep(s) => s.validate(),
+        ExperimentSpec::Compare(s) => s.validate(),
+    }
+    .input()?;
+    let threads = match c.jobs {
+        Some(0) => return Err(Fail::Input(anyhow!("--jobs must be at least 1"))),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
+    let out = c.out.clone().unwrap_or_else(|| default_out(spec.kind(), spec.shard()));
+    // Fail on a bad --out before spending the compute.
+    drop(RunFolderWriter::create_with_marker(&out, "experiment.ron").map_err(folder_fail)?);
+
+    let jobs = spec.job_count();
+    let shard = spec.shard().map_or(String::new(), |(k, n)| format!(" (shard {k}/{n} of {} jobs)", spec.total_jobs()));
+    eprintln!("{}: {jobs} runs on {threads} thread(s){shard}", spec.kind());
+    let bar = ProgressBar::new(jobs as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs  ETA {eta}  {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let done = Arc::new(AtomicUsize::new(0));
+    let outcome = std::thread::scope(|s| {
+        let d = Arc::clone(&done);
+        let spec = &spec;
+        let pool = &pool;
+        let h = s.spawn(move || pool.install(|| experiments::run(spec, d)));
+        while !h.is_finished() {
+            bar.set_position(done.load(Ordering::Relaxed) as u64);
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        h.join()
+    });
+    bar.set_position(done.load(Ordering::Relaxed) as u64);
+    bar.finish_and_clear();
+    let outcome = match outcome {
+        Ok(Ok(o)) => o,
+        Ok(Err(e)) => return Err(Fail::Run(anyhow!(e).context("the experiment failed"))),
+        Err(_) => return Err(Fail::Run(anyhow!("the experiment panicked (a bug: please report it with the spec)"))),
+    };
+    eprintln!("{}: {} runs in {:.1} s", spec.kind(), outcome.records().len(), bar.elapsed().as_secs_f64());
+    finish_experiment(&out, &spec, &outcome)
+}
+
+fn finish_experiment(out: &Path, spec: &ExperimentSpec, outcome: &Outcome) -> Res {
+    let (dir, figs) = experiments::write_folder(out, spec, outcome).map_err(|e| match e {
+        experiments::ExperimentError::Folder(f) => folder_fail(f),
+        other => Fail::Run(other.into()),
+    })?;
+    print!("{}", outcome.markdown());
+    println!();
+    println!("results folder: {}", dir.display());
+    for f in figs {
+        println!("figure: {}", f.display());
+    }
+    Ok(())
+}
+
+fn cmd_merge(a: MergeArgs) -> Res {
+    let merged = experiments::merge(&a.dirs).input()?;
+    if merged.missing_jobs > 0 {
+        eprintln!(
+            "warning: {} of {} jobs are in none of the folders (a shard is missing?); the tables cover the rest",
+            merged.missing_jobs,
+            merged.spec.total_jobs()
+        );
+    }
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("merged-{}-{}", merged.spec.kind(), runfolder::utc_timestamp())));
+    finish_experiment(&out, &merged.spec, &merged.outcome)
+}

@@ -1,0 +1,78 @@
+//! `sarbox sweep`, `sarbox compare` and `sarbox merge` on the 2D simulator: tables, figures,
+//! and shards that merge into exactly the unsharded result.
+
+use sarbox_sim::experiment::{CompareTable, SweepTable};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn sarbox(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sarbox")).args(args).current_dir(cwd).output().expect("the sarbox binary runs")
+}
+
+fn ok(out: &Output) {
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn table<T: serde::de::DeserializeOwned>(dir: &Path) -> T {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap()
+}
+
+const CMP: [&str; 9] = ["compare", "--planners", "shrinking,lawnmower,greedy", "--beliefs", "one_peak", "--seeds", "3", "--iterations", "60"];
+
+#[test]
+fn three_compare_shards_merge_into_the_unsharded_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut whole = CMP.to_vec();
+    whole.extend(["--jobs", "2", "--out", "whole"]);
+    let out = sarbox(tmp.path(), &whole);
+    ok(&out);
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.contains("| shrinking |") && md.contains("Paired differences"), "{md}");
+    for f in ["experiment.ron", "records.json", "records.csv", "table.md", "table.csv", "paired.csv", "compare.png", "compare.svg"] {
+        assert!(tmp.path().join("whole").join(f).is_file(), "{f}");
+    }
+    for k in 0..3 {
+        let mut a = CMP.to_vec();
+        let shard = format!("{k}/3");
+        let dir = format!("s{k}");
+        a.extend(["--jobs", "1", "--shard", &shard, "--out", &dir]);
+        ok(&sarbox(tmp.path(), &a));
+    }
+    let out = sarbox(tmp.path(), &["merge", "s0", "s1", "s2", "--out", "merged"]);
+    ok(&out);
+    assert!(String::from_utf8_lossy(&out.stderr).is_empty() || !String::from_utf8_lossy(&out.stderr).contains("missing"));
+    let a: CompareTable = table(&tmp.path().join("whole"));
+    let b: CompareTable = table(&tmp.path().join("merged"));
+    assert_eq!(a.records.len(), 9);
+    assert_eq!(a.without_timing(), b.without_timing());
+    assert!(tmp.path().join("merged/compare.png").is_file());
+
+    // Two shards only: merged with a warning about the missing jobs.
+    let out = sarbox(tmp.path(), &["merge", "s0", "s2", "--out", "partial"]);
+    ok(&out);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
+    // Folders of different experiments do not merge.
+    let out = sarbox(tmp.path(), &["sweep", "--beliefs", "one_peak", "--discounts", "0.9", "--alphas", "1", "--seeds", "1", "--iterations", "40", "--out", "sw"]);
+    ok(&out);
+    let out = sarbox(tmp.path(), &["merge", "s0", "sw", "--out", "bad"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn sweep_writes_table_and_heatmap_and_redraws() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = sarbox(
+        tmp.path(),
+        &["sweep", "--beliefs", "one_peak,three_peaks", "--discounts", "0.9,0.995", "--alphas", "0,10", "--seeds", "2", "--iterations", "60", "--out", "sw"],
+    );
+    ok(&out);
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.contains("| DF | RA |"), "{md}");
+    let dir = tmp.path().join("sw");
+    let t: SweepTable = table(&dir);
+    assert_eq!(t.rows.len(), 8);
+    assert_eq!(t.records.len(), 16);
+    std::fs::remove_file(dir.join("sweep.png")).unwrap();
+    ok(&sarbox(tmp.path(), &["plot", "sw"]));
+    assert!(dir.join("sweep.png").is_file() && dir.join("sweep.svg").is_file());
+}
