@@ -355,7 +355,14 @@ fn cmd_run(a: RunArgs) -> Res {
     spinner.enable_steady_tick(Duration::from_millis(120));
     let wall = Instant::now();
     let (world, opts) = (cfg.world.clone(), cfg.options());
-    let result = std::thread::spawn(move || mission::run_world(&world, None, &opts)).join();
+    let live = spinner.clone();
+    let name = cfg.world.name.clone();
+    let result = std::thread::spawn(move || {
+        mission::run_world_with(&world, None, &opts, &mut |p| {
+            live.set_message(format!("flying `{name}` with {planner}: t = {:.0} s, epoch {}, {}/{} targets reported", p.t_s, p.epochs, p.reported, p.expected));
+        })
+    })
+    .join();
     spinner.finish_and_clear();
     let report = match result {
         Ok(Ok(r)) => r,

@@ -196,8 +196,31 @@ pub mod streams {
     pub const PERCEPTION: u64 = 2;
 }
 
+/// A live view of a mission in flight, for progress displays.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Mission time, seconds.
+    pub t_s: f64,
+    /// Decision epochs so far.
+    pub epochs: usize,
+    /// Targets reported so far.
+    pub reported: usize,
+    /// Targets the mission looks for.
+    pub expected: usize,
+}
+
 /// Flies one mission of `world` with `planner`.
 pub fn run_mission(world: &World, planner: &mut dyn Planner, opts: &MissionOptions) -> Result<MissionReport, MissionError> {
+    run_mission_with(world, planner, opts, &mut |_| {})
+}
+
+/// Flies one mission, calling `progress` once per simulated second.
+pub fn run_mission_with(
+    world: &World,
+    planner: &mut dyn Planner,
+    opts: &MissionOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<MissionReport, MissionError> {
     world.validate()?;
     let wall = Instant::now();
     let mut timing = TimingSplit::default();
@@ -410,6 +433,7 @@ pub fn run_mission(world: &World, planner: &mut dyn Planner, opts: &MissionOptio
         if t + 1e-9 >= next_curve {
             report.success_curve.push((t, wm.probability_of_success()));
             next_curve += 1.0;
+            progress(&Progress { t_s: t, epochs: report.epochs.len(), reported: wm.reported_count(), expected });
         }
         if t + 1e-9 >= next_snap {
             report.belief_snapshots.push((t, wm.belief.values().to_vec()));
@@ -427,10 +451,20 @@ pub fn run_mission(world: &World, planner: &mut dyn Planner, opts: &MissionOptio
 
 /// Convenience: builds the world's own planner (or `kind` instead) and flies one mission.
 pub fn run_world(world: &World, kind: Option<PlannerKind>, opts: &MissionOptions) -> Result<MissionReport, MissionError> {
+    run_world_with(world, kind, opts, &mut |_| {})
+}
+
+/// [`run_world`] with a progress callback (see [`run_mission_with`]).
+pub fn run_world_with(
+    world: &World,
+    kind: Option<PlannerKind>,
+    opts: &MissionOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<MissionReport, MissionError> {
     let mut cfg = world.planner_config();
     if let Some(k) = kind {
         cfg.kind = k;
     }
     let mut planner = sarbox_planner::build_planner(&cfg, &world.grid()).map_err(|e| MissionError::Setup { component: "planner", why: e.to_string() })?;
-    run_mission(world, planner.as_mut(), opts)
+    run_mission_with(world, planner.as_mut(), opts, progress)
 }
