@@ -71,6 +71,10 @@ impl BeliefShape {
                 if peaks.is_empty() {
                     return Err(PlannerError::param("belief.peaks", "needs at least one peak"));
                 }
+                // Evaluating the prior costs cells x peaks: refuse absurd products up front.
+                if peaks.len().saturating_mul(n) > 20_000_000 {
+                    return Err(PlannerError::param("belief.peaks", format!("{} peaks on {n} cells is too much work (cells x peaks <= 20 000 000)", peaks.len())));
+                }
                 for (k, p) in peaks.iter().enumerate() {
                     if !(p.sigma_m.is_finite() && p.sigma_m > 0.0) {
                         return Err(PlannerError::param(format!("belief.peaks[{k}].sigma_m"), "must be positive"));

@@ -119,15 +119,25 @@ impl PomcpConfig {
         {
             return Err(E::param("max_time_ms", format!("is {t}; must be positive")));
         }
-        if self.max_depth == 0 {
-            return Err(E::param("max_depth", "must be at least 1"));
+        if self.max_depth == 0 || self.max_depth > MAX_DEPTH_LIMIT {
+            return Err(E::param("max_depth", format!("is {}; must be in 1..={MAX_DEPTH_LIMIT}", self.max_depth)));
         }
-        if self.max_nodes == 0 {
-            return Err(E::param("max_nodes", "must be at least 1"));
+        if self.max_nodes == 0 || self.max_nodes > MAX_NODES_LIMIT {
+            return Err(E::param("max_nodes", format!("is {}; must be in 1..={MAX_NODES_LIMIT} (tree memory)", self.max_nodes)));
+        }
+        if self.iterations > MAX_ITERATIONS_LIMIT {
+            return Err(E::param("iterations", format!("is {}; at most {MAX_ITERATIONS_LIMIT} per decision epoch", self.iterations)));
         }
         Ok(())
     }
 }
+
+/// Largest accepted search depth.
+pub const MAX_DEPTH_LIMIT: usize = 10_000;
+/// Largest accepted tree size in belief nodes (about 2 GB of tree at the cap).
+pub const MAX_NODES_LIMIT: u32 = 20_000_000;
+/// Largest accepted iteration budget per search.
+pub const MAX_ITERATIONS_LIMIT: u32 = 50_000_000;
 
 /// Id of a belief (history) node in the tree.
 pub type NodeId = u32;

@@ -16,6 +16,7 @@ pub mod perception;
 pub mod quadrotor;
 pub mod randworld;
 pub mod scene;
+pub mod soak;
 pub mod stats;
 pub mod world;
 pub mod worldmodel;

@@ -288,6 +288,7 @@ pub fn run_mission_with(
     let mut queue: VecDeque<sarbox_planner::PlanStep> = VecDeque::new();
     let mut follower: Option<(PathFollower, Cell)> = None;
     let mut unreachable: Vec<Cell> = Vec::new();
+    let mut airspace_version = sarbox_planner::Airspace::version_at(&scene, 0.0);
     let mut t = 0.0_f64;
     let mut step_no: u64 = 0;
     let mut last_violation_t = f64::NEG_INFINITY;
@@ -300,6 +301,13 @@ pub fn run_mission_with(
         // Decision epoch: the plan is flown out (or a waypoint proved unreachable).
         if follower.is_none() && t >= hover_until {
             if queue.is_empty() {
+                // Cells found unreachable under one set of active volumes may be reachable
+                // under the next: forget them when the airspace changes.
+                let version = sarbox_planner::Airspace::version_at(&scene, t);
+                if version != airspace_version {
+                    airspace_version = version;
+                    unreachable.clear();
+                }
                 let targets_remaining = expected.saturating_sub(wm.reported_count()).max(1);
                 let obs = Observation {
                     time_s: t,
@@ -344,6 +352,7 @@ pub fn run_mission_with(
                             fallback: Some(why.unwrap_or_default() + "; fallback failed too: hovering"),
                         });
                         hover_until = t + 1.0;
+                        unreachable.clear();
                     }
                 }
                 // A modelled planning latency: the drone hovers while the planner thinks.

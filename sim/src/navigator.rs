@@ -33,6 +33,9 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use thiserror::Error;
 
+/// Seconds after arrival during which a waypoint must stay outside every no-fly volume.
+pub const GOAL_LINGER_S: f64 = 30.0;
+
 /// Why no path exists.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum UnreachableReason {
@@ -195,6 +198,20 @@ impl Navigator {
         let unreachable = |reason| NavError::Unreachable { from, to, reason };
         let slack = self.config.horizon_slack;
         let mut horizon = self.straight_time(from, to) * slack + 1.0;
+        // The drone lingers at a waypoint (camera frames, the next epoch): a goal inside a
+        // volume that opens soon after arrival would trap it there, so refuse it now.
+        let linger = scene.active_during(t_s, t_s + horizon * slack + GOAL_LINGER_S);
+        if !scene.is_free_with(to, &linger, 0.0) {
+            return Err(unreachable(UnreachableReason::GoalBlocked));
+        }
+        // Escape: the drone stands where a volume is about to open (free now, not later).
+        // Plan against the volumes active now, the only way out of a zone closing in on it.
+        let now = scene.active_at(t_s);
+        if scene.is_free_with(from, &now, 0.0) && !scene.is_free_with(from, &scene.active_during(t_s, t_s + horizon), 0.0) {
+            let points = self.plan_in(scene, from, to, &now).map_err(unreachable)?;
+            let (length_m, est) = self.path_time(&points);
+            return Ok(NavPath { points, length_m, est_duration_s: est, avoid_window_s: (t_s, t_s) });
+        }
         let mut prev: Option<(ActiveSet, Vec<Vec3>)> = None;
         for _ in 0..=self.config.max_horizon_rounds {
             let window = (t_s, t_s + horizon);

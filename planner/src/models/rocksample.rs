@@ -182,7 +182,7 @@ impl RockSample {
 
     /// The original POMCP experiment's solver settings: c = 20 (the reward range), this problem's discount, depth 90.
     pub fn original_pomcp_config(&self, simulations: u32) -> PomcpConfig {
-        PomcpConfig { c: 20.0, discount: self.discount, max_depth: 90, iterations: simulations, max_time_ms: None, max_nodes: u32::MAX }
+        PomcpConfig { c: 20.0, discount: self.discount, max_depth: 90, iterations: simulations, max_time_ms: None, max_nodes: crate::pomcp::MAX_NODES_LIMIT }
     }
 
     /// Sensor accuracy eta of checking rock `rock` from cell (x, y); 0.5 for an unknown rock or cell.

@@ -49,7 +49,12 @@ impl fmt::Display for Location {
     }
 }
 
-/// The source line holding byte `offset`, with a caret line under it (`width` carets, at least 1).
+/// Characters of context kept on each side of the column in a snippet (long lines are clipped).
+pub const SNIPPET_CONTEXT: usize = 100;
+
+/// The source line holding byte `offset`, with a caret line under it (`width` carets, at least
+/// 1). Lines longer than the window are clipped to [`SNIPPET_CONTEXT`] characters around the
+/// column (marked with `...`), so a huge one-line file never makes a huge message.
 pub fn snippet(text: &str, offset: usize, width: usize) -> String {
     let loc = Location::from_offset(text, offset);
     let off = loc.to_offset(text);
@@ -58,15 +63,16 @@ pub fn snippet(text: &str, offset: usize, width: usize) -> String {
     let line = text[line_start..line_end].trim_end_matches('\r');
     let gutter = loc.line.to_string();
     let pad = " ".repeat(gutter.len());
+    let col = loc.column - 1;
+    let first = col.saturating_sub(SNIPPET_CONTEXT);
+    let shown: String = line.chars().skip(first).take(2 * SNIPPET_CONTEXT).collect();
+    let total = line.chars().count();
+    let (pre, post) = (if first > 0 { "..." } else { "" }, if first + 2 * SNIPPET_CONTEXT < total { "..." } else { "" });
     // Keep tabs so the caret lines up under tab-indented text.
-    let lead: String = line
-        .chars()
-        .take(loc.column - 1)
-        .map(|c| if c == '\t' { '\t' } else { ' ' })
-        .collect();
-    let avail = line.chars().count().saturating_sub(loc.column - 1).max(1);
-    let carets = "^".repeat(width.clamp(1, avail.max(1)));
-    format!("{pad} |\n{gutter} | {line}\n{pad} | {lead}{carets}")
+    let lead: String = pre.chars().map(|_| ' ').chain(line.chars().skip(first).take(col - first).map(|c| if c == '\t' { '\t' } else { ' ' })).collect();
+    let avail = shown.chars().count().saturating_sub(col - first).max(1);
+    let carets = "^".repeat(width.clamp(1, avail));
+    format!("{pad} |\n{gutter} | {pre}{shown}{post}\n{pad} | {lead}{carets}")
 }
 
 /// One semantic problem of a world: the field path, what is wrong, and where it is in the file.

@@ -1,0 +1,517 @@
+//! Soak testing: fly many random missions and count every broken invariant.
+//!
+//! [`soak`] flies `spec.missions` missions in parallel (rayon); mission `i` flies
+//! [`random_world`]`(stream_seed(spec.seed, i), spec.size)` with planner
+//! `spec.planners[i % len]` and mission seed `stream_seed(spec.seed, i)`. Results are
+//! gathered in index order, so the report (except `wall_s`) is a function of the spec
+//! alone, on any thread count.
+//!
+//! What is counted (per mission, see [`MissionCheck`]):
+//! - collisions / no-fly incursions: `MissionReport::violations` of each kind (the mission
+//!   loop records at most one violation per second of mission time);
+//! - panics: the mission panicked (caught with `catch_unwind`);
+//! - errors: `run_world` returned `Err` (a generated world the simulator refused);
+//! - stuck: the drone stayed inside a ball of [`STUCK_RADIUS_M`] for [`STUCK_WINDOW_S`] or more
+//!   of mission time while the mission was not over (computed from the trajectory samples;
+//!   the trajectory ends when the mission ends, so a finished mission is never stuck);
+//! - nan: any non-finite value in the trajectory, epochs, detections, reports, belief
+//!   snapshots, success curve, distance, duration or COP metrics;
+//! - planner fallbacks: decision epochs whose `fallback` is set (the planner failed or
+//!   returned an empty plan, and the lawnmower planned or the drone hovered).
+
+use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world, stream_seed};
+use crate::randworld::{RandSize, random_world};
+use rayon::prelude::*;
+use sarbox_planner::{PlannerKind, Vec3};
+use serde::{Deserialize, Serialize};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Length of the no-progress window of the stuck check, seconds of mission time.
+pub const STUCK_WINDOW_S: f64 = 30.0;
+/// The drone is stuck when it stays within this distance of where a window started, metres.
+pub const STUCK_RADIUS_M: f64 = 1.0;
+
+/// What a soak flies.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SoakSpec {
+    /// Number of missions.
+    pub missions: usize,
+    /// Master seed; mission `i` uses `stream_seed(seed, i)` for its world and its run.
+    pub seed: u64,
+    /// Planners flown in turn (mission `i` flies `planners[i % len]`); empty = all four.
+    pub planners: Vec<PlannerKind>,
+    /// Overrides every world's `mission.time_limit_s` when set, seconds.
+    pub time_limit_s: Option<f64>,
+    /// Size class of the random worlds.
+    pub size: RandSize,
+    /// Most examples kept per kind of problem.
+    pub examples_per_kind: usize,
+}
+
+impl Default for SoakSpec {
+    fn default() -> Self {
+        Self { missions: 100, seed: 0, planners: PlannerKind::ALL.to_vec(), time_limit_s: None, size: RandSize::Small, examples_per_kind: 5 }
+    }
+}
+
+impl SoakSpec {
+    /// The planners actually flown (all four when `planners` is empty).
+    pub fn planner_kinds(&self) -> Vec<PlannerKind> {
+        if self.planners.is_empty() { PlannerKind::ALL.to_vec() } else { self.planners.clone() }
+    }
+    /// The world and planner of mission `i` (the world's time limit already overridden).
+    pub fn mission(&self, i: usize) -> (crate::world::World, PlannerKind, u64) {
+        let seed = stream_seed(self.seed, i as u64);
+        let mut w = random_world(seed, self.size);
+        if let Some(t) = self.time_limit_s {
+            w.mission.time_limit_s = t;
+        }
+        let kinds = self.planner_kinds();
+        (w, kinds[i % kinds.len()], seed)
+    }
+}
+
+/// Kinds of problem a soak counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum SoakIssue {
+    /// The drone touched an obstacle.
+    Collision,
+    /// The drone entered an active no-fly volume.
+    NoFly,
+    /// The mission panicked.
+    Panic,
+    /// No progress for [`STUCK_WINDOW_S`].
+    Stuck,
+    /// A non-finite number in the results.
+    Nan,
+    /// The planner failed and the fallback planned.
+    Fallback,
+    /// The mission returned an error.
+    Error,
+    /// A problem that a boxed-in drone does not explain (see [`MissionCheck::explained_by_boxed_in`]).
+    Unexplained,
+}
+
+/// One example of a problem, enough to reproduce it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SoakExample {
+    /// What went wrong.
+    pub issue: SoakIssue,
+    /// Mission index in the soak.
+    pub index: usize,
+    /// Seed of the world (`random_world(seed, size)`) and of the run (`MissionOptions::seed`).
+    pub seed: u64,
+    /// World name.
+    pub world: String,
+    /// Planner flown.
+    pub planner: PlannerKind,
+    /// Details (time, place, message).
+    pub detail: String,
+}
+
+/// The counts of a soak.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SoakReport {
+    /// Missions flown.
+    pub missions: usize,
+    /// Collision violations recorded.
+    pub collisions: usize,
+    /// No-fly violations recorded.
+    pub no_fly_incursions: usize,
+    /// Missions that panicked.
+    pub panics: usize,
+    /// Missions with a no-progress window (see [`STUCK_WINDOW_S`]).
+    pub stuck: usize,
+    /// Missions with a non-finite value anywhere in their results.
+    pub nan: usize,
+    /// Decision epochs that used the fallback.
+    pub planner_fallbacks: usize,
+    /// Missions that returned an error.
+    pub errors: usize,
+    /// Missions in which the drone was boxed in at least once (no move for planner and fallback).
+    pub boxed_in: usize,
+    /// Missions with a problem that [`MissionCheck::explained_by_boxed_in`] does not explain.
+    pub unexplained: usize,
+    /// Simulated seconds flown in total.
+    pub sim_seconds: f64,
+    /// Decision epochs in total.
+    pub epochs: usize,
+    /// Missions per planner, in `PlannerKind::ALL` order: (planner, missions).
+    pub per_planner: Vec<(PlannerKind, usize)>,
+    /// Up to `examples_per_kind` examples of each problem, in mission order.
+    pub examples: Vec<SoakExample>,
+    /// Wall time of the soak, seconds (a measurement; not deterministic).
+    pub wall_s: f64,
+}
+
+impl SoakReport {
+    /// True when every problem count is zero.
+    pub fn is_clean(&self) -> bool {
+        self.collisions + self.no_fly_incursions + self.panics + self.stuck + self.nan + self.planner_fallbacks + self.errors == 0
+    }
+    /// The report with the wall-clock measurement zeroed (equal for equal specs).
+    pub fn without_timing(&self) -> SoakReport {
+        SoakReport { wall_s: 0.0, ..self.clone() }
+    }
+}
+
+/// What one mission contributed to a soak.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MissionCheck {
+    /// Collision violations.
+    pub collisions: usize,
+    /// No-fly violations.
+    pub no_fly: usize,
+    /// Panic message, if it panicked.
+    pub panic: Option<String>,
+    /// Error message, if it returned an error.
+    pub error: Option<String>,
+    /// The first no-progress window found: (start time, end time, position).
+    pub stuck: Option<(f64, f64, Vec3)>,
+    /// Where the first non-finite value was found.
+    pub nan: Option<String>,
+    /// Epochs with a fallback.
+    pub fallbacks: usize,
+    /// The first fallback: (time, reason).
+    pub first_fallback: Option<(f64, String)>,
+    /// First violation: (time, position, kind).
+    pub first_violation: Option<String>,
+    /// The first epoch where neither the planner nor the fallback found a move and the drone
+    /// hovered (boxed in): (time, position).
+    pub boxed_in: Option<(f64, Vec3)>,
+    /// Time and position of every no-fly violation.
+    pub no_fly_at: Vec<(f64, Vec3)>,
+    /// Mission time flown, seconds.
+    pub duration_s: f64,
+    /// Decision epochs.
+    pub epochs: usize,
+}
+
+impl MissionCheck {
+    /// True when the mission shows any problem at all.
+    pub fn has_problem(&self) -> bool {
+        self.collisions + self.no_fly + self.fallbacks > 0
+            || self.panic.is_some()
+            || self.error.is_some()
+            || self.stuck.is_some()
+            || self.nan.is_some()
+    }
+    /// True when every problem of the mission follows from the drone being boxed in: the
+    /// planner and the lawnmower fallback found no move, so the drone hovered where it was
+    /// (known limitation, see `docs/determinism.md`). Then the only problems are the fallback
+    /// epochs, no-fly violations at the hover point (a zone opening over the hovering drone)
+    /// and a stuck window at the hover point; never a collision, panic, error or NaN.
+    pub fn explained_by_boxed_in(&self) -> bool {
+        let Some((t_b, p_b)) = self.boxed_in else { return false };
+        let near = |p: Vec3| p.dist(p_b) < STUCK_RADIUS_M;
+        self.collisions == 0
+            && self.panic.is_none()
+            && self.error.is_none()
+            && self.nan.is_none()
+            && self.no_fly_at.iter().all(|(t, p)| *t >= t_b && near(*p))
+            && self.stuck.is_none_or(|(_, end, p)| end > t_b && near(p))
+    }
+}
+
+/// Flies the soak (parallel; deterministic except `wall_s`).
+pub fn soak(spec: &SoakSpec) -> SoakReport {
+    let t0 = std::time::Instant::now();
+    let checks: Vec<(usize, u64, String, PlannerKind, MissionCheck)> = (0..spec.missions)
+        .into_par_iter()
+        .map(|i| {
+            let (world, kind, seed) = spec.mission(i);
+            let name = world.name.clone();
+            let check = check_mission(&world, kind, seed);
+            (i, seed, name, kind, check)
+        })
+        .collect();
+    let mut r = SoakReport { missions: spec.missions, ..SoakReport::default() };
+    let mut per: Vec<(PlannerKind, usize)> = PlannerKind::ALL.iter().map(|k| (*k, 0)).collect();
+    let mut n_ex = std::collections::BTreeMap::<SoakIssue, usize>::new();
+    let mut example = |r: &mut SoakReport, issue, i, seed, world: &str, planner, detail: String| {
+        let n = n_ex.entry(issue).or_insert(0);
+        if *n < spec.examples_per_kind {
+            *n += 1;
+            r.examples.push(SoakExample { issue, index: i, seed, world: world.to_string(), planner, detail });
+        }
+    };
+    for (i, seed, world, kind, c) in checks {
+        if let Some(p) = per.iter_mut().find(|p| p.0 == kind) {
+            p.1 += 1;
+        }
+        r.sim_seconds += c.duration_s;
+        r.boxed_in += c.boxed_in.is_some() as usize;
+        if c.has_problem() && !c.explained_by_boxed_in() {
+            r.unexplained += 1;
+            let d = format!(
+                "collisions {}, no-fly {} (first: {:?}), fallbacks {} (first: {:?}), stuck {:?}, boxed in {:?}",
+                c.collisions, c.no_fly, c.first_violation, c.fallbacks, c.first_fallback, c.stuck, c.boxed_in
+            );
+            example(&mut r, SoakIssue::Unexplained, i, seed, &world, kind, d);
+        }
+        r.epochs += c.epochs;
+        r.collisions += c.collisions;
+        r.no_fly_incursions += c.no_fly;
+        if c.collisions > 0 {
+            example(&mut r, SoakIssue::Collision, i, seed, &world, kind, c.first_violation.clone().unwrap_or_default());
+        }
+        if c.no_fly > 0 {
+            example(&mut r, SoakIssue::NoFly, i, seed, &world, kind, c.first_violation.clone().unwrap_or_default());
+        }
+        if let Some(p) = &c.panic {
+            r.panics += 1;
+            example(&mut r, SoakIssue::Panic, i, seed, &world, kind, p.clone());
+        }
+        if let Some(e) = &c.error {
+            r.errors += 1;
+            example(&mut r, SoakIssue::Error, i, seed, &world, kind, e.clone());
+        }
+        if let Some((a, b, p)) = c.stuck {
+            r.stuck += 1;
+            let d = format!("within {STUCK_RADIUS_M} m of ({:.1}, {:.1}, {:.1}) from t = {a:.1} s to {b:.1} s", p.x, p.y, p.z);
+            example(&mut r, SoakIssue::Stuck, i, seed, &world, kind, d);
+        }
+        if let Some(n) = &c.nan {
+            r.nan += 1;
+            example(&mut r, SoakIssue::Nan, i, seed, &world, kind, n.clone());
+        }
+        if c.fallbacks > 0 {
+            r.planner_fallbacks += c.fallbacks;
+            let (t, why) = c.first_fallback.clone().unwrap_or_default();
+            example(&mut r, SoakIssue::Fallback, i, seed, &world, kind, format!("{} epoch(s); first at t = {t:.2} s: {why}", c.fallbacks));
+        }
+    }
+    r.per_planner = per;
+    r.wall_s = t0.elapsed().as_secs_f64();
+    r
+}
+
+/// Flies one mission of `world` with planner `kind` and seed `seed`, and checks it.
+pub fn check_mission(world: &crate::world::World, kind: PlannerKind, seed: u64) -> MissionCheck {
+    let opts = MissionOptions { seed, ..MissionOptions::default() };
+    let res = catch_unwind(AssertUnwindSafe(|| run_world(world, Some(kind), &opts)));
+    let mut c = MissionCheck::default();
+    match res {
+        Err(payload) => {
+            let msg = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "non-string panic payload".to_string());
+            c.panic = Some(msg);
+        }
+        Ok(Err(e)) => c.error = Some(e.to_string()),
+        Ok(Ok(r)) => check_report(&r, &mut c),
+    }
+    c
+}
+
+fn check_report(r: &MissionReport, c: &mut MissionCheck) {
+    c.duration_s = r.duration_s;
+    c.epochs = r.epochs.len();
+    for v in &r.violations {
+        match v.kind {
+            ViolationKind::Collision => c.collisions += 1,
+            ViolationKind::NoFly(_) => {
+                c.no_fly += 1;
+                c.no_fly_at.push((v.t_s, v.position));
+            }
+        }
+        if c.first_violation.is_none() {
+            c.first_violation =
+                Some(format!("{:?} at t = {:.2} s, ({:.2}, {:.2}, {:.2})", v.kind, v.t_s, v.position.x, v.position.y, v.position.z));
+        }
+    }
+    for e in &r.epochs {
+        if let Some(why) = &e.fallback {
+            c.fallbacks += 1;
+            if c.first_fallback.is_none() {
+                c.first_fallback = Some((e.t_s, why.clone()));
+            }
+            if c.boxed_in.is_none() && e.cells.is_empty() {
+                c.boxed_in = Some((e.t_s, e.position));
+            }
+        }
+    }
+    c.stuck = stuck_window(&r.trajectory.iter().map(|s| (s.t_s, s.position)).collect::<Vec<_>>(), STUCK_WINDOW_S, STUCK_RADIUS_M);
+    c.nan = first_non_finite(r);
+}
+
+/// The first window of at least `window_s` during which every sample stays within `radius_m`
+/// of the window's first sample: (start time, end time, start position); None when the drone
+/// always made progress. Samples must be in time order.
+pub fn stuck_window(samples: &[(f64, Vec3)], window_s: f64, radius_m: f64) -> Option<(f64, f64, Vec3)> {
+    for (i, &(t0, p0)) in samples.iter().enumerate() {
+        for &(t, p) in &samples[i + 1..] {
+            if p.dist(p0) >= radius_m {
+                break;
+            }
+            if t - t0 >= window_s {
+                return Some((t0, t, p0));
+            }
+        }
+    }
+    None
+}
+
+/// Where the first non-finite number of a report is, or None when every value is finite.
+pub fn first_non_finite(r: &MissionReport) -> Option<String> {
+    let v3 = |p: &Vec3| p.is_finite();
+    let f = |x: f64| x.is_finite();
+    if !f(r.duration_s) || !f(r.distance_m) {
+        return Some("duration_s or distance_m".into());
+    }
+    if let Some(k) = r.trajectory.iter().position(|s| !(f(s.t_s) && v3(&s.position) && f(s.yaw_rad))) {
+        return Some(format!("trajectory[{k}]"));
+    }
+    for (k, e) in r.epochs.iter().enumerate() {
+        if !(f(e.t_s) && v3(&e.position) && e.waypoints.iter().all(v3)) {
+            return Some(format!("epochs[{k}]"));
+        }
+    }
+    if let Some(k) = r.detections.iter().position(|d| !(d.position_estimate.is_finite() && f(d.range_m) && f(d.time_s))) {
+        return Some(format!("detections[{k}]"));
+    }
+    if let Some(k) = r.reports.iter().position(|m| !(m.position.is_finite() && f(m.time_s) && f(m.confidence))) {
+        return Some(format!("reports[{k}]"));
+    }
+    for (k, (t, b)) in r.belief_snapshots.iter().enumerate() {
+        if !f(*t) || !b.iter().all(|x| f(*x)) {
+            return Some(format!("belief_snapshots[{k}]"));
+        }
+    }
+    if let Some(k) = r.success_curve.iter().position(|(t, p)| !(f(*t) && f(*p))) {
+        return Some(format!("success_curve[{k}]"));
+    }
+    let m = &r.cop;
+    let opts = [m.completeness, m.completeness_time_mean, m.accuracy, m.latency_mean_s, m.latency_mean_found_s, m.found_share];
+    if !f(m.location_tolerance_m) || !f(m.time_limit_s) || opts.iter().flatten().any(|x| !f(*x)) {
+        return Some("cop".into());
+    }
+    if m.completeness_series.iter().flatten().any(|x| !f(*x)) {
+        return Some("cop.completeness_series".into());
+    }
+    None
+}
+
+/// A 64-bit FNV-1a hash of everything deterministic in a mission report.
+///
+/// Fixed order: world, planner, seed, end, duration, distance, expected targets, trajectory
+/// (t, x, y, z, yaw as f64 bits), epochs (t, position, cells, waypoints, iterations, tree
+/// nodes, depth, no-fly cells, fallback), detections, reports, belief snapshots, success
+/// curve, unreachable cells, violations, COP metrics (their `Debug` text, which prints every
+/// f64 exactly). Excluded: `timing` and `PlanStats::time_s` (wall-clock measurements).
+pub fn report_fingerprint(r: &MissionReport) -> u64 {
+    let mut h = Fnv::new();
+    h.str(&r.world);
+    h.str(&r.planner);
+    h.u64(r.seed);
+    h.str(&format!("{:?}", r.end));
+    h.f(r.duration_s);
+    h.f(r.distance_m);
+    h.u64(r.expected_targets as u64);
+    h.u64(r.trajectory.len() as u64);
+    for s in &r.trajectory {
+        h.f(s.t_s);
+        h.v3(s.position);
+        h.f(s.yaw_rad);
+    }
+    h.u64(r.epochs.len() as u64);
+    for e in &r.epochs {
+        h.f(e.t_s);
+        h.v3(e.position);
+        h.u64(e.cells.len() as u64);
+        for c in &e.cells {
+            h.u64(((c.i as u64) << 16) | c.j as u64);
+        }
+        for w in &e.waypoints {
+            h.v3(*w);
+        }
+        h.u64(e.stats.iterations as u64);
+        h.u64(e.stats.tree_nodes as u64);
+        h.u64(e.stats.max_depth as u64);
+        h.u64(e.stats.no_fly_cells as u64);
+        h.str(e.fallback.as_deref().unwrap_or("-"));
+    }
+    h.u64(r.detections.len() as u64);
+    for d in &r.detections {
+        h.str(&format!("{:?}{:?}{:?}", d.class, d.colour, d.true_vehicle));
+        h.f(d.position_estimate.x);
+        h.f(d.position_estimate.y);
+        h.f(d.range_m);
+        h.f(d.time_s);
+    }
+    h.u64(r.reports.len() as u64);
+    for m in &r.reports {
+        h.u64(m.track as u64);
+        h.f(m.time_s);
+        h.str(&format!("{:?}{:?}", m.class, m.colour));
+        h.f(m.position.x);
+        h.f(m.position.y);
+        h.f(m.confidence);
+    }
+    for (t, b) in &r.belief_snapshots {
+        h.f(*t);
+        for x in b {
+            h.f(*x);
+        }
+    }
+    for (t, p) in &r.success_curve {
+        h.f(*t);
+        h.f(*p);
+    }
+    for (t, c) in &r.unreachable {
+        h.f(*t);
+        h.u64(((c.i as u64) << 16) | c.j as u64);
+    }
+    for v in &r.violations {
+        h.f(v.t_s);
+        h.v3(v.position);
+        h.str(&format!("{:?}", v.kind));
+    }
+    h.str(&format!("{:?}", r.cop));
+    h.0
+}
+
+/// 64-bit FNV-1a.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv(pub u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Fnv {
+    /// The FNV-1a offset basis.
+    pub fn new() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    /// Hashes bytes.
+    pub fn bytes(&mut self, b: &[u8]) {
+        for x in b {
+            self.0 ^= *x as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    /// Hashes a u64 (little-endian bytes).
+    pub fn u64(&mut self, v: u64) {
+        self.bytes(&v.to_le_bytes());
+    }
+    /// Hashes an f64 by its bits.
+    pub fn f(&mut self, v: f64) {
+        self.u64(v.to_bits());
+    }
+    /// Hashes a point by its coordinates' bits.
+    pub fn v3(&mut self, p: Vec3) {
+        self.f(p.x);
+        self.f(p.y);
+        self.f(p.z);
+    }
+    /// Hashes a string, length-prefixed.
+    pub fn str(&mut self, s: &str) {
+        self.u64(s.len() as u64);
+        self.bytes(s.as_bytes());
+    }
+}

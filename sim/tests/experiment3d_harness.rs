@@ -1,0 +1,324 @@
+//! The 3D experiment harness: job order, determinism across thread counts, shard + merge,
+//! the paired statistics on a constructed case, serde round trip, and errors on bad specs.
+
+use sarbox_planner::PlannerKind;
+use sarbox_sim::experiment3d::{
+    ALL_WORLDS, Compare3dError, Compare3dResult, Compare3dSpec, Metric, PlannerOverride, Run3d, RunCurves, compare3d, merge,
+};
+use sarbox_sim::mission::EndReason;
+use sarbox_sim::world::World;
+use std::path::PathBuf;
+
+fn small() -> World {
+    World::load(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../worlds/small.ron")).expect("bundled small world")
+}
+
+/// A tiny spec: the small world, Shrinking (200 iterations) and Lawnmower, 2 seeds, curves kept.
+fn tiny() -> Compare3dSpec {
+    let mut spec = Compare3dSpec::new(vec![("small".into(), small())], 2);
+    spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
+    spec.seed_base = 7;
+    spec.keep_curves = true;
+    spec.overrides = vec![PlannerOverride { iterations: Some(200), ..Default::default() }];
+    spec
+}
+
+fn on_threads(n: usize, spec: &Compare3dSpec) -> Compare3dResult {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().expect("thread pool");
+    pool.install(|| compare3d(spec)).expect("valid spec")
+}
+
+#[test]
+fn job_order_is_world_then_planner_then_seed_and_shards_partition_it() {
+    let mut spec = tiny();
+    spec.worlds.push(("small2".into(), small()));
+    let jobs = spec.all_jobs();
+    assert_eq!(jobs.len(), 2 * 2 * 2);
+    let key: Vec<(usize, PlannerKind, u64)> = jobs.iter().map(|j| (j.world, j.planner, j.seed)).collect();
+    assert_eq!(key[0], (0, PlannerKind::Shrinking, 7));
+    assert_eq!(key[1], (0, PlannerKind::Shrinking, 8));
+    assert_eq!(key[2], (0, PlannerKind::Lawnmower, 7));
+    assert_eq!(key[4], (1, PlannerKind::Shrinking, 7));
+    assert!(jobs.iter().enumerate().all(|(i, j)| j.index == i));
+    let mut seen = vec![0; jobs.len()];
+    for k in 0..3 {
+        spec.shard = Some((k, 3));
+        for j in spec.jobs() {
+            assert_eq!(j.index % 3, k);
+            seen[j.index] += 1;
+        }
+    }
+    assert!(seen.iter().all(|&c| c == 1), "every job in exactly one shard: {seen:?}");
+}
+
+#[test]
+fn config_applies_overrides_in_order_and_only_where_they_match() {
+    let mut spec = tiny();
+    spec.overrides = vec![
+        PlannerOverride { alpha: Some(10.0), discount: Some(0.9), ..Default::default() },
+        PlannerOverride { world: Some("small".into()), planner: Some(PlannerKind::Mcts), alpha: Some(0.0), ..Default::default() },
+    ];
+    let s = spec.config(0, PlannerKind::Shrinking).unwrap();
+    assert_eq!((s.kind, s.alpha, s.pomcp.discount), (PlannerKind::Shrinking, 10.0, 0.9));
+    let m = spec.config(0, PlannerKind::Mcts).unwrap();
+    assert_eq!((m.alpha, m.pomcp.discount), (0.0, 0.9));
+    assert_eq!(s.pomcp.iterations, small().planner.pomcp.iterations, "fields not overridden keep the world's value");
+    assert!(spec.config(5, PlannerKind::Shrinking).is_none());
+}
+
+#[test]
+fn results_are_identical_on_one_and_two_threads_and_in_job_order() {
+    let spec = tiny();
+    let a = on_threads(1, &spec);
+    let b = on_threads(2, &spec);
+    assert_eq!(a.without_timing(), b.without_timing());
+    assert_eq!(a.runs.len(), 4);
+    assert!(a.runs.iter().enumerate().all(|(i, r)| r.job == i));
+    assert_eq!(a.runs.iter().map(|r| (r.planner, r.seed)).collect::<Vec<_>>(), vec![
+        (PlannerKind::Shrinking, 7),
+        (PlannerKind::Shrinking, 8),
+        (PlannerKind::Lawnmower, 7),
+        (PlannerKind::Lawnmower, 8)
+    ]);
+    for r in &a.runs {
+        assert_eq!(r.violations, 0, "{:?} seed {}", r.planner, r.seed);
+        assert_eq!(r.targets, 2);
+        let c = r.curves.as_ref().expect("curves kept");
+        assert!(!c.success.is_empty() && c.success.windows(2).all(|w| w[0].0 <= w[1].0));
+        assert!(c.success.iter().all(|&(_, p)| (0.0..=1.0 + 1e-9).contains(&p)));
+    }
+    // Summaries and the paired row exist and agree with the runs.
+    let row = a.row("small", PlannerKind::Shrinking).unwrap();
+    assert_eq!(row.runs, 2);
+    let mean = a.values("small", PlannerKind::Shrinking, Metric::Completeness).iter().sum::<f64>() / 2.0;
+    assert!((row.completeness.unwrap().mean - mean).abs() < 1e-12);
+    let p = a.paired_row("small", PlannerKind::Shrinking).unwrap();
+    assert_eq!((p.pairs, p.baseline), (2, PlannerKind::Lawnmower));
+    assert!(a.paired_row("small", PlannerKind::Lawnmower).is_none(), "the baseline is not compared with itself");
+    assert!(a.overall.is_empty(), "one world: no pooled rows");
+    // Figure data: the mean success curve covers 0..=time limit at 1 s.
+    let curve = a.mean_success_curve("small", PlannerKind::Lawnmower);
+    assert_eq!(curve.len(), 121);
+    assert!(curve.windows(2).all(|w| w[1].0 - w[0].0 == 1.0));
+    // Text outputs are well formed.
+    let md = a.to_markdown();
+    assert!(md.contains("### small") && md.contains("| shrinking |") && md.contains("Paired on the same seeds (planner − lawnmower)"));
+    let csv = a.runs_csv();
+    let header_cols = csv.lines().next().unwrap().split(',').count();
+    assert_eq!(csv.lines().count(), 5);
+    assert!(csv.lines().all(|l| l.split(',').count() == header_cols), "{csv}");
+    let sc = a.summary_csv();
+    let hc = sc.lines().next().unwrap().split(',').count();
+    assert!(sc.lines().all(|l| l.split(',').count() == hc), "{sc}");
+    let pc = a.paired_csv();
+    let hp = pc.lines().next().unwrap().split(',').count();
+    assert!(pc.lines().all(|l| l.split(',').count() == hp), "{pc}");
+    assert_eq!(a.curves_csv().lines().skip(1).filter(|l| l.starts_with("small,lawnmower,7,")).count(), 121);
+}
+
+#[test]
+fn shards_merged_equal_the_unsharded_result() {
+    let mut spec = tiny();
+    spec.keep_curves = false;
+    let whole = compare3d(&spec).unwrap();
+    let shards: Vec<Compare3dResult> = (0..3)
+        .map(|k| {
+            let mut s = spec.clone();
+            s.shard = Some((k, 3));
+            compare3d(&s).unwrap()
+        })
+        .collect();
+    assert_eq!(shards.iter().map(|s| s.runs.len()).sum::<usize>(), whole.runs.len());
+    // Order of the shards and a duplicated shard do not matter.
+    let mut shuffled = shards.clone();
+    shuffled.reverse();
+    shuffled.push(shards[1].clone());
+    let merged = merge(shuffled).unwrap();
+    assert_eq!(merged.spec, spec);
+    assert_eq!(merged.without_timing(), whole.without_timing());
+}
+
+#[test]
+fn merge_refuses_different_specs_versions_and_nothing() {
+    let spec = tiny();
+    let a = Compare3dResult::from_runs(spec.clone(), vec![]);
+    let mut other = spec.clone();
+    other.seeds = 3;
+    let b = Compare3dResult::from_runs(other, vec![]);
+    assert!(matches!(merge(vec![a.clone(), b]), Err(Compare3dError::Merge(_))));
+    let mut c = a.clone();
+    c.version = "0.0.0-other".into();
+    assert!(matches!(merge(vec![a.clone(), c]), Err(Compare3dError::Merge(_))));
+    assert!(matches!(merge(vec![]), Err(Compare3dError::Merge(_))));
+    // Conflicting copies of one job.
+    let r1 = run(0, "small", PlannerKind::Shrinking, 7, Some(1.0), Some(1.0), Some(10.0));
+    let mut r2 = r1.clone();
+    r2.fingerprint ^= 1;
+    let x = Compare3dResult::from_runs(spec.clone(), vec![r1]);
+    let y = Compare3dResult::from_runs(spec, vec![r2]);
+    assert!(matches!(merge(vec![x, y]), Err(Compare3dError::Merge(_))));
+}
+
+#[test]
+fn bad_specs_are_errors_naming_the_field_not_panics() {
+    let field_of = |s: &Compare3dSpec| match s.validate() {
+        Err(Compare3dError::Spec { field, .. }) => field,
+        other => panic!("expected a spec error, got {other:?}"),
+    };
+    let mut s = tiny();
+    s.worlds.clear();
+    assert_eq!(field_of(&s), "worlds");
+    let mut s = tiny();
+    s.planners.clear();
+    assert_eq!(field_of(&s), "planners");
+    let mut s = tiny();
+    s.planners.push(PlannerKind::Shrinking);
+    assert_eq!(field_of(&s), "planners");
+    let mut s = tiny();
+    s.seeds = 0;
+    assert_eq!(field_of(&s), "seeds");
+    for shard in [(0, 0), (3, 3)] {
+        let mut s = tiny();
+        s.shard = Some(shard);
+        assert_eq!(field_of(&s), "shard");
+    }
+    let mut s = tiny();
+    s.worlds.push(("small".into(), small()));
+    assert_eq!(field_of(&s), "worlds[1]");
+    let mut s = tiny();
+    s.overrides.push(PlannerOverride { world: Some("nowhere".into()), ..Default::default() });
+    assert_eq!(field_of(&s), "overrides[1].world");
+    let mut s = tiny();
+    s.overrides.push(PlannerOverride { discount: Some(1.5), ..Default::default() });
+    assert!(field_of(&s).starts_with("planner shrinking on world small"));
+    let mut s = tiny();
+    s.worlds[0].1.planner.pomcp.max_time_ms = Some(50.0);
+    assert!(field_of(&s).starts_with("planner shrinking"), "wall-time budgets are refused");
+    let mut s = tiny();
+    s.worlds[0].1.map.grid_n = 0;
+    assert_eq!(field_of(&s), "worlds[0] (small)");
+    assert!(compare3d(&s).is_err());
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run(job: usize, world: &str, planner: PlannerKind, seed: u64, compl: Option<f64>, acc: Option<f64>, lat: Option<f64>) -> Run3d {
+    Run3d {
+        job,
+        world: world.into(),
+        planner,
+        seed_index: seed as u32,
+        seed,
+        targets: 4,
+        completeness: compl,
+        completeness_time_mean: compl.map(|c| c / 2.0),
+        accuracy: acc,
+        reports: usize::from(acc.is_some()),
+        latency_mean_s: lat,
+        never_reported: 0,
+        found_share: compl,
+        time_to_find_all_s: None,
+        end: EndReason::TimeLimit,
+        duration_s: 300.0,
+        distance_m: 1000.0 + job as f64,
+        epochs: 10,
+        fallback_epochs: 0,
+        unreachable: 0,
+        violations: 0,
+        planner_time_s: 0.5,
+        fingerprint: job as u64,
+        curves: Some(RunCurves { success: vec![(0.0, 0.0), (1.0, 0.5)], completeness: vec![Some(0.0), Some(0.25)] }),
+    }
+}
+
+#[test]
+fn paired_rows_on_a_constructed_case() {
+    let mut spec = Compare3dSpec::new(vec![("a".into(), small()), ("b".into(), small())], 3);
+    spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
+    let s = PlannerKind::Shrinking;
+    let l = PlannerKind::Lawnmower;
+    // World a, seeds 0..3: completeness diffs 0.5, 0, 0.5; accuracy undefined for Lawnmower on
+    // seed 1; latency diffs -200, -100, -150. World b: Lawnmower lacks seed 2 (unpaired).
+    let mut runs = vec![
+        run(0, "a", s, 0, Some(1.0), Some(1.0), Some(100.0)),
+        run(1, "a", s, 1, Some(0.5), Some(0.5), Some(200.0)),
+        run(2, "a", s, 2, Some(0.75), Some(1.0), Some(150.0)),
+        run(3, "a", l, 0, Some(0.5), Some(0.5), Some(300.0)),
+        run(4, "a", l, 1, Some(0.5), None, Some(300.0)),
+        run(5, "a", l, 2, Some(0.25), Some(0.5), Some(300.0)),
+        run(6, "b", s, 0, Some(0.0), None, Some(300.0)),
+        run(7, "b", s, 1, Some(0.25), Some(1.0), Some(250.0)),
+        run(8, "b", s, 2, Some(0.5), Some(1.0), Some(200.0)),
+        run(9, "b", l, 0, Some(0.25), Some(1.0), Some(280.0)),
+        run(10, "b", l, 1, Some(0.25), Some(1.0), Some(290.0)),
+    ];
+    runs.reverse(); // from_runs sorts by job
+    let res = Compare3dResult::from_runs(spec, runs);
+    assert!(res.runs.iter().enumerate().all(|(i, r)| r.job == i));
+
+    let p = res.paired_row("a", s).unwrap();
+    assert_eq!((p.pairs, p.baseline), (3, l));
+    let c = p.completeness;
+    assert_eq!((c.n, c.wins, c.losses, c.ties), (3, 2, 0, 1));
+    let mean = 1.0 / 3.0;
+    let half = 4.302_653 * (1.0_f64 / 12.0).sqrt() / 3.0_f64.sqrt();
+    assert!((c.mean_diff.unwrap() - mean).abs() < 1e-12);
+    let (lo, hi) = c.ci95.unwrap();
+    assert!((lo - (mean - half)).abs() < 1e-5 && (hi - (mean + half)).abs() < 1e-5, "{lo} {hi}");
+    let a = p.accuracy;
+    assert_eq!((a.n, a.skipped), (2, 1), "a pair with an undefined accuracy is skipped, never read as 0");
+    assert!((a.mean_diff.unwrap() - 0.5).abs() < 1e-12);
+    let t = p.latency_mean_s;
+    assert_eq!((t.wins, t.losses), (0, 3));
+    assert!((t.mean_diff.unwrap() + 150.0).abs() < 1e-9);
+    let (lo, hi) = t.ci95.unwrap();
+    let half = 4.302_653 * 50.0 / 3.0_f64.sqrt();
+    assert!((lo - (-150.0 - half)).abs() < 1e-3 && (hi - (-150.0 + half)).abs() < 1e-3);
+    assert!(t.a_smaller() && !c.a_greater());
+
+    // Pairing is by seed: world b has two pairs; the pooled row has five.
+    let pb = res.paired_row("b", s).unwrap();
+    assert_eq!(pb.pairs, 2);
+    assert_eq!(pb.completeness.mean_diff, Some(-0.125));
+    let all = res.paired_row(ALL_WORLDS, s).unwrap();
+    assert_eq!(all.pairs, 5);
+
+    // Summaries: accuracy skips the undefined value; pooled rows count every world.
+    let rl = res.row("a", l).unwrap();
+    assert_eq!(rl.accuracy.unwrap().n, 2);
+    assert_eq!(rl.accuracy.unwrap().skipped, 1);
+    assert_eq!(res.row(ALL_WORLDS, s).unwrap().runs, 6);
+    assert_eq!(res.row("b", l).unwrap().runs, 2);
+    assert_eq!(res.values("a", l, Metric::Accuracy), vec![0.5, 0.5]);
+    assert_eq!(res.mean_success_curve("a", s)[5], (5.0, 0.5), "a curve keeps its last value");
+    let md = res.to_markdown();
+    assert!(md.contains("### All worlds pooled") && md.contains("(1 w/o reports)"));
+}
+
+#[test]
+fn result_round_trips_through_ron_and_keeps_spec_and_version() {
+    let res = compare3d(&tiny()).unwrap();
+    assert_eq!(res.version, env!("CARGO_PKG_VERSION"));
+    assert_eq!(res.spec, tiny());
+    let text = ron::to_string(&res).expect("serialise");
+    let back: Compare3dResult = ron::from_str(&text).expect("deserialise");
+    assert_eq!(back, res);
+    // A spec written by hand with defaults for the optional fields.
+    let spec_text = ron::to_string(&tiny()).unwrap();
+    let spec: Compare3dSpec = ron::from_str(&spec_text).unwrap();
+    assert_eq!(spec, tiny());
+}
+
+#[test]
+fn progress_sees_every_run_and_does_not_change_the_result() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let mut spec = tiny();
+    spec.shard = Some((1, 2));
+    let calls = AtomicUsize::new(0);
+    let with = sarbox_sim::experiment3d::compare3d_with_progress(&spec, &|r| {
+        assert_eq!(r.job % 2, 1);
+        calls.fetch_add(1, Ordering::Relaxed);
+    })
+    .unwrap();
+    assert_eq!(calls.load(Ordering::Relaxed), 2);
+    assert_eq!(with.without_timing(), compare3d(&spec).unwrap().without_timing());
+}
