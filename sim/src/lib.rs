@@ -1,4 +1,4 @@
-//! sarbox-sim: the simulators that fly sarbox's planners — a rapier3d/parry3d world that
+//! sarbox-sim: the simulators that fly sarbox's planners — a parry3d (rapier's geometry layer) world that
 //! stands in for AirSim (buildings, trees, timed no-fly volumes, a kinematic quadrotor, a
 //! navigator, a forward camera with occlusion and noisy perception, the Bayesian world
 //! model and COP bookkeeping), and the paper's 2D surrogate simulator.
