@@ -5,10 +5,12 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use sarbox::bundled;
 use sarbox::experiments::{self, ExperimentSpec, Outcome};
+use sarbox::experiments3d;
 use sarbox::export::{self, Format, PathSource};
 use sarbox::runfolder::{self, RunConfig, RunFolderError, RunFolderWriter, SavedRun};
 use sarbox_planner::PlannerKind;
 use sarbox_sim::experiment::{CompareSpec, SweepSpec};
+use sarbox_sim::experiment3d::{self, Compare3dResult, Compare3dSpec, PlannerOverride};
 use sarbox_sim::grid2d::BeliefKind;
 use sarbox_sim::mission::{self, MissionError};
 use sarbox_sim::world::World;
@@ -61,6 +63,7 @@ Examples:
   sarbox check worlds/dense.ron              validate a world file
   sarbox plot /tmp/run1                      redraw the figures of a run folder
   sarbox compare --sim 2d --seeds 30 --jobs 2
+  sarbox compare --sim 3d --seeds 4 --jobs 2 --out /tmp/c3d
 ";
 
 /// Plan and evaluate UAV search missions: Shrinking POMCP and its baselines, flown in a 2D
@@ -101,7 +104,7 @@ Prints `ok: <summary>` per good file on stdout, the errors on stderr; exit 2 if 
     #[command(after_help = "Example:\n  sarbox worlds\n  sarbox run uniform      then fly one of them by name")]
     Worlds,
     /// Redraw every figure of a run folder (or an experiment folder) from its saved results.
-    #[command(after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg")]
+    #[command(after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg\n  sarbox plot /tmp/c3d            a 3D comparison folder: redraws cop, cop_by_world, success (.png/.svg)")]
     Plot(PlotArgs),
     /// Export a run's path as a QGroundControl .plan mission or as GeoJSON (needs map.origin).
     #[command(after_help = "\
@@ -113,7 +116,7 @@ Examples:
 Map metres become latitude/longitude from the world's map.origin (its south-west corner) by
 the equirectangular approximation: lat = lat0 + y/R, lon = lon0 + x/(R cos lat0), R = 6371000 m.")]
     Export(ExportArgs),
-    /// The paper's hyperparameter sweep (discount x alpha x belief) on the 2D simulator.
+    /// The paper's hyperparameter sweep (discount x alpha x belief) on the 2D simulator (2D only).
     #[command(after_help = "\
 Examples:
   sarbox sweep --jobs 2                                  the paper's table: 27 cells x 30 seeds, 3000 iterations
@@ -124,17 +127,31 @@ Examples:
 Writes DIR/experiment.ron, records.json/.csv, table.md/.csv/.json and sweep.png/.svg; prints
 the Markdown table on stdout.")]
     Sweep(SweepArgs),
-    /// The planner comparison (Shrinking, MCTS, Lawnmower, Greedy) on the 2D simulator.
+    /// The planner comparison (Shrinking, MCTS, Lawnmower, Greedy): 2D simulator or 3D sandbox (COP metrics).
     #[command(after_help = "\
 Examples:
   sarbox compare --sim 2d --jobs 2                       4 planners x 3 beliefs x 30 seeds
   sarbox compare --planners shrinking,lawnmower --beliefs one_peak --seeds 10
   sarbox compare --shard 1/4 --out /tmp/cmp-1            one of 4 shards; then `sarbox merge`
+  sarbox compare --sim 3d --jobs 2                       4 planners x 4 worlds x 10 seeds, whole 3D missions
+  sarbox compare --sim 3d --seeds 30 --planners shrinking,lawnmower   the README's COP figure
+  sarbox compare --sim 3d --worlds small,worlds/dense.ron --seeds 2 --out /tmp/c3d
+  sarbox compare --sim 3d --spec my3d.ron                worlds by name, planners, seeds, overrides in RON
 
-Reports epochs, steps, distance and planning time (mean, SE, 95% CI) and paired differences
-against the first planner. `--sim 3d` (COP metrics in the rapier sandbox) is not available yet.")]
+--sim 2d reports epochs, steps, distance and planning time (mean, SE, 95% CI) and paired
+differences against the first planner; writes DIR/experiment.ron, records.json/.csv,
+table.md/.csv/.json, paired.csv and compare.png/.svg.
+
+--sim 3d flies whole missions in the rapier sandbox on the worlds of --worlds (default the
+bundled one_peak, three_peaks, uniform, neighborhood) with --seeds seeds each (default 10;
+the README's figure uses 30). It reports COP completeness, accuracy and latency (mean
+[95% CI]) and paired differences against the baseline (default lawnmower) on the same
+seeds, and writes DIR/experiment.ron (the resolved spec + version; `--spec` it to repeat),
+result.json, curves.json, runs.csv, summary.csv, paired.csv, summary.md, curves.csv (with
+--curves) and the figures cop.png/.svg (the paper's COP box plots, pooled over worlds),
+cop_by_world.png/.svg and success.png/.svg (mean probability of success over time).")]
     Compare(CompareArgs),
-    /// Join shard folders of one sweep or comparison into the same tables and figures.
+    /// Join shard folders of one sweep or comparison (2D or 3D) into the same tables and figures.
     #[command(after_help = "Example:\n  for k in 0 1 2; do sarbox compare --shard $k/3 --out /tmp/cmp-$k; done\n  sarbox merge /tmp/cmp-0 /tmp/cmp-1 /tmp/cmp-2 --out /tmp/cmp")]
     Merge(MergeArgs),
 }
@@ -213,7 +230,7 @@ enum SimArg {
     /// The paper's 2D surrogate simulator (decision epochs).
     #[value(name = "2d")]
     TwoD,
-    /// The rapier sandbox with COP metrics (not available yet).
+    /// The rapier sandbox with COP metrics (`compare` only).
     #[value(name = "3d")]
     ThreeD,
 }
@@ -223,19 +240,21 @@ struct ExpCommon {
     /// Simulator.
     #[arg(long, value_enum, default_value = "2d")]
     sim: SimArg,
-    /// A full spec in RON (SweepSpec / CompareSpec of sarbox-sim); flags below override it.
+    /// A full spec in RON (SweepSpec / CompareSpec of sarbox-sim; with --sim 3d worlds by name
+    /// `(worlds: ["one_peak"], planners: [Shrinking, Lawnmower], seeds: 10, overrides: [...])`,
+    /// a Compare3dSpec, or a 3D folder's experiment.ron); flags below override it.
     #[arg(long)]
     spec: Option<PathBuf>,
-    /// Seeds per cell (default 30).
+    /// Seeds per cell (default 30 with --sim 2d, 10 with --sim 3d).
     #[arg(long)]
     seeds: Option<u32>,
     /// Seed of seed number 0 (default 0).
     #[arg(long)]
     seed_base: Option<u64>,
-    /// Search iterations per decision epoch (default 3000, the paper's).
+    /// Search iterations per decision epoch (default 3000, the paper's; with --sim 3d the world's own).
     #[arg(long)]
     iterations: Option<u32>,
-    /// Belief types, comma-separated: uniform, one_peak, three_peaks (default all).
+    /// Belief types, comma-separated: uniform, one_peak, three_peaks (default all; 2D only).
     #[arg(long, value_delimiter = ',', value_parser = parse_belief)]
     beliefs: Vec<BeliefKind>,
     /// Worker threads (default: all cores). Results do not depend on it.
@@ -244,7 +263,7 @@ struct ExpCommon {
     /// Run only shard K of N (0-based) of the deterministic job list, e.g. 0/3.
     #[arg(long, value_parser = experiments::parse_shard)]
     shard: Option<(usize, usize)>,
-    /// Output folder (default runs/<sweep|compare>-<UTC time>[-shardKofN]/).
+    /// Output folder (default runs/<sweep|compare|compare3d>-<UTC time>[-shardKofN]/).
     #[arg(long, short)]
     out: Option<PathBuf>,
 }
@@ -265,9 +284,21 @@ struct SweepArgs {
 struct CompareArgs {
     #[command(flatten)]
     common: ExpCommon,
-    /// Planners, comma-separated; the first is the paired reference (default shrinking,mcts,lawnmower,greedy).
+    /// Planners, comma-separated (default shrinking,mcts,lawnmower,greedy); in 2D the first is the paired reference.
     #[arg(long, value_delimiter = ',', value_parser = parse_planner)]
     planners: Vec<PlannerKind>,
+    /// 3D only: worlds, comma-separated bundled names or files (default one_peak,three_peaks,uniform,neighborhood).
+    #[arg(long, value_delimiter = ',')]
+    worlds: Vec<String>,
+    /// 3D only: reference planner of the paired comparisons (default lawnmower).
+    #[arg(long, value_parser = parse_planner)]
+    baseline: Option<PlannerKind>,
+    /// 3D only: also write curves.csv (every run's probability of success and completeness over time).
+    #[arg(long)]
+    curves: bool,
+    /// 3D only: do not draw the figures.
+    #[arg(long)]
+    no_figures: bool,
 }
 
 #[derive(Args, Debug)]
@@ -474,7 +505,10 @@ fn cmd_plot(a: PlotArgs) -> Res {
     if !a.dir.is_dir() {
         return Err(Fail::Input(anyhow!("{} is not a folder", a.dir.display())));
     }
-    let files = if a.dir.join("experiment.ron").is_file() {
+    let files = if experiments3d::is_3d_folder(&a.dir) {
+        let result = experiments3d::load_folder(&a.dir).map_err(|e| Fail::Input(e.into()))?;
+        redraw_into(&a.dir, |tmp| sarbox::plot::compare3d_figures(tmp, &result))?
+    } else if a.dir.join("experiment.ron").is_file() {
         let (m, records) = experiments::load_folder(&a.dir).input()?;
         let outcome = experiments::from_records(&m.spec, records);
         redraw_into(&a.dir, |tmp| match &outcome {
@@ -525,10 +559,10 @@ fn read_spec<T: serde::de::DeserializeOwned>(path: &Path) -> Res<T> {
         .input()
 }
 
-fn check_sim(c: &ExpCommon, what: &str) -> Res {
+fn check_sweep_sim(c: &ExpCommon) -> Res {
     if c.sim == SimArg::ThreeD {
         return Err(Fail::Input(anyhow!(
-            "not yet: `sarbox {what} --sim 3d` needs the 3D comparison harness (planners x worlds x seeds with COP metrics), which sarbox-sim does not provide yet; use `--sim 2d`, or fly single 3D missions with `sarbox run`"
+            "not available: the paper's sweep is a 2D experiment; use `sarbox compare --sim 3d` (or `sarbox sweep --sim 2d`)"
         )));
     }
     Ok(())
@@ -543,7 +577,7 @@ fn default_out(kind: &str, shard: Option<(usize, usize)>) -> PathBuf {
 }
 
 fn cmd_sweep(a: SweepArgs) -> Res {
-    check_sim(&a.common, "sweep")?;
+    check_sweep_sim(&a.common)?;
     let c = &a.common;
     let mut spec: SweepSpec = match &c.spec {
         Some(p) => read_spec(p)?,
@@ -574,7 +608,21 @@ fn cmd_sweep(a: SweepArgs) -> Res {
 }
 
 fn cmd_compare(a: CompareArgs) -> Res {
-    check_sim(&a.common, "compare")?;
+    if a.common.sim == SimArg::ThreeD {
+        return cmd_compare3d(a);
+    }
+    let only3d: Vec<&str> = [
+        (!a.worlds.is_empty(), "--worlds"),
+        (a.baseline.is_some(), "--baseline"),
+        (a.curves, "--curves"),
+        (a.no_figures, "--no-figures"),
+    ]
+    .into_iter()
+    .filter_map(|(set, f)| set.then_some(f))
+    .collect();
+    if !only3d.is_empty() {
+        return Err(Fail::Input(anyhow!("{} only apply to `--sim 3d` (the 2D comparison uses --beliefs)", only3d.join(", "))));
+    }
     let c = &a.common;
     let mut spec: CompareSpec = match &c.spec {
         Some(p) => read_spec(p)?,
@@ -601,18 +649,122 @@ fn cmd_compare(a: CompareArgs) -> Res {
     run_experiment(ExperimentSpec::Compare(spec), c)
 }
 
+fn pool_of(jobs: Option<usize>) -> Res<(rayon::ThreadPool, usize)> {
+    let threads = match jobs {
+        Some(0) => return Err(Fail::Input(anyhow!("--jobs must be at least 1"))),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
+    Ok((pool, threads))
+}
+
+fn cmd_compare3d(a: CompareArgs) -> Res {
+    let c = &a.common;
+    if !c.beliefs.is_empty() {
+        return Err(Fail::Input(anyhow!(
+            "--beliefs is a 2D option; with --sim 3d the prior belief comes from each world: choose worlds with --worlds (e.g. one_peak,three_peaks,uniform)"
+        )));
+    }
+    let mut spec: Compare3dSpec = match &c.spec {
+        Some(p) => experiments3d::read_spec_file(p).map_err(|e| Fail::Input(e.into()))?,
+        None => {
+            let names: Vec<String> = experiments3d::DEFAULT_WORLDS.iter().map(|s| s.to_string()).collect();
+            Compare3dSpec::new(experiments3d::load_worlds(&names).input()?, experiments3d::DEFAULT_SEEDS)
+        }
+    };
+    if !a.worlds.is_empty() {
+        spec.worlds = experiments3d::load_worlds(&a.worlds).input()?;
+    }
+    if !a.planners.is_empty() {
+        spec.planners = a.planners.clone();
+    }
+    if let Some(b) = a.baseline {
+        spec.baseline = b;
+    }
+    if let Some(s) = c.seeds {
+        spec.seeds = s;
+    }
+    if let Some(s) = c.seed_base {
+        spec.seed_base = s;
+    }
+    if let Some(n) = c.iterations {
+        spec.overrides.push(PlannerOverride { iterations: Some(n), ..PlannerOverride::default() });
+    }
+    if c.shard.is_some() {
+        spec.shard = c.shard;
+    }
+    // The success-over-time figure needs every run's curves (kept in curves.json).
+    spec.keep_curves = true;
+    spec.validate().input()?;
+    let (pool, threads) = pool_of(c.jobs)?;
+    let out = c.out.clone().unwrap_or_else(|| default_out("compare3d", spec.shard));
+    // Fail on a bad --out before spending the compute.
+    drop(RunFolderWriter::create_with_marker(&out, "experiment.ron").map_err(folder_fail)?);
+
+    let jobs = spec.jobs().len();
+    let shard = spec.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n} of {} jobs)", spec.all_jobs().len()));
+    eprintln!(
+        "compare --sim 3d: {jobs} missions ({} world(s) x {} planner(s) x {} seed(s)) on {threads} thread(s){shard}",
+        spec.worlds.len(),
+        spec.planners.len(),
+        spec.seeds
+    );
+    let bar = ProgressBar::new(jobs as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} missions  ETA {eta}  {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    let result = std::thread::scope(|s| {
+        let (spec, pool, bar) = (&spec, &pool, &bar);
+        s.spawn(move || {
+            pool.install(|| {
+                experiment3d::compare3d_with_progress(spec, &|r| {
+                    bar.inc(1);
+                    bar.set_message(format!("last: {} on {}, seed {}", r.planner.name(), r.world, r.seed));
+                })
+            })
+        })
+        .join()
+    });
+    bar.finish_and_clear();
+    let result = match result {
+        Ok(Ok(r)) => r,
+        Ok(Err(e @ experiment3d::Compare3dError::Spec { .. })) => return Err(Fail::Input(e.into())),
+        Ok(Err(e)) => return Err(Fail::Run(anyhow!(e).context("the 3D comparison failed"))),
+        Err(_) => return Err(Fail::Run(anyhow!("the 3D comparison panicked (a bug: please report it with the spec)"))),
+    };
+    eprintln!("compare --sim 3d: {} missions in {:.1} s", result.runs.len(), bar.elapsed().as_secs_f64());
+    finish_compare3d(&out, &result, a.curves, a.no_figures)
+}
+
+fn finish_compare3d(out: &Path, result: &Compare3dResult, curves: bool, no_figures: bool) -> Res {
+    let opts = experiments3d::WriteOptions { curves_csv: curves, no_figures };
+    let (dir, figs) = experiments3d::write_folder(out, result, opts).map_err(|e| match e {
+        experiments3d::Experiment3dError::Folder(f) => folder_fail(f),
+        other => Fail::Run(other.into()),
+    })?;
+    let violations: usize = result.runs.iter().map(|r| r.violations).sum();
+    if violations > 0 {
+        eprintln!("warning: {violations} invariant violation(s) recorded (see runs.csv `violations`)");
+    }
+    print!("{}", result.to_markdown());
+    println!("results folder: {}", dir.display());
+    for f in figs {
+        println!("figure: {}", f.display());
+    }
+    Ok(())
+}
+
 fn run_experiment(spec: ExperimentSpec, c: &ExpCommon) -> Res {
     match &spec {
         ExperimentSpec::Sweep(s) => s.validate(),
         ExperimentSpec::Compare(s) => s.validate(),
     }
     .input()?;
-    let threads = match c.jobs {
-        Some(0) => return Err(Fail::Input(anyhow!("--jobs must be at least 1"))),
-        Some(n) => n,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
+    let (pool, threads) = pool_of(c.jobs)?;
     let out = c.out.clone().unwrap_or_else(|| default_out(spec.kind(), spec.shard()));
     // Fail on a bad --out before spending the compute.
     drop(RunFolderWriter::create_with_marker(&out, "experiment.ron").map_err(folder_fail)?);
@@ -664,6 +816,26 @@ fn finish_experiment(out: &Path, spec: &ExperimentSpec, outcome: &Outcome) -> Re
 }
 
 fn cmd_merge(a: MergeArgs) -> Res {
+    let three_d: Vec<bool> = a.dirs.iter().map(|d| experiments3d::is_3d_folder(d)).collect();
+    if three_d.iter().any(|x| *x) {
+        if let Some(k) = three_d.iter().position(|x| !*x) {
+            return Err(Fail::Input(anyhow!(
+                "cannot merge: {} is not a 3D comparison folder but {} is (merge shards of one experiment)",
+                a.dirs[k].display(),
+                a.dirs[three_d.iter().position(|x| *x).unwrap_or(0)].display()
+            )));
+        }
+        let merged = experiments3d::merge(&a.dirs).map_err(|e| Fail::Input(e.into()))?;
+        if merged.missing_jobs > 0 {
+            eprintln!(
+                "warning: {} of {} jobs are in none of the folders (a shard is missing?); the tables cover the rest",
+                merged.missing_jobs,
+                merged.result.spec.all_jobs().len()
+            );
+        }
+        let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("merged-compare3d-{}", runfolder::utc_timestamp())));
+        return finish_compare3d(&out, &merged.result, false, false);
+    }
     let merged = experiments::merge(&a.dirs).input()?;
     if merged.missing_jobs > 0 {
         eprintln!(

@@ -11,6 +11,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use sarbox_planner::{Grid, Vec2};
 use sarbox_sim::experiment::{CompareTable, RunRecord, SweepTable};
+use sarbox_sim::experiment3d::{ALL_WORLDS, Compare3dResult, Metric};
 use sarbox_sim::mission::MissionReport;
 use sarbox_sim::world::{BeliefSpec, NoFlyShape, NoFlyZone, World};
 use sarbox_sim::worldmodel::ModelReport;
@@ -715,7 +716,7 @@ where
             let k = v.round();
             if (v - k).abs() < 1e-6 && k >= 0.0 { groups.get(k as usize).cloned().unwrap_or_default() } else { String::new() }
         })
-        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&move |v| if ymax <= 5.0 { format!("{v:.2}") } else { format!("{v:.0}") })
         .draw()?;
     let ns = p.series.len().max(1) as f64;
     let slot = 0.8 / ns;
@@ -759,6 +760,19 @@ where
     root.fill(&WHITE)?;
     let root = root.titled(title, font(22))?;
     let areas = root.split_evenly((1, panels.len().max(1)));
+    for (k, (a, p)) in areas.iter().zip(panels).enumerate() {
+        draw_boxes(a, p, k == 0)?;
+    }
+    Ok(())
+}
+
+fn draw_box_rows<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, panels: &[BoxPanel]) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let root = root.titled(title, font(22))?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
     for (k, (a, p)) in areas.iter().zip(panels).enumerate() {
         draw_boxes(a, p, k == 0)?;
     }
@@ -813,4 +827,126 @@ pub fn compare_figure(base: &Path, table: &CompareTable) -> Result<Vec<PathBuf>,
         record_panel(table, "Flight distance", "distance (m)", |r| r.distance_m),
     ];
     box_figure(base, &format!("2D planner comparison ({} runs)", table.records.len()), &panels)
+}
+
+// ------------------------------------------------------------------------------------------
+// 3D comparison: the paper's COP figure and probability of success over time
+// ------------------------------------------------------------------------------------------
+
+/// The COP metrics of the paper's figure.
+const COP_METRICS: [(Metric, &str); 3] =
+    [(Metric::Completeness, "COP completeness"), (Metric::Accuracy, "COP accuracy"), (Metric::LatencyMean, "COP reporting latency")];
+
+fn cop_panels(result: &Compare3dResult, groups: &[(&str, String)]) -> Vec<BoxPanel> {
+    let planners = &result.spec.planners;
+    COP_METRICS
+        .iter()
+        .map(|(m, title)| {
+            let better = if m.higher_is_better() { "higher is better" } else { "lower is better" };
+            BoxPanel {
+                title: format!("{title} ({better})"),
+                y_label: m.label().to_string(),
+                groups: groups.iter().map(|g| g.1.clone()).collect(),
+                series: planners.iter().map(|p| (p.name().to_string(), groups.iter().map(|(w, _)| result.values(w, *p, *m)).collect())).collect(),
+            }
+        })
+        .collect()
+}
+
+fn draw_success_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, result: &Compare3dResult, cols: usize) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        &format!("Mean probability of success over time ({} seeds per planner and world)", result.spec.seeds),
+        font(20),
+    )?;
+    let n = result.spec.worlds.len().max(1);
+    let rows = n.div_ceil(cols);
+    let areas = root.split_evenly((rows, cols));
+    for (k, ((label, world), area)) in result.spec.worlds.iter().zip(areas.iter()).enumerate() {
+        let tmax = world.mission.time_limit_s.max(1.0);
+        let mut chart = ChartBuilder::on(area)
+            .caption(label, font(18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..tmax, 0.0..1.0)?;
+        chart
+            .configure_mesh()
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.1}"))
+            .x_desc("mission time (s)")
+            .y_desc("probability of success")
+            .label_style(font(13))
+            .axis_desc_style(font(14))
+            .draw()?;
+        for (si, p) in result.spec.planners.iter().enumerate() {
+            let c = SERIES[si % SERIES.len()];
+            let curve = result.mean_success_curve(label, *p);
+            if curve.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(LineSeries::new(curve.into_iter().map(|(t, v)| (t, v.clamp(0.0, 1.0))), c.stroke_width(3)))?
+                .label(p.name())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+        }
+        if k == 0 {
+            chart
+                .configure_series_labels()
+                .label_font(font(14))
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::LowerRight)
+                .draw()?;
+        }
+    }
+    Ok(())
+}
+
+/// Mean probability of success over time per planner, one panel per world: `base.png/.svg`.
+/// Needs the per-run curves (`keep_curves`).
+pub fn success3d_figure(base: &Path, result: &Compare3dResult) -> Result<Vec<PathBuf>, PlotError> {
+    if !result.runs.iter().any(|r| r.curves.is_some()) {
+        return Err(PlotError::Empty("the comparison kept no curves (keep_curves is off)"));
+    }
+    let n = result.spec.worlds.len().max(1);
+    let cols = n.min(2);
+    let rows = n.div_ceil(cols) as u32;
+    render_both!(base, ((700 * cols as u32).max(1000), 80 + 470 * rows), draw_success_panels(result, cols))
+}
+
+/// The figures of a 3D comparison into `dir`: `cop` (the paper's COP box plots, pooled over
+/// worlds), `cop_by_world` (per world, with more than one world) and `success` (mean
+/// probability of success over time, when the runs kept curves). Returns the files written.
+pub fn compare3d_figures(dir: &Path, result: &Compare3dResult) -> Result<Vec<PathBuf>, PlotError> {
+    if result.runs.is_empty() {
+        return Err(PlotError::Empty("the comparison has no runs"));
+    }
+    let worlds: Vec<&str> = result.spec.worlds.iter().map(|(l, _)| l.as_str()).filter(|l| result.runs.iter().any(|r| r.world == *l)).collect();
+    let per = |w: &str| result.spec.planners.iter().map(|p| result.runs_of(w, *p).len()).max().unwrap_or(0);
+    let pooled = if worlds.len() > 1 {
+        (ALL_WORLDS, format!("{} worlds pooled ({} runs per planner)", worlds.len(), per(ALL_WORLDS)))
+    } else {
+        let w = worlds.first().copied().unwrap_or(ALL_WORLDS);
+        (w, format!("{w} ({} runs per planner)", per(w)))
+    };
+    let title = format!(
+        "3D closed-loop comparison: COP metrics per planner ({} seeds; latency counts a never-reported target at the time limit)",
+        result.spec.seeds
+    );
+    let mut out = box_figure(&dir.join("cop"), &title, &cop_panels(result, &[pooled]))?;
+    if worlds.len() > 1 {
+        let groups: Vec<(&str, String)> = worlds.iter().map(|w| (*w, w.to_string())).collect();
+        let panels = cop_panels(result, &groups);
+        let w = (110 * groups.len() as u32 * result.spec.planners.len().max(1) as u32 + 200).clamp(1000, 3000);
+        let h = 60 + 450 * panels.len() as u32;
+        out.extend(render_both!(&dir.join("cop_by_world"), (w, h), draw_box_rows(&format!("{title}, per world"), &panels))?);
+    }
+    if result.runs.iter().any(|r| r.curves.is_some()) {
+        out.extend(success3d_figure(&dir.join("success"), result)?);
+    }
+    Ok(out)
 }

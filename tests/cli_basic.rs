@@ -98,9 +98,13 @@ fn bad_arguments_exit_2() {
     let out = sarbox(tmp.path(), &["run", "nowhere.ron", "--out", "r"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(!tmp.path().join("r").exists(), "no folder for a run that never started");
-    let out = sarbox(tmp.path(), &["compare", "--sim", "3d"]);
+    let out = sarbox(tmp.path(), &["sweep", "--sim", "3d"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("not yet"));
+    assert!(text(&out.stderr).contains("not available: the paper's sweep is a 2D experiment"));
+    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--worlds", "nowhere", "--out", "c"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("no world file or bundled world named `nowhere`"));
+    assert!(!tmp.path().join("c").exists());
     let out = sarbox(tmp.path(), &["sweep", "--shard", "3/3"]);
     assert_eq!(out.status.code(), Some(2));
 }

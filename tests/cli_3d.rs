@@ -1,0 +1,166 @@
+//! `sarbox compare --sim 3d`, `sarbox merge` of 3D shards and `sarbox plot` of a 3D folder:
+//! files, figures, shards that merge into the unsharded result, and the errors.
+
+use sarbox::experiments3d;
+use sarbox_sim::experiment3d::Compare3dResult;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn sarbox(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sarbox")).args(args).current_dir(cwd).output().expect("the sarbox binary runs")
+}
+
+fn ok(out: &Output) {
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+const CMP3: [&str; 10] = ["compare", "--sim", "3d", "--worlds", "small", "--seeds", "2", "--planners", "shrinking,lawnmower", "--jobs"];
+
+fn result_json(dir: &Path) -> Compare3dResult {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut a = CMP3.to_vec();
+    a.extend(["2", "--curves", "--out", "c3d"]);
+    let out = sarbox(tmp.path(), &a);
+    ok(&out);
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.contains("### small") && md.contains("| shrinking | 2 |") && md.contains("| lawnmower | 2 |"), "{md}");
+    assert!(md.contains("Paired on the same seeds (planner − lawnmower)"), "{md}");
+    let dir = tmp.path().join("c3d");
+    for f in [
+        "experiment.ron",
+        "result.json",
+        "curves.json",
+        "runs.csv",
+        "summary.csv",
+        "paired.csv",
+        "summary.md",
+        "curves.csv",
+        "cop.png",
+        "cop.svg",
+        "success.png",
+        "success.svg",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    // One world: no per-world figure (cop.png is that world).
+    assert!(!dir.join("cop_by_world.png").exists());
+    let r = result_json(&dir);
+    assert_eq!(r.runs.len(), 4);
+    assert!(r.runs.iter().all(|x| x.curves.is_none()), "result.json keeps the curves out (they are in curves.json)");
+    let full = experiments3d::load_folder(&dir).unwrap();
+    assert!(full.runs.iter().all(|x| x.curves.is_some()), "load_folder joins curves.json back");
+    assert_eq!(std::fs::read_to_string(dir.join("runs.csv")).unwrap().lines().count(), 5);
+    assert!(std::fs::read_to_string(dir.join("curves.csv")).unwrap().lines().count() > 4 * 100);
+    let ron = std::fs::read_to_string(dir.join("experiment.ron")).unwrap();
+    assert!(ron.contains("sim: \"3d\"") && ron.contains("sarbox_version"), "{ron}");
+
+    // plot DIR redraws the 3D figures from result.json + curves.json.
+    for f in ["cop.png", "cop.svg", "success.png", "success.svg"] {
+        std::fs::remove_file(dir.join(f)).unwrap();
+    }
+    let out = sarbox(tmp.path(), &["plot", "c3d"]);
+    ok(&out);
+    let listed = String::from_utf8_lossy(&out.stdout);
+    for f in ["cop.png", "cop.svg", "success.png", "success.svg"] {
+        assert!(dir.join(f).is_file(), "{f} not redrawn");
+        assert!(listed.contains(f), "{listed}");
+    }
+    assert!(!std::fs::read_dir(&dir).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().starts_with(".plot-tmp")));
+
+    // The folder's experiment.ron repeats the run exactly (timing aside).
+    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "c3d/experiment.ron", "--jobs", "1", "--no-figures", "--out", "again"]);
+    ok(&out);
+    assert_eq!(result_json(&tmp.path().join("again")).without_timing(), r.without_timing());
+    assert!(!tmp.path().join("again/cop.png").exists());
+}
+
+#[test]
+fn two_3d_shards_merge_into_the_unsharded_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut whole = CMP3.to_vec();
+    whole.extend(["2", "--out", "whole"]);
+    ok(&sarbox(tmp.path(), &whole));
+    for k in 0..2 {
+        let mut a = CMP3.to_vec();
+        let shard = format!("{k}/2");
+        let dir = format!("s{k}");
+        a.extend(["1", "--shard", &shard, "--out", &dir]);
+        ok(&sarbox(tmp.path(), &a));
+        assert_eq!(result_json(&tmp.path().join(&dir)).runs.len(), 2);
+    }
+    let out = sarbox(tmp.path(), &["merge", "s0", "s1", "--out", "merged"]);
+    ok(&out);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("### small"));
+    let a = result_json(&tmp.path().join("whole"));
+    let b = result_json(&tmp.path().join("merged"));
+    assert_eq!(a.runs.len(), 4);
+    assert_eq!(a.without_timing(), b.without_timing());
+    let ca = experiments3d::load_folder(&tmp.path().join("whole")).unwrap();
+    let cb = experiments3d::load_folder(&tmp.path().join("merged")).unwrap();
+    assert_eq!(ca.without_timing(), cb.without_timing(), "the curves merge too");
+    for f in ["cop.png", "success.png", "runs.csv", "summary.csv", "paired.csv"] {
+        assert!(tmp.path().join("merged").join(f).is_file(), "{f}");
+    }
+    // One shard alone: merged, with a warning about the missing jobs.
+    let out = sarbox(tmp.path(), &["merge", "s0", "--out", "partial"]);
+    ok(&out);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
+    // A different 3D spec does not merge; neither does a 2D folder with a 3D one.
+    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--worlds", "small", "--seeds", "1", "--planners", "lawnmower", "--shard", "1/2", "--out", "other"]);
+    ok(&out);
+    let out = sarbox(tmp.path(), &["merge", "s0", "other", "--out", "bad"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = sarbox(tmp.path(), &["compare", "--planners", "lawnmower", "--beliefs", "one_peak", "--seeds", "1", "--iterations", "40", "--out", "two_d"]);
+    ok(&out);
+    let out = sarbox(tmp.path(), &["merge", "s0", "two_d", "--out", "bad"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a 3D comparison folder"));
+}
+
+#[test]
+fn sweep_3d_is_refused_and_3d_compare_rejects_2d_only_options() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = sarbox(tmp.path(), &["sweep", "--sim", "3d"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not available: the paper's sweep is a 2D experiment; use `sarbox compare --sim 3d`"), "{err}");
+    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--beliefs", "one_peak", "--out", "x"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--worlds"));
+    let out = sarbox(tmp.path(), &["compare", "--worlds", "small", "--out", "x"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("only apply to `--sim 3d`"));
+    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--worlds", "no_such_world", "--out", "x"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!tmp.path().join("x").exists());
+    // The help names the defaults.
+    let out = sarbox(tmp.path(), &["compare", "--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(help.contains("default 10") && help.contains("uses 30") && help.contains("one_peak,three_peaks,uniform,neighborhood"), "{help}");
+}
+
+#[test]
+fn spec_file_with_world_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(
+        tmp.path().join("s.ron"),
+        "(worlds: [\"small\"], planners: [Greedy, Lawnmower], seeds: 1, overrides: [(planner: Greedy, max_depth: 5)])\n",
+    )
+    .unwrap();
+    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "s.ron", "--seeds", "2", "--no-figures", "--out", "sp"]);
+    ok(&out);
+    let r = result_json(&tmp.path().join("sp"));
+    assert_eq!(r.spec.seeds, 2);
+    assert_eq!(r.runs.len(), 4);
+    assert_eq!(r.spec.overrides.len(), 1);
+    std::fs::write(tmp.path().join("bad.ron"), "(worlds: [\"small\"], seedz: 1)\n").unwrap();
+    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "bad.ron", "--out", "sp2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.ron:1:"), "{}", String::from_utf8_lossy(&out.stderr));
+}
