@@ -154,6 +154,18 @@ cop_by_world.png/.svg and success.png/.svg (mean probability of success over tim
     /// Join shard folders of one sweep or comparison (2D or 3D) into the same tables and figures.
     #[command(after_help = "Example:\n  for k in 0 1 2; do sarbox compare --shard $k/3 --out /tmp/cmp-$k; done\n  sarbox merge /tmp/cmp-0 /tmp/cmp-1 /tmp/cmp-2 --out /tmp/cmp")]
     Merge(MergeArgs),
+    /// Fly many short random worlds with every planner and count invariant violations.
+    #[command(after_help = "\
+Examples:
+  sarbox soak                                  1000 small random missions, every planner
+  sarbox soak --missions 10000 --seed 7 --jobs 2
+  sarbox soak --size full --missions 500
+
+Counts collisions, no-fly incursions, panics, stuck drones (moved < 1 m in 30 s before the
+end), non-finite values, planner fallbacks and errors; lists examples with the seed to replay
+(`cargo run --release -p sarbox-sim --example soak_one -- SEED PLANNER`). Exit 1 when any
+collision, incursion, panic, NaN or error was found.")]
+    Soak(SoakArgs),
 }
 
 #[derive(Args, Debug)]
@@ -302,6 +314,25 @@ struct CompareArgs {
 }
 
 #[derive(Args, Debug)]
+struct SoakArgs {
+    /// Number of random missions.
+    #[arg(long, short = 'n', default_value_t = 1000)]
+    missions: usize,
+    /// Master seed (mission i flies random world stream_seed(seed, i)).
+    #[arg(long, short, default_value_t = 1)]
+    seed: u64,
+    /// World size class: small (100-200 m, 40-80 s) or full (100-400 m, 40-120 s).
+    #[arg(long, default_value = "small")]
+    size: String,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, short)]
+    jobs: Option<usize>,
+    /// Examples kept per kind of problem.
+    #[arg(long, default_value_t = 5)]
+    examples: usize,
+}
+
+#[derive(Args, Debug)]
 struct MergeArgs {
     /// Shard folders of the same experiment.
     #[arg(required = true)]
@@ -331,6 +362,7 @@ pub fn main() -> ExitCode {
         Cmd::Sweep(a) => cmd_sweep(a),
         Cmd::Compare(a) => cmd_compare(a),
         Cmd::Merge(a) => cmd_merge(a),
+        Cmd::Soak(a) => cmd_soak(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
@@ -453,6 +485,38 @@ fn cmd_check(a: CheckArgs) -> Res {
     }
     if bad > 0 {
         return Err(Fail::Input(anyhow!("{bad} of {} world file(s) invalid", a.worlds.len())));
+    }
+    Ok(())
+}
+
+fn cmd_soak(a: SoakArgs) -> Res {
+    use sarbox_sim::randworld::RandSize;
+    use sarbox_sim::soak::{SoakSpec, soak};
+    let size = match a.size.as_str() {
+        "small" => RandSize::Small,
+        "full" => RandSize::Full,
+        other => return Err(Fail::Input(anyhow!("unknown --size `{other}`; expected small or full"))),
+    };
+    let spec = SoakSpec { missions: a.missions, seed: a.seed, size, examples_per_kind: a.examples, ..SoakSpec::default() };
+    let threads = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
+    eprintln!("soak: {} random missions ({:?}) on {threads} thread(s)", a.missions, size);
+    let r = pool.install(|| soak(&spec));
+    println!("missions:          {}", r.missions);
+    println!("collisions:        {}", r.collisions);
+    println!("no-fly incursions: {}", r.no_fly_incursions);
+    println!("panics:            {}", r.panics);
+    println!("stuck:             {}  (boxed in by no-fly cells: {})", r.stuck, r.boxed_in);
+    println!("non-finite values: {}", r.nan);
+    println!("planner fallbacks: {}", r.planner_fallbacks);
+    println!("errors:            {}", r.errors);
+    println!("unexplained:       {}", r.unexplained);
+    println!("simulated:         {:.0} s in {:.1} s wall, {} epochs", r.sim_seconds, r.wall_s, r.epochs);
+    for e in &r.examples {
+        println!("  example {:?}: mission #{} seed {} ({}, {:?}): {}", e.issue, e.index, e.seed, e.world, e.planner, e.detail);
+    }
+    if r.collisions + r.no_fly_incursions + r.panics + r.nan + r.errors > 0 {
+        return Err(Fail::Run(anyhow!("the soak found invariant violations (see the examples above)")));
     }
     Ok(())
 }

@@ -237,3 +237,17 @@ fn exports_parse_back_and_round_trip_coordinates() {
     let n_wp: usize = report.epochs.iter().map(|e| e.waypoints.len()).sum();
     assert_eq!(planned["mission"]["items"].as_array().unwrap().len(), n_wp + 1);
 }
+
+#[test]
+fn soak_flies_random_missions_and_reports_zero_violations() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = sarbox(tmp.path(), &["soak", "--missions", "12", "--seed", "3", "--jobs", "2"]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}\n{}", stdout, text(&out.stderr));
+    assert!(stdout.contains("missions:          12"), "{stdout}");
+    for line in ["collisions:        0", "no-fly incursions: 0", "panics:            0", "non-finite values: 0", "errors:            0"] {
+        assert!(stdout.contains(line), "missing `{line}` in\n{stdout}");
+    }
+    let bad = sarbox(tmp.path(), &["soak", "--size", "huge"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
