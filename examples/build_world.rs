@@ -21,7 +21,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Building { center: Vec2::new(40.0, 40.0), size: Vec2::new(20.0, 12.0), height_m: 7.0, yaw_deg: 0.0 },
             Building { center: Vec2::new(85.0, 70.0), size: Vec2::new(14.0, 14.0), height_m: 9.0, yaw_deg: 30.0 },
         ],
-        trees: vec![Tree { position: Vec2::new(20.0, 90.0), trunk_radius_m: 0.3, trunk_height_m: 4.0, canopy_radius_m: 3.0, canopy_height_m: 5.0 }],
+        trees: vec![Tree {
+            position: Vec2::new(20.0, 90.0),
+            trunk_radius_m: 0.3,
+            trunk_height_m: 4.0,
+            canopy_radius_m: 3.0,
+            canopy_height_m: 5.0,
+        }],
         no_fly: vec![NoFlyZone {
             name: "crane".into(),
             shape: NoFlyShape::Cylinder { center: Vec2::new(60.0, 100.0), radius_m: 6.0 },
@@ -36,7 +42,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         camera: Camera::default(),
         perception: Perception::default(),
         quadrotor: Quadrotor::default(),
-        planner: PlannerConfig { kind: PlannerKind::Shrinking, pomcp: PomcpConfig { iterations: 300, ..PomcpConfig::default() }, ..PlannerConfig::default() },
+        planner: PlannerConfig {
+            kind: PlannerKind::Shrinking,
+            pomcp: PomcpConfig { iterations: 300, ..PomcpConfig::default() },
+            ..PlannerConfig::default()
+        },
     };
     world.validate()?; // the same semantic checks as `sarbox check`
     let report = run_world(&world, None, &MissionOptions { seed: 3, ..MissionOptions::default() })?;

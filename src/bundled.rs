@@ -56,7 +56,8 @@ pub fn list() -> Result<Vec<BundledWorld>, WorldError> {
         return Ok(Vec::new());
     };
     let rd = std::fs::read_dir(&dir).map_err(|e| WorldError::Io { path: dir.display().to_string(), source: e })?;
-    let mut paths: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect();
+    let mut paths: Vec<PathBuf> =
+        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect();
     paths.sort();
     Ok(paths
         .into_iter()

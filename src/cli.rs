@@ -47,9 +47,10 @@ impl<T, E: Into<anyhow::Error>> FailExt<T> for Result<T, E> {
 /// A folder error is bad input when the user pointed at the wrong place, else a failure.
 fn folder_fail(e: RunFolderError) -> Fail {
     match e {
-        RunFolderError::NotARunFolder { .. } | RunFolderError::ConfigSyntax { .. } | RunFolderError::World(_) | RunFolderError::Report { .. } => {
-            Fail::Input(e.into())
-        }
+        RunFolderError::NotARunFolder { .. }
+        | RunFolderError::ConfigSyntax { .. }
+        | RunFolderError::World(_)
+        | RunFolderError::Report { .. } => Fail::Input(e.into()),
         RunFolderError::Io { ref source, .. } if source.kind() == std::io::ErrorKind::NotFound => Fail::Input(e.into()),
         other => Fail::Run(other.into()),
     }
@@ -104,7 +105,9 @@ Prints `ok: <summary>` per good file on stdout, the errors on stderr; exit 2 if 
     #[command(after_help = "Example:\n  sarbox worlds\n  sarbox run uniform      then fly one of them by name")]
     Worlds,
     /// Redraw every figure of a run folder (or an experiment folder) from its saved results.
-    #[command(after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg\n  sarbox plot /tmp/c3d            a 3D comparison folder: redraws cop, cop_by_world, success (.png/.svg)")]
+    #[command(
+        after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg\n  sarbox plot /tmp/c3d            a 3D comparison folder: redraws cop, cop_by_world, success (.png/.svg)"
+    )]
     Plot(PlotArgs),
     /// Export a run's path as a QGroundControl .plan mission or as GeoJSON (needs map.origin).
     #[command(after_help = "\
@@ -152,7 +155,9 @@ result.json, curves.json, runs.csv, summary.csv, paired.csv, summary.md, curves.
 cop_by_world.png/.svg and success.png/.svg (mean probability of success over time).")]
     Compare(CompareArgs),
     /// Join shard folders of one sweep or comparison (2D or 3D) into the same tables and figures.
-    #[command(after_help = "Example:\n  for k in 0 1 2; do sarbox compare --shard $k/3 --out /tmp/cmp-$k; done\n  sarbox merge /tmp/cmp-0 /tmp/cmp-1 /tmp/cmp-2 --out /tmp/cmp")]
+    #[command(
+        after_help = "Example:\n  for k in 0 1 2; do sarbox compare --shard $k/3 --out /tmp/cmp-$k; done\n  sarbox merge /tmp/cmp-0 /tmp/cmp-1 /tmp/cmp-2 --out /tmp/cmp"
+    )]
     Merge(MergeArgs),
     /// Fly many short random worlds with every planner and count invariant violations.
     #[command(after_help = "\
@@ -422,7 +427,10 @@ fn cmd_run(a: RunArgs) -> Res {
     let name = cfg.world.name.clone();
     let result = std::thread::spawn(move || {
         mission::run_world_with(&world, None, &opts, &mut |p| {
-            live.set_message(format!("flying `{name}` with {planner}: t = {:.0} s, epoch {}, {}/{} targets reported", p.t_s, p.epochs, p.reported, p.expected));
+            live.set_message(format!(
+                "flying `{name}` with {planner}: t = {:.0} s, epoch {}, {}/{} targets reported",
+                p.t_s, p.epochs, p.reported, p.expected
+            ));
         })
     })
     .join();
@@ -522,7 +530,9 @@ fn cmd_soak(a: SoakArgs) -> Res {
 }
 
 fn cmd_worlds() -> Res {
-    let dir = bundled::worlds_dir().ok_or_else(|| anyhow!("no bundled worlds folder found (looked in ./worlds and {}/worlds)", env!("CARGO_MANIFEST_DIR"))).failed()?;
+    let dir = bundled::worlds_dir()
+        .ok_or_else(|| anyhow!("no bundled worlds folder found (looked in ./worlds and {}/worlds)", env!("CARGO_MANIFEST_DIR")))
+        .failed()?;
     let list = bundled::list().failed()?;
     let width = list.iter().map(|w| w.name.len()).max().unwrap_or(0);
     println!("bundled worlds in {}:", dir.display());
@@ -675,15 +685,11 @@ fn cmd_compare(a: CompareArgs) -> Res {
     if a.common.sim == SimArg::ThreeD {
         return cmd_compare3d(a);
     }
-    let only3d: Vec<&str> = [
-        (!a.worlds.is_empty(), "--worlds"),
-        (a.baseline.is_some(), "--baseline"),
-        (a.curves, "--curves"),
-        (a.no_figures, "--no-figures"),
-    ]
-    .into_iter()
-    .filter_map(|(set, f)| set.then_some(f))
-    .collect();
+    let only3d: Vec<&str> =
+        [(!a.worlds.is_empty(), "--worlds"), (a.baseline.is_some(), "--baseline"), (a.curves, "--curves"), (a.no_figures, "--no-figures")]
+            .into_iter()
+            .filter_map(|(set, f)| set.then_some(f))
+            .collect();
     if !only3d.is_empty() {
         return Err(Fail::Input(anyhow!("{} only apply to `--sim 3d` (the 2D comparison uses --beliefs)", only3d.join(", "))));
     }
@@ -908,6 +914,9 @@ fn cmd_merge(a: MergeArgs) -> Res {
             merged.spec.total_jobs()
         );
     }
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("merged-{}-{}", merged.spec.kind(), runfolder::utc_timestamp())));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("merged-{}-{}", merged.spec.kind(), runfolder::utc_timestamp())));
     finish_experiment(&out, &merged.spec, &merged.outcome)
 }

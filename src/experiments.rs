@@ -197,7 +197,10 @@ pub fn write_folder(dir: &Path, spec: &ExperimentSpec, outcome: &Outcome) -> Res
     let manifest = Manifest { sarbox_version: crate::VERSION.to_string(), spec: spec.clone() };
     let ron = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::new().struct_names(false).depth_limit(4))
         .map_err(|e| RunFolderError::Serialize { what: "experiment spec", message: e.to_string() })?;
-    w.write("experiment.ron", format!("// sarbox {} experiment; `sarbox merge` joins shard folders of the same spec.\n{ron}\n", spec.kind()).as_bytes())?;
+    w.write(
+        "experiment.ron",
+        format!("// sarbox {} experiment; `sarbox merge` joins shard folders of the same spec.\n{ron}\n", spec.kind()).as_bytes(),
+    )?;
     w.write("records.json", ser("records", &outcome.records())?.as_bytes())?;
     w.write("records.csv", experiment::records_csv(outcome.records()).as_bytes())?;
     w.write("table.md", outcome.markdown().as_bytes())?;
@@ -215,7 +218,9 @@ pub fn write_folder(dir: &Path, spec: &ExperimentSpec, outcome: &Outcome) -> Res
             w.write("paired.csv", t.paired_csv().as_bytes())?;
             w.write("table.json", ser("comparison table", t)?.as_bytes())?;
             if !t.records.is_empty() {
-                figs.extend(crate::plot::compare_figure(&w.dir().join("compare"), t).map_err(|e| ExperimentError::Mismatch(e.to_string()))?);
+                figs.extend(
+                    crate::plot::compare_figure(&w.dir().join("compare"), t).map_err(|e| ExperimentError::Mismatch(e.to_string()))?,
+                );
             }
         }
     }
@@ -232,9 +237,13 @@ pub fn load_folder(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ExperimentE
         std::fs::read_to_string(&p).map_err(|source| RunFolderError::Io { path: p.display().to_string(), source }).map(|t| (p, t))
     };
     let (mp, mt) = read("experiment.ron")?;
-    let manifest: Manifest = ron::from_str(&mt).map_err(|e| ExperimentError::Parse { path: format!("{}:{}:{}", mp.display(), e.span.start.line, e.span.start.col), message: e.code.to_string() })?;
+    let manifest: Manifest = ron::from_str(&mt).map_err(|e| ExperimentError::Parse {
+        path: format!("{}:{}:{}", mp.display(), e.span.start.line, e.span.start.col),
+        message: e.code.to_string(),
+    })?;
     let (rp, rt) = read("records.json")?;
-    let records: Vec<RunRecord> = serde_json::from_str(&rt).map_err(|e| ExperimentError::Parse { path: rp.display().to_string(), message: e.to_string() })?;
+    let records: Vec<RunRecord> =
+        serde_json::from_str(&rt).map_err(|e| ExperimentError::Parse { path: rp.display().to_string(), message: e.to_string() })?;
     Ok((manifest, records))
 }
 

@@ -193,8 +193,7 @@ pub fn read_spec_file(path: &Path) -> Result<Compare3dSpec, Experiment3dError> {
 
 /// True when `dir` holds a 3D comparison folder (its `experiment.ron` says `sim: "3d"`).
 pub fn is_3d_folder(dir: &Path) -> bool {
-    dir.join("result.json").is_file()
-        && std::fs::read_to_string(dir.join("experiment.ron")).is_ok_and(|t| t.contains("sim: \"3d\""))
+    dir.join("result.json").is_file() && std::fs::read_to_string(dir.join("experiment.ron")).is_ok_and(|t| t.contains("sim: \"3d\""))
 }
 
 fn ser_err(what: &'static str) -> impl FnOnce(serde_json::Error) -> Experiment3dError {

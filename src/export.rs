@@ -11,9 +11,9 @@
 //! Altitudes are metres above the take-off point (QGroundControl frame 3,
 //! `MAV_FRAME_GLOBAL_RELATIVE_ALT`).
 
+use sarbox_planner::{Vec2, Vec3};
 use sarbox_sim::mission::{MissionReport, TrajectorySample};
 use sarbox_sim::world::{GeoOrigin, World};
-use sarbox_planner::{Vec2, Vec3};
 use serde_json::{Value, json};
 use thiserror::Error;
 

@@ -89,14 +89,8 @@ macro_rules! render_both {
 
 /// Viridis-like colour for `t` in [0, 1].
 pub fn viridis(t: f64) -> RGBColor {
-    const P: [(f64, f64, f64); 6] = [
-        (68.0, 1.0, 84.0),
-        (65.0, 68.0, 135.0),
-        (42.0, 120.0, 142.0),
-        (34.0, 168.0, 132.0),
-        (122.0, 209.0, 81.0),
-        (253.0, 231.0, 37.0),
-    ];
+    const P: [(f64, f64, f64); 6] =
+        [(68.0, 1.0, 84.0), (65.0, 68.0, 135.0), (42.0, 120.0, 142.0), (34.0, 168.0, 132.0), (122.0, 209.0, 81.0), (253.0, 231.0, 37.0)];
     let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
     let x = t * (P.len() - 1) as f64;
     let k = (x.floor() as usize).min(P.len() - 2);
@@ -117,8 +111,14 @@ const REPORT: RGBColor = RGBColor(20, 80, 200);
 const START: RGBColor = RGBColor(0, 160, 0);
 
 /// Planner colours (in `PlannerKind::ALL` order, then cycling).
-pub const SERIES: [RGBColor; 6] =
-    [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+pub const SERIES: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
 
 fn circle_pts(c: Vec2, r: f64, n: usize) -> Vec<(f64, f64)> {
     (0..n)
@@ -344,7 +344,10 @@ where
             if let Some((_, b0)) = report.belief_snapshots.first() {
                 let n = normalized(b0);
                 chart.draw_series(
-                    n.iter().enumerate().filter(|(_, v)| **v > 0.0).map(|(k, v)| Rectangle::new(cell_rect(&grid, k), ROI.mix(0.08 + 0.4 * v).filled())),
+                    n.iter()
+                        .enumerate()
+                        .filter(|(_, v)| **v > 0.0)
+                        .map(|(k, v)| Rectangle::new(cell_rect(&grid, k), ROI.mix(0.08 + 0.4 * v).filled())),
                 )?;
                 legend.push((Mark::Fill(ROI, 0.35), "prior belief (darker = likelier)".into()));
             }
@@ -370,7 +373,10 @@ where
         legend.push((Mark::Fill(BUILDING, 1.0), "building".into()));
     }
     chart.draw_series(
-        world.trees.iter().map(|t| Polygon::new(circle_pts(t.position, t.canopy_radius_m.max(t.trunk_radius_m), 20), TREE.mix(0.7).filled())),
+        world
+            .trees
+            .iter()
+            .map(|t| Polygon::new(circle_pts(t.position, t.canopy_radius_m.max(t.trunk_radius_m), 20), TREE.mix(0.7).filled())),
     )?;
     if !world.trees.is_empty() {
         legend.push((Mark::Fill(TREE, 0.7), "tree".into()));
@@ -380,9 +386,7 @@ where
     draw_path_line(&mut chart, &path, 3)?;
     legend.push((Mark::Line(PATH), format!("drone path ({:.0} m)", report.distance_m)));
     let s = world.start.position;
-    chart.draw_series(std::iter::once(
-        EmptyElement::at((s.x, s.y)) + Polygon::new(vec![(0, -10), (-9, 7), (9, 7)], START.filled()),
-    ))?;
+    chart.draw_series(std::iter::once(EmptyElement::at((s.x, s.y)) + Polygon::new(vec![(0, -10), (-9, 7), (9, 7)], START.filled())))?;
     legend.push((Mark::Triangle(START), "start".into()));
     // Vehicles: targets of interest filled hexagons, distractors outlined.
     let hex = (l / 70.0).max(1.5);
@@ -453,7 +457,16 @@ where
         .x_label_area_size(40)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..l, 0.0..l)?;
-    chart.configure_mesh().disable_mesh().x_label_formatter(&|v| format!("{v:.0}")).y_label_formatter(&|v| format!("{v:.0}")).x_desc("x east (m)").y_desc("y north (m)").label_style(font(13)).axis_desc_style(font(15)).draw()?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_desc("x east (m)")
+        .y_desc("y north (m)")
+        .label_style(font(13))
+        .axis_desc_style(font(15))
+        .draw()?;
     let (t, values) = snapshot;
     chart.draw_series(values.iter().enumerate().map(|(k, v)| Rectangle::new(cell_rect(&grid, k), viridis(v / vmax).filled())))?;
     chart.draw_series(world.buildings.iter().map(|b| {
@@ -504,14 +517,7 @@ where
     let vmax = first.1.iter().chain(last.1.iter()).cloned().fold(0.0_f64, f64::max).max(1e-12);
     let panels = root.split_evenly((1, 2));
     draw_belief_panel(&panels[0], world, report, first, vmax, &format!("Belief at start (t = {:.0} s)", first.0))?;
-    draw_belief_panel(
-        &panels[1],
-        world,
-        report,
-        last,
-        vmax,
-        &format!("Belief at end (t = {:.0} s) with the drone path", last.0),
-    )?;
+    draw_belief_panel(&panels[1], world, report, last, vmax, &format!("Belief at end (t = {:.0} s) with the drone path", last.0))?;
     Ok(())
 }
 
@@ -608,7 +614,11 @@ where
     let cw = (right - left) / nc;
     let ch = (bottom - top) / nr;
     root.draw(&Text::new(
-        format!("Decision epochs to find all targets (mean ± SE, {} seeds per cell; limit {})", table.rows.first().map_or(0, |r| r.epochs.n), table.epoch_limit),
+        format!(
+            "Decision epochs to find all targets (mean ± SE, {} seeds per cell; limit {})",
+            table.rows.first().map_or(0, |r| r.epochs.n),
+            table.epoch_limit
+        ),
         (w as i32 / 2, 25),
         centered(20),
     ))?;
@@ -650,7 +660,8 @@ pub fn sweep_figure(base: &Path, table: &SweepTable) -> Result<Vec<PathBuf>, Plo
     if table.rows.is_empty() {
         return Err(PlotError::Empty("the sweep has no rows"));
     }
-    let h = 160 + 60 * table.rows.iter().map(|r| (r.discount.to_bits(), r.alpha.to_bits())).collect::<std::collections::BTreeSet<_>>().len() as u32;
+    let h = 160
+        + 60 * table.rows.iter().map(|r| (r.discount.to_bits(), r.alpha.to_bits())).collect::<std::collections::BTreeSet<_>>().len() as u32;
     render_both!(base, (1100, h.max(360)), draw_sweep(table))
 }
 
@@ -748,7 +759,13 @@ where
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.mix(0.4).filled()));
     }
     if legend {
-        chart.configure_series_labels().label_font(font(14)).background_style(WHITE.mix(0.9)).border_style(BLACK).position(SeriesLabelPosition::UpperLeft).draw()?;
+        chart
+            .configure_series_labels()
+            .label_font(font(14))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()?;
     }
     Ok(())
 }
@@ -847,7 +864,10 @@ fn cop_panels(result: &Compare3dResult, groups: &[(&str, String)]) -> Vec<BoxPan
                 title: format!("{title} ({better})"),
                 y_label: m.label().to_string(),
                 groups: groups.iter().map(|g| g.1.clone()).collect(),
-                series: planners.iter().map(|p| (p.name().to_string(), groups.iter().map(|(w, _)| result.values(w, *p, *m)).collect())).collect(),
+                series: planners
+                    .iter()
+                    .map(|p| (p.name().to_string(), groups.iter().map(|(w, _)| result.values(w, *p, *m)).collect()))
+                    .collect(),
             }
         })
         .collect()
@@ -858,10 +878,8 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let root = root.titled(
-        &format!("Mean probability of success over time ({} seeds per planner and world)", result.spec.seeds),
-        font(20),
-    )?;
+    let root =
+        root.titled(&format!("Mean probability of success over time ({} seeds per planner and world)", result.spec.seeds), font(20))?;
     let n = result.spec.worlds.len().max(1);
     let rows = n.div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
@@ -925,7 +943,8 @@ pub fn compare3d_figures(dir: &Path, result: &Compare3dResult) -> Result<Vec<Pat
     if result.runs.is_empty() {
         return Err(PlotError::Empty("the comparison has no runs"));
     }
-    let worlds: Vec<&str> = result.spec.worlds.iter().map(|(l, _)| l.as_str()).filter(|l| result.runs.iter().any(|r| r.world == *l)).collect();
+    let worlds: Vec<&str> =
+        result.spec.worlds.iter().map(|(l, _)| l.as_str()).filter(|l| result.runs.iter().any(|r| r.world == *l)).collect();
     let per = |w: &str| result.spec.planners.iter().map(|p| result.runs_of(w, *p).len()).max().unwrap_or(0);
     let pooled = if worlds.len() > 1 {
         (ALL_WORLDS, format!("{} worlds pooled ({} runs per planner)", worlds.len(), per(ALL_WORLDS)))

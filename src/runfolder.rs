@@ -135,8 +135,8 @@ impl RunConfig {
     /// Pretty RON, readable back with [`RunConfig::from_str`].
     pub fn to_ron(&self) -> Result<String, RunFolderError> {
         let cfg = ron::ser::PrettyConfig::new().struct_names(false).depth_limit(4);
-        let body = ron::ser::to_string_pretty(self, cfg)
-            .map_err(|e| RunFolderError::Serialize { what: "run config", message: e.to_string() })?;
+        let body =
+            ron::ser::to_string_pretty(self, cfg).map_err(|e| RunFolderError::Serialize { what: "run config", message: e.to_string() })?;
         Ok(format!(
             "// sarbox run config: `sarbox run --config <this file>` repeats the run exactly.\n// The world (planner included) is resolved; edit it like a world file.\n{body}\n"
         ))
@@ -180,8 +180,8 @@ impl SavedRun {
         let config = RunConfig::load(&dir.join("config.ron"))?;
         let rp = dir.join("report.json");
         let text = std::fs::read_to_string(&rp).map_err(io(&rp))?;
-        let report = serde_json::from_str(&text)
-            .map_err(|e| RunFolderError::Report { path: rp.display().to_string(), message: e.to_string() })?;
+        let report =
+            serde_json::from_str(&text).map_err(|e| RunFolderError::Report { path: rp.display().to_string(), message: e.to_string() })?;
         Ok(Self { dir: dir.to_path_buf(), config, report })
     }
 }
@@ -412,15 +412,15 @@ impl Drop for RunFolderWriter {
 /// Writes the data files of a run (config, report, CSVs, summary) into `w`.
 pub fn write_results(w: &RunFolderWriter, config: &RunConfig, report: &MissionReport) -> Result<(), RunFolderError> {
     w.write("config.ron", config.to_ron()?.as_bytes())?;
-    let json = serde_json::to_string_pretty(report)
-        .map_err(|e| RunFolderError::Serialize { what: "mission report", message: e.to_string() })?;
+    let json =
+        serde_json::to_string_pretty(report).map_err(|e| RunFolderError::Serialize { what: "mission report", message: e.to_string() })?;
     w.write("report.json", json.as_bytes())?;
     let mut summary = summary_text(report);
     match cop_metrics(&config.world, report) {
         Ok(m) => {
             summary.push_str(&cop_text(&m));
-            let json = serde_json::to_string_pretty(&m)
-                .map_err(|e| RunFolderError::Serialize { what: "COP metrics", message: e.to_string() })?;
+            let json =
+                serde_json::to_string_pretty(&m).map_err(|e| RunFolderError::Serialize { what: "COP metrics", message: e.to_string() })?;
             w.write("cop.json", json.as_bytes())?;
         }
         Err(e) => summary.push_str(&format!("COP:         not computed: {e}\n")),

@@ -73,7 +73,8 @@ fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
     assert!(!std::fs::read_dir(&dir).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().starts_with(".plot-tmp")));
 
     // The folder's experiment.ron repeats the run exactly (timing aside).
-    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "c3d/experiment.ron", "--jobs", "1", "--no-figures", "--out", "again"]);
+    let out =
+        sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "c3d/experiment.ron", "--jobs", "1", "--no-figures", "--out", "again"]);
     ok(&out);
     assert_eq!(result_json(&tmp.path().join("again")).without_timing(), r.without_timing());
     assert!(!tmp.path().join("again/cop.png").exists());
@@ -112,11 +113,17 @@ fn two_3d_shards_merge_into_the_unsharded_run() {
     ok(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
     // A different 3D spec does not merge; neither does a 2D folder with a 3D one.
-    let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--worlds", "small", "--seeds", "1", "--planners", "lawnmower", "--shard", "1/2", "--out", "other"]);
+    let out = sarbox(
+        tmp.path(),
+        &["compare", "--sim", "3d", "--worlds", "small", "--seeds", "1", "--planners", "lawnmower", "--shard", "1/2", "--out", "other"],
+    );
     ok(&out);
     let out = sarbox(tmp.path(), &["merge", "s0", "other", "--out", "bad"]);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = sarbox(tmp.path(), &["compare", "--planners", "lawnmower", "--beliefs", "one_peak", "--seeds", "1", "--iterations", "40", "--out", "two_d"]);
+    let out = sarbox(
+        tmp.path(),
+        &["compare", "--planners", "lawnmower", "--beliefs", "one_peak", "--seeds", "1", "--iterations", "40", "--out", "two_d"],
+    );
     ok(&out);
     let out = sarbox(tmp.path(), &["merge", "s0", "two_d", "--out", "bad"]);
     assert_eq!(out.status.code(), Some(2));
@@ -142,7 +149,10 @@ fn sweep_3d_is_refused_and_3d_compare_rejects_2d_only_options() {
     // The help names the defaults.
     let out = sarbox(tmp.path(), &["compare", "--help"]);
     let help = String::from_utf8_lossy(&out.stdout);
-    assert!(help.contains("default 10") && help.contains("uses 30") && help.contains("one_peak,three_peaks,uniform,neighborhood"), "{help}");
+    assert!(
+        help.contains("default 10") && help.contains("uses 30") && help.contains("one_peak,three_peaks,uniform,neighborhood"),
+        "{help}"
+    );
 }
 
 #[test]

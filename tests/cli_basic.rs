@@ -121,12 +121,19 @@ fn run_writes_a_folder_that_repeats_and_redraws() {
         assert!(so.contains(key), "summary has {key}:\n{so}");
     }
     let dir = tmp.path().join("run1");
-    for f in ["config.ron", "report.json", "trajectory.csv", "epochs.csv", "reports.csv", "success.csv", "summary.txt"].iter().chain(FIGURES.iter()) {
+    for f in ["config.ron", "report.json", "trajectory.csv", "epochs.csv", "reports.csv", "success.csv", "summary.txt"]
+        .iter()
+        .chain(FIGURES.iter())
+    {
         let p = dir.join(f);
         assert!(p.is_file() && std::fs::metadata(&p).unwrap().len() > 0, "{f} written");
     }
     // No temporary folders left next to the run folder.
-    let leftovers: Vec<PathBuf> = std::fs::read_dir(tmp.path()).unwrap().map(|e| e.unwrap().path()).filter(|p| p.file_name().unwrap().to_string_lossy().starts_with('.')).collect();
+    let leftovers: Vec<PathBuf> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
     // No geographic origin in small.ron: no exports, and the export command says why.
     assert!(!dir.join("path.plan").exists());
@@ -175,11 +182,8 @@ fn run_writes_a_folder_that_repeats_and_redraws() {
 fn exports_parse_back_and_round_trip_coordinates() {
     let tmp = tempfile::tempdir().unwrap();
     let good = std::fs::read_to_string(world("small.ron")).unwrap();
-    let geo = good.replacen(
-        "map: (size_m: 100, grid_n: 10)",
-        "map: (size_m: 100, grid_n: 10, origin: (lat_deg: 47.3769, lon_deg: 8.5417))",
-        1,
-    );
+    let geo =
+        good.replacen("map: (size_m: 100, grid_n: 10)", "map: (size_m: 100, grid_n: 10, origin: (lat_deg: 47.3769, lon_deg: 8.5417))", 1);
     assert_ne!(geo, good);
     std::fs::write(tmp.path().join("geo.ron"), &geo).unwrap();
     let out = sarbox(tmp.path(), &["run", "geo.ron", "--seed", "2", "--out", "g", "--no-figures"]);

@@ -17,7 +17,8 @@ fn table<T: serde::de::DeserializeOwned>(dir: &Path) -> T {
     serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap()
 }
 
-const CMP: [&str; 9] = ["compare", "--planners", "shrinking,lawnmower,greedy", "--beliefs", "one_peak", "--seeds", "3", "--iterations", "60"];
+const CMP: [&str; 9] =
+    ["compare", "--planners", "shrinking,lawnmower,greedy", "--beliefs", "one_peak", "--seeds", "3", "--iterations", "60"];
 
 #[test]
 fn three_compare_shards_merge_into_the_unsharded_run() {
@@ -52,7 +53,10 @@ fn three_compare_shards_merge_into_the_unsharded_run() {
     ok(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
     // Folders of different experiments do not merge.
-    let out = sarbox(tmp.path(), &["sweep", "--beliefs", "one_peak", "--discounts", "0.9", "--alphas", "1", "--seeds", "1", "--iterations", "40", "--out", "sw"]);
+    let out = sarbox(
+        tmp.path(),
+        &["sweep", "--beliefs", "one_peak", "--discounts", "0.9", "--alphas", "1", "--seeds", "1", "--iterations", "40", "--out", "sw"],
+    );
     ok(&out);
     let out = sarbox(tmp.path(), &["merge", "s0", "sw", "--out", "bad"]);
     assert_eq!(out.status.code(), Some(2));
@@ -63,7 +67,21 @@ fn sweep_writes_table_and_heatmap_and_redraws() {
     let tmp = tempfile::tempdir().unwrap();
     let out = sarbox(
         tmp.path(),
-        &["sweep", "--beliefs", "one_peak,three_peaks", "--discounts", "0.9,0.995", "--alphas", "0,10", "--seeds", "2", "--iterations", "60", "--out", "sw"],
+        &[
+            "sweep",
+            "--beliefs",
+            "one_peak,three_peaks",
+            "--discounts",
+            "0.9,0.995",
+            "--alphas",
+            "0,10",
+            "--seeds",
+            "2",
+            "--iterations",
+            "60",
+            "--out",
+            "sw",
+        ],
     );
     ok(&out);
     let md = String::from_utf8_lossy(&out.stdout);

@@ -54,7 +54,12 @@ fn spec() -> Compare3dSpec {
     // The paper's per-belief tuning of alpha (discount 0.995 is already every world's value).
     for (label, w) in &spec.worlds {
         let alpha = if matches!(w.belief, BeliefSpec::Uniform) { 0.0 } else { 10.0 };
-        spec.overrides.push(PlannerOverride { world: Some(label.clone()), discount: Some(0.995), alpha: Some(alpha), ..Default::default() });
+        spec.overrides.push(PlannerOverride {
+            world: Some(label.clone()),
+            discount: Some(0.995),
+            alpha: Some(alpha),
+            ..Default::default()
+        });
     }
     spec
 }

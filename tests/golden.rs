@@ -142,7 +142,10 @@ fn runs_are_identical_twice_and_on_one_or_two_threads() {
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     // A subset keeps this test quick: every planner, 2D and 3D.
-    let subset: Vec<Case> = cases().into_iter().filter(|c| matches!(c, Case::TwoD { seed: 1, belief: BeliefKind::ThreePeaks, .. } | Case::ThreeD { seed: 1, .. })).collect();
+    let subset: Vec<Case> = cases()
+        .into_iter()
+        .filter(|c| matches!(c, Case::TwoD { seed: 1, belief: BeliefKind::ThreePeaks, .. } | Case::ThreeD { seed: 1, .. }))
+        .collect();
     let go = |pool: &rayon::ThreadPool| pool.install(|| subset.par_iter().map(|c| (c.name(), c.run())).collect::<Vec<_>>());
     let a = go(&one);
     let b = go(&two);

@@ -30,7 +30,9 @@ fn epoch(c: &mut Criterion) {
             cfg.height = sc.height.clone();
             cfg.raster_m = sc.raster_m;
             let mut planner: Box<dyn Planner> = match pk {
-                PlannerKind::Shrinking | PlannerKind::Mcts => Box::new(ShrinkingPomcp::new(cfg.clone()).unwrap().with_shared_distances(Arc::clone(&table))),
+                PlannerKind::Shrinking | PlannerKind::Mcts => {
+                    Box::new(ShrinkingPomcp::new(cfg.clone()).unwrap().with_shared_distances(Arc::clone(&table)))
+                }
                 _ => build_planner(&cfg, &sc.grid).unwrap(),
             };
             let mut rng = SimRng::seed_from_u64(1);
@@ -60,7 +62,9 @@ fn raster(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("height_adjustment");
     g.throughput(Throughput::Elements(sc.grid.len() as u64));
-    g.bench_function("whole_grid_20x20_raster_airspace", |b| b.iter(|| black_box(CellAirspace::compute(world.airspace(), &sc.grid, &sc.height, 0.0))));
+    g.bench_function("whole_grid_20x20_raster_airspace", |b| {
+        b.iter(|| black_box(CellAirspace::compute(world.airspace(), &sc.grid, &sc.height, 0.0)))
+    });
     g.finish();
 }
 

@@ -39,14 +39,24 @@ fn tiger(c: &mut Criterion) {
     let model = Tiger::classic();
     let mut g = c.benchmark_group("pomcp_tiger");
     let sims = 1024u32;
-    let cfg = PomcpConfig { c: 110.0, discount: 0.95, max_depth: 90, iterations: sims, max_time_ms: None, max_nodes: sarbox_planner::pomcp::MAX_NODES_LIMIT };
+    let cfg = PomcpConfig {
+        c: 110.0,
+        discount: 0.95,
+        max_depth: 90,
+        iterations: sims,
+        max_time_ms: None,
+        max_nodes: sarbox_planner::pomcp::MAX_NODES_LIMIT,
+    };
     let mut solver = Pomcp::new(&model, cfg).keep_particles(true);
     let mut rng = SimRng::seed_from_u64(8);
     g.throughput(Throughput::Elements(u64::from(sims)));
     g.bench_function("search_uniform_1024", |b| {
         b.iter(|| {
             solver.search(&model, |r: &mut SimRng| model.sample_initial(r), &mut rng);
-            let kept = solver.child(Pomcp::<Tiger>::ROOT, Tiger::LISTEN, &TigerObs::HearLeft).map(|ch| solver.take_particles(ch)).unwrap_or_default();
+            let kept = solver
+                .child(Pomcp::<Tiger>::ROOT, Tiger::LISTEN, &TigerObs::HearLeft)
+                .map(|ch| solver.take_particles(ch))
+                .unwrap_or_default();
             black_box(kept.len())
         })
     });

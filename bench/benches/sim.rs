@@ -2,11 +2,11 @@
 //! 3 no-fly zones): ball tests, rays, sweeps, one camera frame with occlusion, the
 //! navigator's raster and a cross-map navigator query.
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use sarbox_planner::{SimRng, Vec3};
 use sarbox_sim::camera::{Camera, CoverageSampling};
-use sarbox_sim::navigator::{rasterize, Navigator, NavigatorConfig};
+use sarbox_sim::navigator::{Navigator, NavigatorConfig, rasterize};
 use sarbox_sim::perception::PerceptionModel;
 use sarbox_sim::quadrotor::QuadrotorLimits;
 use sarbox_sim::scene::Scene;
@@ -28,9 +28,7 @@ fn bench_queries(c: &mut Criterion) {
     let ps = points(1024, (1.0, 25.0), 1);
     let qs = points(1024, (0.5, 25.0), 2);
     let mut g = c.benchmark_group("scene");
-    g.bench_function("is_free x1024", |b| {
-        b.iter(|| ps.iter().filter(|p| s.is_free(**p, 60.0)).count())
-    });
+    g.bench_function("is_free x1024", |b| b.iter(|| ps.iter().filter(|p| s.is_free(**p, 60.0)).count()));
     g.bench_function("ray_blocked x1024 (random, up to 400 m)", |b| {
         b.iter(|| ps.iter().zip(&qs).filter(|(p, q)| s.ray_blocked(**p, **q)).count())
     });
@@ -39,9 +37,7 @@ fn bench_queries(c: &mut Criterion) {
         b.iter(|| ps.iter().zip(&near).filter(|(p, q)| s.ray_blocked(**p, **q)).count())
     });
     let ends: Vec<Vec3> = ps.iter().map(|p| Vec3::new((p.x + 20.0).min(400.0), p.y, p.z)).collect();
-    g.bench_function("sweep_free x1024 (20 m)", |b| {
-        b.iter(|| ps.iter().zip(&ends).filter(|(p, q)| s.sweep_free(**p, **q, 60.0)).count())
-    });
+    g.bench_function("sweep_free x1024 (20 m)", |b| b.iter(|| ps.iter().zip(&ends).filter(|(p, q)| s.sweep_free(**p, **q, 60.0)).count()));
     g.bench_function("build scene", |b| b.iter(|| Scene::build(black_box(&w)).unwrap()));
     g.finish();
 }
@@ -52,8 +48,7 @@ fn bench_camera(c: &mut Criterion) {
     let grid = w.grid();
     let model = PerceptionModel::new(&w.perception).unwrap();
     let mut cam = Camera::new(&w.camera).unwrap();
-    let poses: Vec<(Vec3, f64)> =
-        points(64, (10.0, 10.0), 3).into_iter().enumerate().map(|(k, p)| (p, k as f64 * 0.7)).collect();
+    let poses: Vec<(Vec3, f64)> = points(64, (10.0, 10.0), 3).into_iter().enumerate().map(|(k, p)| (p, k as f64 * 0.7)).collect();
     let mut g = c.benchmark_group("camera");
     g.bench_function("seen_cells, one frame (mean of 64 poses)", |b| {
         let mut k = 0;

@@ -131,7 +131,12 @@ impl RasterSearch {
 
     /// A* from `start` to the nearest free pixel of the inclusive pixel rectangle
     /// `(x0, y0, x1, y1)`; returns the cost and the goal pixel reached.
-    pub fn astar_to_rect(&mut self, r: &ObstacleRaster, start: (usize, usize), rect: (usize, usize, usize, usize)) -> Option<(u32, (usize, usize))> {
+    pub fn astar_to_rect(
+        &mut self,
+        r: &ObstacleRaster,
+        start: (usize, usize),
+        rect: (usize, usize, usize, usize),
+    ) -> Option<(u32, (usize, usize))> {
         let w = r.w;
         if start.0 >= w || start.1 >= w {
             return None;

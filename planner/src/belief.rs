@@ -7,9 +7,9 @@
 //! "detection" updates touch one cell at a time and keeps every value a
 //! probability, for one target or many.
 
+use crate::PlannerError;
 use crate::geom::Vec2;
 use crate::grid::{Cell, Grid};
-use crate::PlannerError;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
@@ -73,7 +73,10 @@ impl BeliefShape {
                 }
                 // Evaluating the prior costs cells x peaks: refuse absurd products up front.
                 if peaks.len().saturating_mul(n) > 20_000_000 {
-                    return Err(PlannerError::param("belief.peaks", format!("{} peaks on {n} cells is too much work (cells x peaks <= 20 000 000)", peaks.len())));
+                    return Err(PlannerError::param(
+                        "belief.peaks",
+                        format!("{} peaks on {n} cells is too much work (cells x peaks <= 20 000 000)", peaks.len()),
+                    ));
                 }
                 for (k, p) in peaks.iter().enumerate() {
                     if !(p.sigma_m.is_finite() && p.sigma_m > 0.0) {
@@ -90,10 +93,7 @@ impl BeliefShape {
                     .cells()
                     .map(|c| {
                         let x = grid.center(c);
-                        peaks
-                            .iter()
-                            .map(|p| p.weight * (-(x.dist(p.center).powi(2)) / (2.0 * p.sigma_m * p.sigma_m)).exp())
-                            .sum()
+                        peaks.iter().map(|p| p.weight * (-(x.dist(p.center).powi(2)) / (2.0 * p.sigma_m * p.sigma_m)).exp()).sum()
                     })
                     .collect();
                 let max = w.iter().cloned().fold(0.0, f64::max);

@@ -1,8 +1,8 @@
 //! Planner choice and parameters, as written in world files and CLI configs.
 
+use crate::PlannerError;
 use crate::height::HeightParams;
 use crate::pomcp::PomcpConfig;
-use crate::PlannerError;
 use serde::{Deserialize, Serialize};
 
 /// Which planner flies the mission.

@@ -119,11 +119,7 @@ impl Grid {
         let (di, dj) = m.delta();
         let i = c.i as i32 + di;
         let j = c.j as i32 + dj;
-        if i < 0 || j < 0 || i >= self.n as i32 || j >= self.n as i32 {
-            None
-        } else {
-            Some(Cell::new(i as u16, j as u16))
-        }
+        if i < 0 || j < 0 || i >= self.n as i32 || j >= self.n as i32 { None } else { Some(Cell::new(i as u16, j as u16)) }
     }
     /// Iterates over all cells in row-major order.
     pub fn cells(&self) -> impl Iterator<Item = Cell> + '_ {

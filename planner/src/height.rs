@@ -5,10 +5,10 @@
 //! whose valid count is below `tau` is raised by `dh` up to `h_max`; a cell
 //! still below `tau` at `h_max` is no-fly for the planner.
 
+use crate::PlannerError;
 use crate::airspace::Airspace;
 use crate::geom::{Vec2, Vec3};
 use crate::grid::{Cell, Grid};
-use crate::PlannerError;
 use serde::{Deserialize, Serialize};
 
 /// Height-adjustment settings (paper: h_init 10 m, dh 3 m, h_max 30 m).

@@ -22,6 +22,7 @@ pub mod search_pomdp;
 pub mod shrinking;
 
 pub use airspace::{Airspace, ObstacleRaster, RasterAirspace};
+pub use baselines::{Greedy, Lawnmower};
 pub use belief::{Belief, BeliefShape, Peak};
 pub use config::{PlannerConfig, PlannerKind, RolloutKind};
 pub use error::PlannerError;
@@ -31,4 +32,3 @@ pub use height::{CellAirspace, CellSlot, HeightParams};
 pub use planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
 pub use pomcp::{Pomcp, PomcpConfig, Pomdp, SearchStats, Step};
 pub use shrinking::{ShrinkingPomcp, build_planner};
-pub use baselines::{Greedy, Lawnmower};

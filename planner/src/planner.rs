@@ -1,10 +1,10 @@
 //! The `Planner` trait all four planners implement, and what goes in and out of a decision epoch.
 
+use crate::PlannerError;
 use crate::airspace::Airspace;
 use crate::belief::Belief;
 use crate::geom::Vec3;
 use crate::grid::Cell;
-use crate::PlannerError;
 use serde::{Deserialize, Serialize};
 
 /// The seeded random generator every planner and simulator draws from.

@@ -46,13 +46,7 @@ pub trait Pomdp {
 }
 
 /// Discounted return of a uniformly random legal-action rollout from `s` until terminal or `cfg.max_depth`.
-pub fn random_rollout<M: Pomdp + ?Sized, R: Rng + ?Sized>(
-    model: &M,
-    s: &M::State,
-    depth: usize,
-    cfg: &PomcpConfig,
-    rng: &mut R,
-) -> f64 {
+pub fn random_rollout<M: Pomdp + ?Sized, R: Rng + ?Sized>(model: &M, s: &M::State, depth: usize, cfg: &PomcpConfig, rng: &mut R) -> f64 {
     let mut s = s.clone();
     let mut total = 0.0;
     let mut disc = 1.0;
@@ -231,12 +225,7 @@ impl<M: Pomdp> Pomcp<M> {
     }
 
     /// Runs a search from a root belief given as a sampler of states (`s0 ~ b0`).
-    pub fn search<R: Rng + ?Sized>(
-        &mut self,
-        model: &M,
-        mut sample_root: impl FnMut(&mut R) -> M::State,
-        rng: &mut R,
-    ) -> SearchStats {
+    pub fn search<R: Rng + ?Sized>(&mut self, model: &M, mut sample_root: impl FnMut(&mut R) -> M::State, rng: &mut R) -> SearchStats {
         let start = Instant::now();
         self.vnodes.clear();
         self.vdepth.clear();
@@ -250,7 +239,7 @@ impl<M: Pomdp> Pomcp<M> {
         let mut it = 0u32;
         while it < max_iter {
             if let Some(d) = deadline
-                && it % 16 == 0
+                && it.is_multiple_of(16)
                 && start.elapsed() >= d
             {
                 break;

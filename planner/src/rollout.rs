@@ -43,7 +43,13 @@ impl DistanceTable {
     /// An empty table; [`DistanceTable::prepare`] fills the raster.
     pub fn new() -> Self {
         Self {
-            cur: TableState { grid: Grid::new(1, 1.0), k: 1, key: (u64::MAX, 0, 0), raster: ObstacleRaster::free(1.0, 1.0), fields: vec![None] },
+            cur: TableState {
+                grid: Grid::new(1, 1.0),
+                k: 1,
+                key: (u64::MAX, 0, 0),
+                raster: ObstacleRaster::free(1.0, 1.0),
+                fields: vec![None],
+            },
             retired: Vec::new(),
             search: RasterSearch::new(),
             computed: 0,
@@ -53,7 +59,11 @@ impl DistanceTable {
     /// Makes the table match this airspace (version at `t_s`), grid, raster resolution and height.
     /// Keeps computed fields when nothing changed, and brings back a recent version's table.
     pub fn prepare(&mut self, air: &dyn Airspace, grid: &Grid, k: usize, res_m: f64, h: f64, t_s: f64) {
-        let key = (air.version_at(t_s) ^ air.fingerprint().rotate_left(29), res_m.to_bits() ^ h.to_bits().rotate_left(17), (grid.n as u64) << 32 | k as u64);
+        let key = (
+            air.version_at(t_s) ^ air.fingerprint().rotate_left(29),
+            res_m.to_bits() ^ h.to_bits().rotate_left(17),
+            (grid.n as u64) << 32 | k as u64,
+        );
         if key == self.cur.key && grid == &self.cur.grid {
             return;
         }

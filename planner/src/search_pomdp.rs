@@ -12,7 +12,7 @@ use crate::config::RolloutKind;
 use crate::geom::Vec2;
 use crate::grid::{Cell, Grid, Move};
 use crate::height::CellAirspace;
-use crate::pomcp::{Pomdp, PomcpConfig, Step, random_rollout};
+use crate::pomcp::{PomcpConfig, Pomdp, Step, random_rollout};
 use crate::rollout::DistanceTable;
 use rand::{Rng, RngExt};
 use std::cell::RefCell;
@@ -179,10 +179,7 @@ impl Pomdp for SearchPomdp<'_> {
         }
         let mut captured = false;
         for t in 0..s.targets.len() {
-            if s.targets[t] as usize == k
-                && s.captured >> t & 1 == 0
-                && (self.p_detect >= 1.0 || rng.random::<f64>() < self.p_detect)
-            {
+            if s.targets[t] as usize == k && s.captured >> t & 1 == 0 && (self.p_detect >= 1.0 || rng.random::<f64>() < self.p_detect) {
                 s.captured |= 1 << t;
                 reward += 1.0;
                 captured = true;

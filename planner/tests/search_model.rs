@@ -25,12 +25,21 @@ fn reward_is_capture_plus_alpha_times_first_visit_token() {
     let grid = Grid::new(4, 40.0);
     let air = open_air(40.0);
     let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
-    let mut p = vec![1.0; 16];
+    let mut p = [1.0; 16];
     p[grid.index(Cell::new(1, 0))] = 5.0;
     let total: f64 = p.iter().sum();
     let p_norm: Vec<f64> = p.iter().map(|x| x / total).collect();
     let table = RefCell::new(DistanceTable::new());
-    let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 10.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, shared: None };
+    let model = SearchPomdp {
+        grid,
+        cells: &cells,
+        p_norm: &p_norm,
+        alpha: 10.0,
+        p_detect: 1.0,
+        rollout: RolloutKind::AStar,
+        distances: &table,
+        shared: None,
+    };
     let target = grid.index(Cell::new(2, 0)) as u32;
     let mut s = state(&grid, Cell::new(0, 0), vec![target]);
     let mut rng = SimRng::seed_from_u64(1);
@@ -66,7 +75,16 @@ fn no_fly_cells_are_illegal_moves() {
     assert!(cells.is_no_fly(Cell::new(1, 0)));
     let p_norm = vec![1.0 / 16.0; 16];
     let table = RefCell::new(DistanceTable::new());
-    let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, shared: None };
+    let model = SearchPomdp {
+        grid,
+        cells: &cells,
+        p_norm: &p_norm,
+        alpha: 1.0,
+        p_detect: 1.0,
+        rollout: RolloutKind::AStar,
+        distances: &table,
+        shared: None,
+    };
     let s = state(&grid, Cell::new(0, 0), vec![5]);
     assert!(!model.legal(&s, Move::East.index()));
 }
@@ -169,8 +187,7 @@ fn bad_parameters_are_named() {
     assert!(err(c.clone()).contains("`discount`"));
     c.pomcp.discount = 1.5;
     assert!(err(c).contains("`discount`"));
-    let mut c = PlannerConfig::default();
-    c.p_eps = -0.1;
+    let mut c = PlannerConfig { p_eps: -0.1, ..Default::default() };
     assert!(err(c.clone()).contains("`p_eps`"));
     c.p_eps = 1.1;
     assert!(err(c).contains("`p_eps`"));
@@ -186,7 +203,15 @@ fn bad_parameters_are_named() {
     let visited = vec![false; 100];
     for kind in PlannerKind::ALL {
         let mut p = build_planner(&PlannerConfig::of(kind), &grid).unwrap();
-        let obs = Observation { time_s: 0.0, position: Vec3::new(-5.0, 10.0, 10.0), belief: &belief, visited: &visited, targets_remaining: 1, unreachable: &[], airspace: &air };
+        let obs = Observation {
+            time_s: 0.0,
+            position: Vec3::new(-5.0, 10.0, 10.0),
+            belief: &belief,
+            visited: &visited,
+            targets_remaining: 1,
+            unreachable: &[],
+            airspace: &air,
+        };
         let e = p.plan(&obs, &mut SimRng::seed_from_u64(0)).unwrap_err();
         assert!(matches!(e, PlannerError::Start { .. }), "{kind:?}: {e}");
     }
@@ -196,7 +221,15 @@ fn bad_parameters_are_named() {
 fn mcts_emits_one_action_and_shrinking_a_sequence_towards_the_peak() {
     let (grid, air, belief) = peaked_setup(10, Cell::new(8, 8));
     let visited = vec![false; grid.len()];
-    let obs = Observation { time_s: 0.0, position: Vec3::new(10.0, 10.0, 10.0), belief: &belief, visited: &visited, targets_remaining: 1, unreachable: &[], airspace: &air };
+    let obs = Observation {
+        time_s: 0.0,
+        position: Vec3::new(10.0, 10.0, 10.0),
+        belief: &belief,
+        visited: &visited,
+        targets_remaining: 1,
+        unreachable: &[],
+        airspace: &air,
+    };
     let mut mcts = build_planner(&PlannerConfig::of(PlannerKind::Mcts), &grid).unwrap();
     assert_eq!(mcts.plan(&obs, &mut SimRng::seed_from_u64(3)).unwrap().steps.len(), 1);
     let mut sh = build_planner(&PlannerConfig::of(PlannerKind::Shrinking), &grid).unwrap();
@@ -217,10 +250,16 @@ fn height_adjustment_climbs_over_low_obstacles_and_forbids_tall_ones() {
     // A 3D airspace: a 14 m tall block fills cell (1,1); a 100 m tower fills cell (2,2).
     struct Blocks;
     impl Airspace for Blocks {
-        fn drone_radius(&self) -> f64 { 0.5 }
-        fn map_size_m(&self) -> f64 { 100.0 }
+        fn drone_radius(&self) -> f64 {
+            0.5
+        }
+        fn map_size_m(&self) -> f64 {
+            100.0
+        }
         fn is_free(&self, p: Vec3, _t: f64) -> bool {
-            let inside = |x0: f64, y0: f64, x1: f64, y1: f64, h: f64| p.x >= x0 - 0.5 && p.x <= x1 + 0.5 && p.y >= y0 - 0.5 && p.y <= y1 + 0.5 && p.z <= h + 0.5;
+            let inside = |x0: f64, y0: f64, x1: f64, y1: f64, h: f64| {
+                p.x >= x0 - 0.5 && p.x <= x1 + 0.5 && p.y >= y0 - 0.5 && p.y <= y1 + 0.5 && p.z <= h + 0.5
+            };
             !(inside(20.0, 20.0, 40.0, 40.0, 14.0) || inside(40.0, 40.0, 60.0, 60.0, 100.0))
         }
     }
@@ -245,7 +284,15 @@ fn caches_never_mix_two_airspaces_with_the_same_version() {
     let visited = vec![false; grid.len()];
     let mut p = ShrinkingPomcp::new(PlannerConfig::of(PlannerKind::Shrinking)).unwrap();
     let mut plan_on = |air: &RasterAirspace| {
-        let o = Observation { time_s: 0.0, position: Vec3::new(10.0, 10.0, 10.0), belief: &belief, visited: &visited, targets_remaining: 1, unreachable: &[], airspace: air };
+        let o = Observation {
+            time_s: 0.0,
+            position: Vec3::new(10.0, 10.0, 10.0),
+            belief: &belief,
+            visited: &visited,
+            targets_remaining: 1,
+            unreachable: &[],
+            airspace: air,
+        };
         p.plan(&o, &mut SimRng::seed_from_u64(9)).unwrap();
         p.distance_fields_computed()
     };

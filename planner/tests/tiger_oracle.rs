@@ -152,7 +152,14 @@ fn pomcp_root_value_matches_exact_expectimax_for_horizons_1_to_4() {
             assert!((ex.v - known[h - 1]).abs() < 0.005, "expectimax H={h}: {}", ex.v);
         }
         let a_star = (0..3).fold(0, |bi, a| if ex.q[a] > ex.q[bi] { a } else { bi });
-        let cfg = PomcpConfig { c: 110.0, discount: g, max_depth: h, iterations: budgets[h - 1], max_time_ms: None, max_nodes: sarbox_planner::pomcp::MAX_NODES_LIMIT };
+        let cfg = PomcpConfig {
+            c: 110.0,
+            discount: g,
+            max_depth: h,
+            iterations: budgets[h - 1],
+            max_time_ms: None,
+            max_nodes: sarbox_planner::pomcp::MAX_NODES_LIMIT,
+        };
         let mut pomcp = Pomcp::new(&t, cfg);
         let mut rng = SimRng::seed_from_u64(1000 + h as u64);
         pomcp.search(&t, |r: &mut SimRng| t.sample_initial(r), &mut rng);

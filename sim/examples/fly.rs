@@ -18,8 +18,23 @@ fn main() {
         let r = run_world(&world, Some(kind), &MissionOptions { seed: 1, ..Default::default() }).unwrap();
         println!(
             "{:10} end {:?} t {:.0}s dist {:.0}m epochs {} reports {} compl {:?} acc {:?} lat {:?} unreachable {} violations {} | wall {:.2}s cam {:.2} perc {:.2} belief {:.2} nav {:.2} plan {:.2}",
-            kind.name(), r.end, r.duration_s, r.distance_m, r.epochs.len(), r.reports.len(), r.cop.completeness, r.cop.accuracy.map(|a| (a * 100.0).round() / 100.0), r.cop.latency_mean_s, r.unreachable.len(), r.violations.len(),
-            r.timing.total_s, r.timing.camera_s, r.timing.perception_s, r.timing.belief_s, r.timing.navigator_s, r.timing.planner_s
+            kind.name(),
+            r.end,
+            r.duration_s,
+            r.distance_m,
+            r.epochs.len(),
+            r.reports.len(),
+            r.cop.completeness,
+            r.cop.accuracy.map(|a| (a * 100.0).round() / 100.0),
+            r.cop.latency_mean_s,
+            r.unreachable.len(),
+            r.violations.len(),
+            r.timing.total_s,
+            r.timing.camera_s,
+            r.timing.perception_s,
+            r.timing.belief_s,
+            r.timing.navigator_s,
+            r.timing.planner_s
         );
     }
 }

@@ -9,7 +9,10 @@ fn main() {
     let n: u64 = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(10);
     let world = World::load(&path).unwrap_or_else(|e| panic!("{e}"));
     for kind in [PlannerKind::Shrinking, PlannerKind::Lawnmower, PlannerKind::Mcts, PlannerKind::Greedy] {
-        let runs: Vec<_> = (0..n).into_par_iter().map(|s| run_world(&world, Some(kind), &MissionOptions { seed: s, ..Default::default() }).unwrap()).collect();
+        let runs: Vec<_> = (0..n)
+            .into_par_iter()
+            .map(|s| run_world(&world, Some(kind), &MissionOptions { seed: s, ..Default::default() }).unwrap())
+            .collect();
         let m = |f: &dyn Fn(&sarbox_sim::mission::MissionReport) -> f64| runs.iter().map(f).sum::<f64>() / n as f64;
         println!(
             "{:10} compl {:.2} acc {:.2} lat {:.0} found {:.2} t {:.0} epochs {:.0} viol {} wall {:.2}",

@@ -20,6 +20,18 @@ fn main() {
     println!("{r:#?}");
     println!(
         "missions {} collisions {} no_fly {} panics {} stuck {} nan {} fallbacks {} errors {} | boxed_in {} unexplained {} | sim {:.0} s, epochs {}, wall {:.1} s",
-        r.missions, r.collisions, r.no_fly_incursions, r.panics, r.stuck, r.nan, r.planner_fallbacks, r.errors, r.boxed_in, r.unexplained, r.sim_seconds, r.epochs, r.wall_s
+        r.missions,
+        r.collisions,
+        r.no_fly_incursions,
+        r.panics,
+        r.stuck,
+        r.nan,
+        r.planner_fallbacks,
+        r.errors,
+        r.boxed_in,
+        r.unexplained,
+        r.sim_seconds,
+        r.epochs,
+        r.wall_s
     );
 }

@@ -21,7 +21,12 @@ fn main() {
     for e in &r.epochs {
         println!(
             "epoch t={:.2} pos=({:.1},{:.1},{:.1}) cells={:?} fallback={:?}",
-            e.t_s, e.position.x, e.position.y, e.position.z, e.cells.iter().map(|c| (c.i, c.j)).collect::<Vec<_>>(), e.fallback
+            e.t_s,
+            e.position.x,
+            e.position.y,
+            e.position.z,
+            e.cells.iter().map(|c| (c.i, c.j)).collect::<Vec<_>>(),
+            e.fallback
         );
     }
     println!("unreachable: {:?}", r.unreachable.iter().map(|(t, c)| (format!("{t:.2}"), c.i, c.j)).collect::<Vec<_>>());

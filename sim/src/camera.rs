@@ -246,11 +246,8 @@ impl Camera {
                 let mut p_sum = 0.0;
                 for b in 0..s {
                     for a in 0..s {
-                        let q = Vec3::new(
-                            ox + (a as f64 + 0.5) / s as f64 * cs,
-                            oy + (b as f64 + 0.5) / s as f64 * cs,
-                            TARGET_SIGHT_HEIGHT_M,
-                        );
+                        let q =
+                            Vec3::new(ox + (a as f64 + 0.5) / s as f64 * cs, oy + (b as f64 + 0.5) / s as f64 * cs, TARGET_SIGHT_HEIGHT_M);
                         if self.sees(scene, q) {
                             seen += 1;
                             p_sum += p_of_range(self.range_to(q)).clamp(0.0, 1.0);

@@ -136,10 +136,7 @@ impl CopConfig {
     /// Checks that the tolerance is finite and >= 0 and the time limit finite and > 0.
     pub fn validate(&self) -> Result<(), CopError> {
         if !(self.location_tolerance_m.is_finite() && self.location_tolerance_m >= 0.0) {
-            return Err(CopError::BadConfig(format!(
-                "location_tolerance_m = {} must be finite and >= 0",
-                self.location_tolerance_m
-            )));
+            return Err(CopError::BadConfig(format!("location_tolerance_m = {} must be finite and >= 0", self.location_tolerance_m)));
         }
         if !(self.time_limit_s.is_finite() && self.time_limit_s > 0.0) {
             return Err(CopError::BadConfig(format!("time_limit_s = {} must be finite and > 0", self.time_limit_s)));
@@ -174,13 +171,7 @@ impl Target {
     }
     /// The target for vehicle number `index` of a world.
     pub fn from_vehicle(index: usize, v: &Vehicle) -> Self {
-        Self {
-            vehicle: Some(index),
-            class: v.class,
-            colour: v.colour,
-            position: v.position,
-            appears_at_s: v.appears_at_s,
-        }
+        Self { vehicle: Some(index), class: v.class, colour: v.colour, position: v.position, appears_at_s: v.appears_at_s }
     }
     /// When the target comes into scope: max(0, appears_at_s).
     pub fn scope_start_s(&self) -> f64 {
@@ -194,12 +185,7 @@ impl Target {
 
 /// The targets of interest among `vehicles`: those matching any entry of `interest`, in vehicle order.
 pub fn targets_of_interest(vehicles: &[Vehicle], interest: &[EntityOfInterest]) -> Vec<Target> {
-    vehicles
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| interest.iter().any(|e| e.matches(v)))
-        .map(|(i, v)| Target::from_vehicle(i, v))
-        .collect()
+    vehicles.iter().enumerate().filter(|(_, v)| interest.iter().any(|e| e.matches(v))).map(|(i, v)| Target::from_vehicle(i, v)).collect()
 }
 
 /// A COP report: what the mission claims about one target, from `time_s` on.
@@ -567,15 +553,11 @@ impl Cop {
         let mean_of = |xs: Vec<f64>| (!xs.is_empty()).then(|| xs.iter().sum::<f64>() / xs.len() as f64);
         let latency_mean_s = mean_of(per_target.iter().map(|o| o.latency_s).collect());
         let latency_mean_found_s = mean_of(per_target.iter().filter(|o| !o.penalised).map(|o| o.latency_s).collect());
-        let time_to_find_all_s = if n > 0 && found == n {
-            per_target.iter().filter_map(|o| o.first_correct_s).max_by(f64::total_cmp).map(ceil_s)
-        } else {
-            None
-        };
+        let time_to_find_all_s =
+            if n > 0 && found == n { per_target.iter().filter_map(|o| o.first_correct_s).max_by(f64::total_cmp).map(ceil_s) } else { None };
 
         let samples = ((limit + TIME_EPS_S) / RESOLUTION_S).floor() as usize;
-        let completeness_series: Vec<Option<f64>> =
-            (0..=samples).map(|k| self.state_at(k as f64 * RESOLUTION_S).completeness()).collect();
+        let completeness_series: Vec<Option<f64>> = (0..=samples).map(|k| self.state_at(k as f64 * RESOLUTION_S).completeness()).collect();
         let completeness_time_mean = mean_of(completeness_series.iter().flatten().copied().collect());
 
         let fin = self.state_at(limit);

@@ -36,8 +36,8 @@ pub type PlannerFactory = dyn Fn(&PlannerConfig, &Grid) -> Result<Box<dyn Planne
 /// Two-sided 95% Student-t quantile t(0.975, df) (see the module doc for df > 30).
 pub fn t95(df: usize) -> f64 {
     const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
-        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101,
+        2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
     ];
     match df {
         0 => f64::INFINITY,
@@ -418,10 +418,8 @@ impl SweepTable {
         for &discount in &spec.discounts {
             for &alpha in &spec.alphas {
                 for &belief in &spec.beliefs {
-                    let rs: Vec<&RunRecord> = records
-                        .iter()
-                        .filter(|r| r.discount == discount && r.alpha == alpha && r.belief == belief)
-                        .collect();
+                    let rs: Vec<&RunRecord> =
+                        records.iter().filter(|r| r.discount == discount && r.alpha == alpha && r.belief == belief).collect();
                     if rs.is_empty() {
                         continue;
                     }
@@ -469,8 +467,7 @@ impl SweepTable {
                 keys.push((r.discount, r.alpha));
             }
         }
-        let best: Vec<Option<(f64, f64)>> =
-            self.beliefs.iter().map(|b| self.best(*b).map(|r| (r.discount, r.alpha))).collect();
+        let best: Vec<Option<(f64, f64)>> = self.beliefs.iter().map(|b| self.best(*b).map(|r| (r.discount, r.alpha))).collect();
         let n = self.rows.first().map_or(0, |r| r.epochs.n);
         let mut s = String::new();
         let _ = writeln!(
@@ -617,10 +614,7 @@ impl Tuned {
     }
     /// The best cell per belief of a sweep table.
     pub fn from_sweep(t: &SweepTable) -> Vec<Tuned> {
-        t.beliefs
-            .iter()
-            .filter_map(|b| t.best(*b).map(|r| Tuned { belief: *b, discount: r.discount, alpha: r.alpha }))
-            .collect()
+        t.beliefs.iter().filter_map(|b| t.best(*b).map(|r| Tuned { belief: *b, discount: r.discount, alpha: r.alpha })).collect()
     }
 }
 
@@ -686,13 +680,7 @@ impl CompareSpec {
         for &belief in &self.beliefs {
             for &planner in &self.planners {
                 for s in 0..self.seeds {
-                    out.push(CompareJob {
-                        index: out.len(),
-                        planner,
-                        belief,
-                        seed_index: s,
-                        seed: self.seed_base.wrapping_add(s as u64),
-                    });
+                    out.push(CompareJob { index: out.len(), planner, belief, seed_index: s, seed: self.seed_base.wrapping_add(s as u64) });
                 }
             }
         }
@@ -817,9 +805,8 @@ impl CompareTable {
         records.dedup_by_key(|r| r.job);
         let mut rows = Vec::new();
         let mut paired = Vec::new();
-        let sel = |p: PlannerKind, b: BeliefKind| -> Vec<&RunRecord> {
-            records.iter().filter(|r| r.planner == p && r.belief == b).collect()
-        };
+        let sel =
+            |p: PlannerKind, b: BeliefKind| -> Vec<&RunRecord> { records.iter().filter(|r| r.planner == p && r.belief == b).collect() };
         for &b in &spec.beliefs {
             for &p in &spec.planners {
                 let rs = sel(p, b);
@@ -840,16 +827,12 @@ impl CompareTable {
             let Some(&reference) = spec.planners.first() else { continue };
             let refs = sel(reference, b);
             for &p in spec.planners.iter().skip(1) {
-                let pairs: Vec<(&RunRecord, &RunRecord)> = sel(p, b)
-                    .into_iter()
-                    .filter_map(|r| refs.iter().find(|q| q.seed == r.seed).map(|q| (r, *q)))
-                    .collect();
+                let pairs: Vec<(&RunRecord, &RunRecord)> =
+                    sel(p, b).into_iter().filter_map(|r| refs.iter().find(|q| q.seed == r.seed).map(|q| (r, *q))).collect();
                 if pairs.is_empty() {
                     continue;
                 }
-                let d = |f: &dyn Fn(&RunRecord) -> f64| {
-                    Summary::of(&pairs.iter().map(|(r, q)| f(r) - f(q)).collect::<Vec<_>>())
-                };
+                let d = |f: &dyn Fn(&RunRecord) -> f64| Summary::of(&pairs.iter().map(|(r, q)| f(r) - f(q)).collect::<Vec<_>>());
                 paired.push(PairedRow {
                     planner: p,
                     reference,
@@ -890,9 +873,7 @@ impl CompareTable {
             "Planner comparison on the 2D simulator: mean ± SE [Student-t 95% CI] over {n} seeds; epochs to find all targets count limit-hit runs as {}.\n",
             self.epoch_limit
         );
-        let cell = |m: &Summary, prec: usize| {
-            format!("{:.p$} ± {:.p$} [{:.p$}, {:.p$}]", m.mean, m.se, m.ci_lo, m.ci_hi, p = prec)
-        };
+        let cell = |m: &Summary, prec: usize| format!("{:.p$} ± {:.p$} [{:.p$}, {:.p$}]", m.mean, m.se, m.ci_lo, m.ci_hi, p = prec);
         let mut beliefs: Vec<BeliefKind> = Vec::new();
         for r in &self.rows {
             if !beliefs.contains(&r.belief) {
@@ -903,12 +884,7 @@ impl CompareTable {
             let _ = writeln!(s, "### {}\n", b.label());
             s.push_str("| Planner | Epochs | Steps | Distance (m) | Planning time (s) | Success |\n");
             s.push_str("|---|---:|---:|---:|---:|---:|\n");
-            let best = self
-                .rows
-                .iter()
-                .filter(|r| r.belief == b)
-                .map(|r| r.epochs.mean)
-                .fold(f64::INFINITY, f64::min);
+            let best = self.rows.iter().filter(|r| r.belief == b).map(|r| r.epochs.mean).fold(f64::INFINITY, f64::min);
             for r in self.rows.iter().filter(|r| r.belief == b) {
                 let ep = cell(&r.epochs, 1);
                 let ep = if r.epochs.mean == best { format!("**{ep}**") } else { ep };
@@ -925,11 +901,7 @@ impl CompareTable {
             }
             let ps: Vec<&PairedRow> = self.paired.iter().filter(|p| p.belief == b).collect();
             if !ps.is_empty() {
-                let _ = writeln!(
-                    s,
-                    "\nPaired differences (planner − {}, same seeds): mean [95% CI]\n",
-                    ps[0].reference.name()
-                );
+                let _ = writeln!(s, "\nPaired differences (planner − {}, same seeds): mean [95% CI]\n", ps[0].reference.name());
                 s.push_str("| Planner | Δ Epochs | Δ Steps | Δ Distance (m) | Δ Planning time (s) |\n");
                 s.push_str("|---|---:|---:|---:|---:|\n");
                 let pc = |m: &Summary, prec: usize| {

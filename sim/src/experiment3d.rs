@@ -856,9 +856,7 @@ impl Compare3dResult {
         let _ = writeln!(
             s,
             "3D closed-loop comparison (sarbox {}): mean [Student-t 95% CI] over {} seeds (seed {}..); latency counts a never-reported target at the time limit.\n",
-            self.version,
-            seeds,
-            self.spec.seed_base
+            self.version, seeds, self.spec.seed_base
         );
         let cell = |m: Option<&Summary>, p: usize| match m {
             None => "–".to_string(),

@@ -35,8 +35,8 @@
 use rand::{RngExt, SeedableRng};
 use sarbox_planner::astar::{RasterSearch, cost_to_m};
 use sarbox_planner::{
-    Airspace, Belief, BeliefShape, Cell, CellAirspace, Grid, HeightParams, ObstacleRaster, Observation, Planner,
-    PlannerError, RasterAirspace, SimRng, Vec2, Vec3,
+    Airspace, Belief, BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, ObstacleRaster, Planner, PlannerError,
+    RasterAirspace, SimRng, Vec2, Vec3,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;

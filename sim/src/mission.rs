@@ -240,11 +240,16 @@ pub fn run_mission_with(
     let perception = PerceptionModel::new(&world.perception).map_err(|e| setup("perception")(e.to_string()))?;
     let noise = {
         let p = perception.params();
-        FrameNoise { false_positives_per_frame: p.false_positives_per_frame, class_confusion: p.class_confusion, colour_confusion: p.colour_confusion }
+        FrameNoise {
+            false_positives_per_frame: p.false_positives_per_frame,
+            class_confusion: p.class_confusion,
+            colour_confusion: p.colour_confusion,
+        }
     };
     let mut planner_rng = SimRng::seed_from_u64(stream_seed(opts.seed, streams::PLANNER));
     let mut perception_rng = SimRng::seed_from_u64(stream_seed(opts.seed, streams::PERCEPTION));
-    let mut fallback = Lawnmower::new(PlannerConfig { kind: PlannerKind::Lawnmower, height: world.height_params(), ..world.planner_config() });
+    let mut fallback =
+        Lawnmower::new(PlannerConfig { kind: PlannerKind::Lawnmower, height: world.height_params(), ..world.planner_config() });
 
     let expected = world.targets().count();
     let dt = world.mission.sim_dt_s;
@@ -409,8 +414,11 @@ pub fn run_mission_with(
             next_frame += frame_period;
             camera.set_pose(p, quad.yaw_rad());
             let t0 = Instant::now();
-            let seen: Vec<(Cell, f64)> =
-                camera.seen_cells(&scene, &grid, &opts.coverage, |r| perception.p_detect(r)).into_iter().map(|s| (s.cell, s.p_detect)).collect();
+            let seen: Vec<(Cell, f64)> = camera
+                .seen_cells(&scene, &grid, &opts.coverage, |r| perception.p_detect(r))
+                .into_iter()
+                .map(|s| (s.cell, s.p_detect))
+                .collect();
             let t1 = Instant::now();
             timing.camera_s += (t1 - t0).as_secs_f64();
             let in_scope: Vec<Vehicle> = vehicles.iter().filter(|v| v.appears_at_s <= t).cloned().collect();
@@ -474,6 +482,7 @@ pub fn run_world_with(
     if let Some(k) = kind {
         cfg.kind = k;
     }
-    let mut planner = sarbox_planner::build_planner(&cfg, &world.grid()).map_err(|e| MissionError::Setup { component: "planner", why: e.to_string() })?;
+    let mut planner =
+        sarbox_planner::build_planner(&cfg, &world.grid()).map_err(|e| MissionError::Setup { component: "planner", why: e.to_string() })?;
     run_mission_with(world, planner.as_mut(), opts, progress)
 }

@@ -320,7 +320,15 @@ impl Navigator {
     }
 
     /// The nearest free pixel around `p` whose centre a sweep reaches from (or to) `p`.
-    fn connect(&mut self, scene: &Scene, r: &ObstacleRaster, p: Vec3, active: &ActiveSet, p_is_end: bool, outward: bool) -> Option<(usize, usize)> {
+    fn connect(
+        &mut self,
+        scene: &Scene,
+        r: &ObstacleRaster,
+        p: Vec3,
+        active: &ActiveSet,
+        p_is_end: bool,
+        outward: bool,
+    ) -> Option<(usize, usize)> {
         let (px, py) = r.pixel_of(p.xy())?;
         let k = self.config.connect_radius_px as i64;
         let mut cands: Vec<(f64, usize, usize)> = Vec::new();

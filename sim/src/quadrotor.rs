@@ -53,12 +53,7 @@ pub struct QuadrotorLimits {
 
 impl From<&world::Quadrotor> for QuadrotorLimits {
     fn from(q: &world::Quadrotor) -> Self {
-        Self {
-            max_speed_mps: q.max_speed_mps,
-            max_accel_mps2: q.max_accel_mps2,
-            max_climb_mps: q.max_climb_mps,
-            radius_m: q.radius_m,
-        }
+        Self { max_speed_mps: q.max_speed_mps, max_accel_mps2: q.max_accel_mps2, max_climb_mps: q.max_climb_mps, radius_m: q.radius_m }
     }
 }
 
@@ -100,11 +95,7 @@ impl QuadrotorLimits {
         }
         let v = self.max_speed_along(dir);
         let a = self.max_accel_mps2;
-        if length_m >= v * v / a {
-            length_m / v + v / a
-        } else {
-            2.0 * (length_m / a).sqrt()
-        }
+        if length_m >= v * v / a { length_m / v + v / a } else { 2.0 * (length_m / a).sqrt() }
     }
 }
 

@@ -89,12 +89,8 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
         report_threshold: g.f(0.6, 0.95),
         expected_targets: None,
     };
-    let quadrotor = Quadrotor {
-        max_speed_mps: g.f(4.0, 10.0),
-        max_accel_mps2: g.f(2.0, 5.0),
-        max_climb_mps: g.f(2.0, 4.0),
-        radius_m: g.f(0.3, 0.8),
-    };
+    let quadrotor =
+        Quadrotor { max_speed_mps: g.f(4.0, 10.0), max_accel_mps2: g.f(2.0, 5.0), max_climb_mps: g.f(2.0, 4.0), radius_m: g.f(0.3, 0.8) };
     let start = Vec2::new(g.f(0.1 * l, 0.9 * l), g.f(0.1 * l, 0.9 * l));
     let near_start = |p: Vec2, r: f64| p.dist(start) < r + quadrotor.radius_m + START_CLEARANCE_M;
 
@@ -260,9 +256,7 @@ impl Gen {
     /// A simple star-shaped polygon: sorted angles, random radii (never self-intersecting).
     fn star_polygon(&mut self, c: Vec2, r_max: f64) -> Vec<Vec2> {
         let m = self.rng.random_range(3..=8usize);
-        let mut angles: Vec<f64> = (0..m)
-            .map(|i| (i as f64 + self.f(0.1, 0.9)) * std::f64::consts::TAU / m as f64)
-            .collect();
+        let mut angles: Vec<f64> = (0..m).map(|i| (i as f64 + self.f(0.1, 0.9)) * std::f64::consts::TAU / m as f64).collect();
         angles.sort_by(f64::total_cmp);
         let pts: Vec<Vec2> = angles
             .iter()
@@ -282,11 +276,7 @@ impl Gen {
     fn no_fly_zone(&mut self, k: usize, l: f64, time_limit_s: f64) -> NoFlyZone {
         let c = Vec2::new(self.f(0.0, l), self.f(0.0, l));
         let shape = match self.rng.random_range(0..3u8) {
-            0 => NoFlyShape::Box {
-                center: c,
-                size: Vec2::new(self.f(5.0, 0.3 * l), self.f(5.0, 0.3 * l)),
-                yaw_deg: self.f(-90.0, 90.0),
-            },
+            0 => NoFlyShape::Box { center: c, size: Vec2::new(self.f(5.0, 0.3 * l), self.f(5.0, 0.3 * l)), yaw_deg: self.f(-90.0, 90.0) },
             1 => NoFlyShape::Cylinder { center: c, radius_m: self.f(3.0, 0.15 * l) },
             _ => {
                 let r = self.f(5.0, 0.2 * l);

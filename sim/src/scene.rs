@@ -439,6 +439,19 @@ impl Scene {
         {
             return false;
         }
+        // parry's ball cast can miss a grazing hit on a rotated box corner (found by the soak:
+        // a 0.54 m ball cast reported free where 0.49 m and 0.64 m casts hit). Confirm with
+        // exact intersection tests at samples `s` apart, each ball grown by s/2 so together they
+        // cover every point of the swept ball.
+        let len = norm(d);
+        let s = (0.5 * r).clamp(0.05, 0.25);
+        let n = (len / s).ceil() as usize;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            if self.ball_hits_obstacle(add(a, scale(d, t)), r + 0.5 * s) {
+                return false;
+            }
+        }
         for (i, v) in self.no_fly.iter().enumerate() {
             if !active.contains(i) || !segment_near_prism_band(a, b, &v.prism, r) {
                 continue;
@@ -528,14 +541,7 @@ fn no_fly_volume(i: usize, z: &world::NoFlyZone) -> Result<NoFlyVolume, SceneErr
         }
         _ => obstacle_shape(&prism),
     };
-    Ok(NoFlyVolume {
-        name: z.name.clone(),
-        prism,
-        no_earlier_than_s: z.no_earlier_than_s,
-        no_later_than_s: z.no_later_than_s,
-        shape,
-        pose,
-    })
+    Ok(NoFlyVolume { name: z.name.clone(), prism, no_earlier_than_s: z.no_earlier_than_s, no_later_than_s: z.no_later_than_s, shape, pose })
 }
 
 /// The parry shape and pose of a rectangle or circle prism (cylinders turned Z-up).
@@ -549,10 +555,7 @@ fn obstacle_shape(p: &Prism) -> (Pose, SharedShape) {
         ),
         Footprint::Circle { center, radius } => (
             // parry cylinders are Y-aligned: +90 degrees about X turns +Y into +Z.
-            Pose::from_parts(
-                Vector::new(center.x as f32, center.y as f32, zc as f32),
-                Rot3::from_rotation_x(std::f32::consts::FRAC_PI_2),
-            ),
+            Pose::from_parts(Vector::new(center.x as f32, center.y as f32, zc as f32), Rot3::from_rotation_x(std::f32::consts::FRAC_PI_2)),
             SharedShape::new(Cylinder::new(hz as f32, *radius as f32)),
         ),
         Footprint::Polygon { points } => {
@@ -674,11 +677,7 @@ fn fnv(words: impl Iterator<Item = u64>) -> u64 {
 }
 
 fn check_finite(what: &str, v: f64) -> Result<(), SceneError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(SceneError::BadGeometry { what: what.to_string(), why: format!("is {v}; must be finite") })
-    }
+    if v.is_finite() { Ok(()) } else { Err(SceneError::BadGeometry { what: what.to_string(), why: format!("is {v}; must be finite") }) }
 }
 fn check_pos(what: &str, v: f64) -> Result<(), SceneError> {
     if v.is_finite() && v > 0.0 {
@@ -688,11 +687,7 @@ fn check_pos(what: &str, v: f64) -> Result<(), SceneError> {
     }
 }
 fn check_point(what: &str, p: Vec2) -> Result<(), SceneError> {
-    if p.is_finite() {
-        Ok(())
-    } else {
-        Err(SceneError::BadGeometry { what: what.to_string(), why: "position must be finite".into() })
-    }
+    if p.is_finite() { Ok(()) } else { Err(SceneError::BadGeometry { what: what.to_string(), why: "position must be finite".into() }) }
 }
 
 /// f64 point to parry's f32 vector.
@@ -701,6 +696,12 @@ pub(crate) fn v3(p: Vec3) -> Vector {
 }
 fn sub(a: Vec3, b: Vec3) -> Vec3 {
     Vec3::new(a.x - b.x, a.y - b.y, a.z - b.z)
+}
+fn add(a: Vec3, b: Vec3) -> Vec3 {
+    Vec3::new(a.x + b.x, a.y + b.y, a.z + b.z)
+}
+fn scale(a: Vec3, k: f64) -> Vec3 {
+    Vec3::new(a.x * k, a.y * k, a.z * k)
 }
 fn norm(a: Vec3) -> f64 {
     (a.x * a.x + a.y * a.y + a.z * a.z).sqrt()

@@ -50,7 +50,14 @@ pub struct SoakSpec {
 
 impl Default for SoakSpec {
     fn default() -> Self {
-        Self { missions: 100, seed: 0, planners: PlannerKind::ALL.to_vec(), time_limit_s: None, size: RandSize::Small, examples_per_kind: 5 }
+        Self {
+            missions: 100,
+            seed: 0,
+            planners: PlannerKind::ALL.to_vec(),
+            time_limit_s: None,
+            size: RandSize::Small,
+            examples_per_kind: 5,
+        }
     }
 }
 

@@ -85,7 +85,8 @@ impl Track {
         for c in VehicleClass::ALL {
             for col in Colour::ALL {
                 // Log-likelihood, floored so perfect perception (confusion 0) stays finite.
-                let ll: f64 = self.votes.iter().map(|((sc, scol), n)| *n as f64 * (p_class(*sc, c) * p_col(*scol, col)).max(1e-12).ln()).sum();
+                let ll: f64 =
+                    self.votes.iter().map(|((sc, scol), n)| *n as f64 * (p_class(*sc, c) * p_col(*scol, col)).max(1e-12).ln()).sum();
                 out.push(((c, col), ll));
             }
         }
@@ -211,7 +212,10 @@ impl WorldModel {
                     let t = &mut self.tracks[k];
                     t.hits += 1;
                     let w = 1.0 / t.hits as f64;
-                    t.position = Vec2::new(t.position.x + w * (d.position_estimate.x - t.position.x), t.position.y + w * (d.position_estimate.y - t.position.y));
+                    t.position = Vec2::new(
+                        t.position.x + w * (d.position_estimate.x - t.position.x),
+                        t.position.y + w * (d.position_estimate.y - t.position.y),
+                    );
                     // One hit per frame counts for existence; further looks only vote.
                     if !touched[k] {
                         t.log_odds += llr;
@@ -259,7 +263,8 @@ impl WorldModel {
                 .iter()
                 .filter(|(a, _)| self.interest.iter().any(|e| e.class == a.0 && e.colour == a.1))
                 .fold(None::<((VehicleClass, Colour), f64)>, |b, x| if b.is_none_or(|b| x.1 > b.1) { Some(*x) } else { b });
-            let p_app: f64 = post.iter().filter(|(a, _)| self.interest.iter().any(|e| e.class == a.0 && e.colour == a.1)).map(|x| x.1).sum();
+            let p_app: f64 =
+                post.iter().filter(|(a, _)| self.interest.iter().any(|e| e.class == a.0 && e.colour == a.1)).map(|x| x.1).sum();
             t.p_interest = t.probability() * p_app;
             let Some(((class, colour), _)) = best else { continue };
             let issue = match t.reported {

@@ -21,11 +21,8 @@ fn close(a: f64, b: f64) -> bool {
 
 /// Three static targets, limit 100 s.
 fn three() -> Cop {
-    let targets = vec![
-        Target::new(Sedan, Red, v(50.0, 50.0)),
-        Target::new(Suv, Blue, v(150.0, 50.0)),
-        Target::new(Truck, White, v(100.0, 200.0)),
-    ];
+    let targets =
+        vec![Target::new(Sedan, Red, v(50.0, 50.0)), Target::new(Suv, Blue, v(150.0, 50.0)), Target::new(Truck, White, v(100.0, 200.0))];
     Cop::new(targets, CopConfig::new(100.0)).unwrap()
 }
 
@@ -163,8 +160,7 @@ fn correction_can_make_a_report_wrong_but_the_first_correct_time_stays() {
 
 #[test]
 fn never_reported_target_gets_the_remaining_time_as_penalty() {
-    let targets =
-        vec![Target::new(Sedan, Red, v(10.0, 10.0)), Target::new(Van, Yellow, v(300.0, 300.0)).appearing_at(40.5)];
+    let targets = vec![Target::new(Sedan, Red, v(10.0, 10.0)), Target::new(Van, Yellow, v(300.0, 300.0)).appearing_at(40.5)];
     let mut cop = Cop::new(targets, CopConfig::new(100.0)).unwrap();
     cop.report(rep(5.0, Sedan, Red, v(10.0, 10.0))).unwrap();
     let m = cop.metrics();
@@ -184,8 +180,7 @@ fn never_reported_target_gets_the_remaining_time_as_penalty() {
 
 #[test]
 fn later_target_measures_latency_from_its_appearance() {
-    let mut cop =
-        Cop::new(vec![Target::new(Suv, Green, v(50.0, 50.0)).appearing_at(50.0)], CopConfig::new(120.0)).unwrap();
+    let mut cop = Cop::new(vec![Target::new(Suv, Green, v(50.0, 50.0)).appearing_at(50.0)], CopConfig::new(120.0)).unwrap();
     cop.report(rep(57.3, Suv, Green, v(51.0, 50.0))).unwrap();
     let m = cop.metrics();
     assert_eq!(m.per_target[0].scope_start_s, 50.0);
@@ -201,8 +196,7 @@ fn later_target_measures_latency_from_its_appearance() {
 
 #[test]
 fn report_before_appearance_counts_from_the_appearance() {
-    let mut cop =
-        Cop::new(vec![Target::new(Suv, Green, v(50.0, 50.0)).appearing_at(50.0)], CopConfig::new(120.0)).unwrap();
+    let mut cop = Cop::new(vec![Target::new(Suv, Green, v(50.0, 50.0)).appearing_at(50.0)], CopConfig::new(120.0)).unwrap();
     cop.report(rep(45.0, Suv, Green, v(50.0, 50.0))).unwrap();
     let st = cop.state_at(47.0);
     assert_eq!(st.reports[0].target, None);
@@ -277,8 +271,7 @@ fn no_reports_and_no_targets_are_undefined_not_zero() {
 
 #[test]
 fn targets_after_the_time_limit_do_not_count() {
-    let targets =
-        vec![Target::new(Sedan, Red, v(10.0, 10.0)), Target::new(Sedan, Red, v(90.0, 90.0)).appearing_at(200.0)];
+    let targets = vec![Target::new(Sedan, Red, v(10.0, 10.0)), Target::new(Sedan, Red, v(90.0, 90.0)).appearing_at(200.0)];
     let mut cop = Cop::new(targets, CopConfig::new(100.0)).unwrap();
     cop.report(rep(2.0, Sedan, Red, v(10.0, 10.0))).unwrap();
     let m = cop.metrics();
@@ -291,14 +284,8 @@ fn targets_after_the_time_limit_do_not_count() {
 #[test]
 fn bad_inputs_are_errors_not_panics() {
     assert!(matches!(Cop::new(vec![], CopConfig::new(0.0)), Err(CopError::BadConfig(_))));
-    assert!(matches!(
-        Cop::new(vec![], CopConfig { location_tolerance_m: f64::NAN, time_limit_s: 10.0 }),
-        Err(CopError::BadConfig(_))
-    ));
-    assert_eq!(
-        Cop::new(vec![Target::new(Sedan, Red, v(f64::NAN, 0.0))], CopConfig::new(10.0)),
-        Err(CopError::BadTarget { index: 0 })
-    );
+    assert!(matches!(Cop::new(vec![], CopConfig { location_tolerance_m: f64::NAN, time_limit_s: 10.0 }), Err(CopError::BadConfig(_))));
+    assert_eq!(Cop::new(vec![Target::new(Sedan, Red, v(f64::NAN, 0.0))], CopConfig::new(10.0)), Err(CopError::BadTarget { index: 0 }));
     let mut cop = three();
     assert!(matches!(cop.report(rep(f64::NAN, Sedan, Red, v(0.0, 0.0))), Err(CopError::BadReport { .. })));
     assert!(matches!(cop.report(rep(-1.0, Sedan, Red, v(0.0, 0.0))), Err(CopError::BadReport { .. })));
@@ -315,14 +302,8 @@ fn bad_inputs_are_errors_not_panics() {
 
 #[test]
 fn targets_of_interest_filters_vehicles_in_order() {
-    let veh =
-        |class, colour, x: f64, t: f64| Vehicle { class, colour, position: v(x, 0.0), yaw_deg: 0.0, appears_at_s: t };
-    let vehicles = vec![
-        veh(Sedan, Red, 1.0, 0.0),
-        veh(Sedan, Blue, 2.0, 0.0),
-        veh(Van, White, 3.0, 30.0),
-        veh(Sedan, Red, 4.0, 5.0),
-    ];
+    let veh = |class, colour, x: f64, t: f64| Vehicle { class, colour, position: v(x, 0.0), yaw_deg: 0.0, appears_at_s: t };
+    let vehicles = vec![veh(Sedan, Red, 1.0, 0.0), veh(Sedan, Blue, 2.0, 0.0), veh(Van, White, 3.0, 30.0), veh(Sedan, Red, 4.0, 5.0)];
     let interest = vec![EntityOfInterest { class: Sedan, colour: Red }, EntityOfInterest { class: Van, colour: White }];
     let t = targets_of_interest(&vehicles, &interest);
     assert_eq!(t.iter().map(|t| t.vehicle).collect::<Vec<_>>(), vec![Some(0), Some(2), Some(3)]);

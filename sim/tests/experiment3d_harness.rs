@@ -74,12 +74,10 @@ fn results_are_identical_on_one_and_two_threads_and_in_job_order() {
     assert_eq!(a.without_timing(), b.without_timing());
     assert_eq!(a.runs.len(), 4);
     assert!(a.runs.iter().enumerate().all(|(i, r)| r.job == i));
-    assert_eq!(a.runs.iter().map(|r| (r.planner, r.seed)).collect::<Vec<_>>(), vec![
-        (PlannerKind::Shrinking, 7),
-        (PlannerKind::Shrinking, 8),
-        (PlannerKind::Lawnmower, 7),
-        (PlannerKind::Lawnmower, 8)
-    ]);
+    assert_eq!(
+        a.runs.iter().map(|r| (r.planner, r.seed)).collect::<Vec<_>>(),
+        vec![(PlannerKind::Shrinking, 7), (PlannerKind::Shrinking, 8), (PlannerKind::Lawnmower, 7), (PlannerKind::Lawnmower, 8)]
+    );
     for r in &a.runs {
         assert_eq!(r.violations, 0, "{:?} seed {}", r.planner, r.seed);
         assert_eq!(r.targets, 2);

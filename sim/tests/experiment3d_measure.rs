@@ -49,7 +49,12 @@ fn measure_bundled_worlds() {
     if env_or("SARBOX_TUNED", "0") == "1" {
         for (label, w) in &spec.worlds {
             let alpha = if matches!(w.belief, BeliefSpec::Uniform) { 0.0 } else { 10.0 };
-            spec.overrides.push(PlannerOverride { world: Some(label.clone()), discount: Some(0.995), alpha: Some(alpha), ..Default::default() });
+            spec.overrides.push(PlannerOverride {
+                world: Some(label.clone()),
+                discount: Some(0.995),
+                alpha: Some(alpha),
+                ..Default::default()
+            });
         }
     }
     let t0 = Instant::now();
@@ -66,7 +71,8 @@ fn measure_bundled_worlds() {
     if let Ok(dir) = std::env::var("SARBOX_OUT") {
         let dir = PathBuf::from(dir);
         std::fs::create_dir_all(&dir).expect("SARBOX_OUT");
-        std::fs::write(dir.join("summary.md"), format!("{md}\nwall time {wall:.1} s, {} threads\n", rayon::current_num_threads())).expect("write");
+        std::fs::write(dir.join("summary.md"), format!("{md}\nwall time {wall:.1} s, {} threads\n", rayon::current_num_threads()))
+            .expect("write");
         std::fs::write(dir.join("runs.csv"), res.runs_csv()).expect("write");
         std::fs::write(dir.join("summary.csv"), res.summary_csv()).expect("write");
         std::fs::write(dir.join("paired.csv"), res.paired_csv()).expect("write");
@@ -87,7 +93,15 @@ fn print_violations() {
     spec.planners = vec![planner];
     for job in spec.jobs() {
         let r = fly(&spec, &job).expect("mission");
-        println!("{name} {} seed {}: {} violations, {} unreachable, {} epochs, fallbacks {}", planner.name(), job.seed, r.violations.len(), r.unreachable.len(), r.epochs.len(), r.epochs.iter().filter(|e| e.fallback.is_some()).count());
+        println!(
+            "{name} {} seed {}: {} violations, {} unreachable, {} epochs, fallbacks {}",
+            planner.name(),
+            job.seed,
+            r.violations.len(),
+            r.unreachable.len(),
+            r.epochs.len(),
+            r.epochs.iter().filter(|e| e.fallback.is_some()).count()
+        );
         for v in r.violations.iter().take(8) {
             println!("  t {:.2} at ({:.1}, {:.1}, {:.1}): {:?}", v.t_s, v.position.x, v.position.y, v.position.z, v.kind);
         }

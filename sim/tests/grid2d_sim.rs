@@ -2,12 +2,9 @@
 //! accounting, target placement and the legality checker, flown with small test planners.
 
 use sarbox_planner::{
-    BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, Peak, Plan, PlanStep, Planner,
-    PlannerError, SimRng, Vec2,
+    BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, Peak, Plan, PlanStep, Planner, PlannerError, SimRng, Vec2,
 };
-use sarbox_sim::grid2d::{
-    BeliefKind, EndReason, RectM, Run2d, Scenario2d, ViolationKind, World2d, run_2d, streams,
-};
+use sarbox_sim::grid2d::{BeliefKind, EndReason, RectM, Run2d, Scenario2d, ViolationKind, World2d, run_2d, streams};
 use std::collections::VecDeque;
 
 /// Test double: breadth-first path to the most likely cell (ties: nearest, then row-major), flown whole.

@@ -213,7 +213,13 @@ fn raster_matches_ball_queries() {
     let mut w = world();
     w.buildings.push(building(30.0, 30.0, 12.0, 8.0, 14.0, 30.0));
     w.buildings.push(building(70.0, 60.0, 6.0, 25.0, 9.0, 0.0));
-    w.trees.push(Tree { position: Vec2::new(50.0, 80.0), trunk_radius_m: 0.4, trunk_height_m: 6.0, canopy_radius_m: 3.0, canopy_height_m: 5.0 });
+    w.trees.push(Tree {
+        position: Vec2::new(50.0, 80.0),
+        trunk_radius_m: 0.4,
+        trunk_height_m: 6.0,
+        canopy_radius_m: 3.0,
+        canopy_height_m: 5.0,
+    });
     w.no_fly.push(zone("disc", NoFlyShape::Cylinder { center: Vec2::new(20.0, 75.0), radius_m: 8.0 }, (0.0, 50.0), (None, None)));
     let s = Scene::build(&w).unwrap();
     for h in [5.0, 10.0, 13.6, 20.0] {

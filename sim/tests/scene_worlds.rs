@@ -10,7 +10,8 @@ use sarbox_sim::world::World;
 
 fn bundled() -> Vec<(String, World)> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds");
-    let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "ron")).collect();
+    let mut files: Vec<_> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "ron")).collect();
     files.sort();
     files.into_iter().map(|p| (p.display().to_string(), World::load(&p).unwrap())).collect()
 }
@@ -19,10 +20,16 @@ fn bundled() -> Vec<(String, World)> {
 fn bundled_worlds_build_scenes_that_fly_and_see() {
     for (name, w) in bundled() {
         let s = Scene::build(&w).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_eq!(s.obstacles().len(), w.buildings.len() + w.trees.iter().filter(|t| t.canopy_radius_m > 0.0 && t.canopy_height_m > 0.0).count() + w.trees.len());
+        assert_eq!(
+            s.obstacles().len(),
+            w.buildings.len() + w.trees.iter().filter(|t| t.canopy_radius_m > 0.0 && t.canopy_height_m > 0.0).count() + w.trees.len()
+        );
         // Every vehicle stands outside the buildings (the world checker promises it).
         for v in &w.vehicles {
-            assert!(!s.intersects_obstacle(v.position.at_height(0.3)) || w.trees.iter().any(|t| t.position.dist(v.position) < 1.0), "{name}: vehicle in an obstacle");
+            assert!(
+                !s.intersects_obstacle(v.position.at_height(0.3)) || w.trees.iter().any(|t| t.position.dist(v.position) < 1.0),
+                "{name}: vehicle in an obstacle"
+            );
         }
         // Navigator from the start at h_init to the map centre at h_max: a path or a typed Unreachable.
         let mut nav = Navigator::new(QuadrotorLimits::from(&w.quadrotor), NavigatorConfig::default()).unwrap();

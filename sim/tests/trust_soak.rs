@@ -16,7 +16,18 @@ use sarbox_sim::soak::{SoakSpec, soak};
 fn print(r: &sarbox_sim::soak::SoakReport) {
     eprintln!(
         "soak: {} missions, collisions {}, no-fly {}, panics {}, stuck {}, nan {}, fallbacks {}, errors {}, boxed in {}, unexplained {}; {:.0} sim s, {} epochs",
-        r.missions, r.collisions, r.no_fly_incursions, r.panics, r.stuck, r.nan, r.planner_fallbacks, r.errors, r.boxed_in, r.unexplained, r.sim_seconds, r.epochs
+        r.missions,
+        r.collisions,
+        r.no_fly_incursions,
+        r.panics,
+        r.stuck,
+        r.nan,
+        r.planner_fallbacks,
+        r.errors,
+        r.boxed_in,
+        r.unexplained,
+        r.sim_seconds,
+        r.epochs
     );
     for e in &r.examples {
         eprintln!("  {:?} #{} seed {} {} {:?}: {}", e.issue, e.index, e.seed, e.world, e.planner, e.detail);
@@ -68,9 +79,9 @@ fn soak_strict_all_zero() {
 
 /// Found by the 10 000-mission soak (seed 1, Small, mission #3441): MCTS flies past the
 /// corner of a rotated building (centre (93.1, 73.3), 8.1 x 18.1 m, yaw -19.1°) at 0.38 m
-/// from it with a drone radius of 0.44 m, at t = 66.95 s. Un-ignore once fixed.
+/// from it with a drone radius of 0.44 m, at t = 66.95 s. Cause: parry's ball cast missed a
+/// grazing hit (0.54 m ball); `Scene::sweep_free_with` now confirms casts with exact samples.
 #[test]
-#[ignore = "known collision (navigator/follower clearance at a rotated corner); see docs/determinism.md"]
 fn regression_collision_seed_5536297510928208077() {
     let seed = 5536297510928208077;
     let w = sarbox_sim::randworld::random_world(seed, RandSize::Small);

@@ -6,9 +6,7 @@ use sarbox_sim::world::{BeliefSpec, NoFlyShape, World, geometry};
 use std::path::PathBuf;
 
 fn worlds_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("worlds")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("worlds")
 }
 
 fn load(name: &str) -> World {
@@ -29,22 +27,11 @@ fn all_files() -> Vec<PathBuf> {
 #[test]
 fn every_bundled_world_loads_and_validates() {
     let files = all_files();
-    assert!(
-        files.len() >= 7,
-        "expected at least 7 bundled worlds, found {files:?}"
-    );
+    assert!(files.len() >= 7, "expected at least 7 bundled worlds, found {files:?}");
     for p in files {
         let w = World::load(&p).unwrap_or_else(|e| panic!("{e}"));
-        assert!(
-            !w.description.is_empty() && !w.description.contains('\n'),
-            "{}: one-line description",
-            p.display()
-        );
-        assert_eq!(
-            p.file_stem().unwrap().to_str().unwrap(),
-            w.name,
-            "file name matches world name"
-        );
+        assert!(!w.description.is_empty() && !w.description.contains('\n'), "{}: one-line description", p.display());
+        assert_eq!(p.file_stem().unwrap().to_str().unwrap(), w.name, "file name matches world name");
         w.validate().unwrap();
         assert!(w.planner_config().validate().is_ok());
         assert!(w.targets().count() >= 1);
@@ -53,22 +40,12 @@ fn every_bundled_world_loads_and_validates() {
         let g = w.grid();
         for t in w.targets() {
             let c = g.cell_of(t.position).expect("target inside the map");
-            assert!(
-                prior.get(c) > 1e-4,
-                "{}: target at {:?} has prior {}",
-                w.name,
-                t.position,
-                prior.get(c)
-            );
+            assert!(prior.get(c) > 1e-4, "{}: target at {:?} has prior {}", w.name, t.position, prior.get(c));
         }
         for (k, v) in w.vehicles.iter().enumerate() {
             for (j, b) in w.buildings.iter().enumerate() {
                 let d = geometry::dist_to_rotated_rect(v.position, b.center, b.size, b.yaw_deg);
-                assert!(
-                    d >= 3.0,
-                    "{}: vehicles[{k}] is {d:.1} m from buildings[{j}]",
-                    w.name
-                );
+                assert!(d >= 3.0, "{}: vehicles[{k}] is {d:.1} m from buildings[{j}]", w.name);
             }
         }
         // Round trip through the serialiser.
@@ -85,20 +62,10 @@ fn neighborhood_matches_the_paper_scene() {
     assert_eq!(w.targets().count(), 4);
     assert!(w.distractors().count() >= 10);
     // Confusers: red vehicles that are not sedans, and sedans that are not red.
-    assert!(
-        w.distractors()
-            .any(|v| format!("{:?}{:?}", v.colour, v.class) == "RedSuv")
-    );
-    assert!(
-        w.distractors()
-            .any(|v| format!("{:?}{:?}", v.colour, v.class) == "BlueSedan")
-    );
+    assert!(w.distractors().any(|v| format!("{:?}{:?}", v.colour, v.class) == "RedSuv"));
+    assert!(w.distractors().any(|v| format!("{:?}{:?}", v.colour, v.class) == "BlueSedan"));
     assert!(w.buildings.len() >= 40);
-    assert!(
-        w.buildings
-            .iter()
-            .all(|b| (6.0..=20.0).contains(&b.height_m))
-    );
+    assert!(w.buildings.iter().all(|b| (6.0..=20.0).contains(&b.height_m)));
     assert!(w.buildings.iter().any(|b| b.yaw_deg != 0.0));
     assert!(w.trees.len() >= 10);
     let shapes: Vec<&str> = w
@@ -137,20 +104,13 @@ fn belief_worlds_have_their_belief_type() {
 #[test]
 fn nofly_window_opens_and_closes() {
     let w = load("nofly_window");
-    let z = w
-        .no_fly
-        .iter()
-        .find(|z| z.no_earlier_than_s.is_some() && z.no_later_than_s.is_some())
-        .expect("a timed zone");
+    let z = w.no_fly.iter().find(|z| z.no_earlier_than_s.is_some() && z.no_later_than_s.is_some()).expect("a timed zone");
     assert!(!z.active_at(0.0) && !z.active_at(59.9));
     assert!(z.active_at(60.0) && z.active_at(120.0) && z.active_at(180.0));
     assert!(!z.active_at(180.1) && !z.active_at(299.0));
     // It crosses the central avenue and the map's middle.
     assert!(z.contains_xy(Vec2::new(200.0, 100.0)) && z.contains_xy(Vec2::new(200.0, 200.0)));
-    assert!(
-        !z.contains_xy(Vec2::new(200.0, 350.0)),
-        "the north stays open"
-    );
+    assert!(!z.contains_xy(Vec2::new(200.0, 350.0)), "the north stays open");
 }
 
 #[test]
@@ -191,9 +151,7 @@ impl Airspace for GeomAirspace<'_> {
                 return false;
             }
         }
-        !w.no_fly
-            .iter()
-            .any(|z| z.active_at(t_s) && z.covers_altitude(p.z) && z.contains_xy(p.xy()))
+        !w.no_fly.iter().any(|z| z.active_at(t_s) && z.covers_altitude(p.z) && z.contains_xy(p.xy()))
     }
     fn map_size_m(&self) -> f64 {
         self.0.map.size_m
@@ -201,15 +159,8 @@ impl Airspace for GeomAirspace<'_> {
 }
 
 /// The chosen height of every cell (None = no-fly), from the planner's height adjustment.
-fn adjust_height_cells(
-    air: &dyn Airspace,
-    g: &Grid,
-    hp: &HeightParams,
-    t: f64,
-) -> Vec<Option<f64>> {
-    g.cells()
-        .map(|c| adjust_height(air, g, c, hp, t).map(|s| s.height_m))
-        .collect()
+fn adjust_height_cells(air: &dyn Airspace, g: &Grid, hp: &HeightParams, t: f64) -> Vec<Option<f64>> {
+    g.cells().map(|c| adjust_height(air, g, c, hp, t).map(|s| s.height_m)).collect()
 }
 
 #[test]
@@ -217,19 +168,11 @@ fn dense_world_forces_height_adjustment() {
     let w = load("dense");
     let hp = w.height_params();
     let heights = adjust_height_cells(&GeomAirspace(&w), &w.grid(), &hp, 0.0);
-    let climbed: Vec<f64> = heights
-        .iter()
-        .flatten()
-        .copied()
-        .filter(|h| *h > hp.h_init_m)
-        .collect();
+    let climbed: Vec<f64> = heights.iter().flatten().copied().filter(|h| *h > hp.h_init_m).collect();
     assert!(climbed.len() >= 20, "only {} cells climb", climbed.len());
     assert!(climbed.iter().all(|h| *h <= hp.h_max_m));
     // Forest cells climb above the 16 m canopy, warehouse cells above the 14 m roofs.
-    assert!(
-        climbed.contains(&19.0) && climbed.contains(&16.0),
-        "{climbed:?}"
-    );
+    assert!(climbed.contains(&19.0) && climbed.contains(&16.0), "{climbed:?}");
     // The uniform neighbourhood flies everywhere at h_init except where tall houses crowd a cell.
     let n = load("uniform");
     let hn = adjust_height_cells(&GeomAirspace(&n), &n.grid(), &n.height_params(), 0.0);
@@ -238,14 +181,10 @@ fn dense_world_forces_height_adjustment() {
 
 #[test]
 fn documentation_example_loads() {
-    let doc = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../docs/world-format.md"),
-    )
-    .unwrap();
+    let doc = std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../docs/world-format.md")).unwrap();
     let start = doc.find("```ron\n").expect("a ron block") + "```ron\n".len();
     let end = start + doc[start..].find("```").unwrap();
-    let w =
-        World::from_str(&doc[start..end], "docs/world-format.md").unwrap_or_else(|e| panic!("{e}"));
+    let w = World::from_str(&doc[start..end], "docs/world-format.md").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(w.targets().count(), 1);
     assert_eq!(w.no_fly.len(), 2);
     assert_eq!(w.mission.planning_latency_s, Some(0.2));

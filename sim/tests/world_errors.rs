@@ -42,11 +42,7 @@ fn edit(from: &str, to: &str) -> String {
 }
 
 fn has_path(e: &WorldError, path: &str) {
-    assert!(
-        e.paths().contains(&path),
-        "expected `{path}` among {:?}\n{e}",
-        e.paths()
-    );
+    assert!(e.paths().contains(&path), "expected `{path}` among {:?}\n{e}", e.paths());
 }
 
 #[test]
@@ -60,14 +56,7 @@ fn base_world_is_valid() {
 fn syntax_error_has_line_column_and_caret() {
     let text = edit("height_m: 6),", "height_m: 6 oops),");
     let e = err(&text);
-    let WorldError::Syntax {
-        location,
-        ref snippet,
-        ..
-    } = e
-    else {
-        panic!("{e}")
-    };
+    let WorldError::Syntax { location, ref snippet, .. } = e else { panic!("{e}") };
     assert_eq!(location.line, 10);
     let line = text.lines().nth(9).unwrap();
     let col = line.find("oops").unwrap() + 1;
@@ -83,12 +72,7 @@ fn syntax_error_has_line_column_and_caret() {
 #[test]
 fn unknown_field_is_rejected_with_its_position() {
     let e = err(&edit("radius_m: 3)", "radius_m: 3, height: 4)"));
-    let WorldError::Syntax {
-        location, message, ..
-    } = &e
-    else {
-        panic!("{e}")
-    };
+    let WorldError::Syntax { location, message, .. } = &e else { panic!("{e}") };
     assert!(message.contains("height"), "{message}");
     assert_eq!(location.line, 15);
     let e = err(&edit("name: \"t\",", "name: \"t\", colour: Red,"));
@@ -99,10 +83,7 @@ fn unknown_field_is_rejected_with_its_position() {
 #[test]
 fn wrong_type_and_missing_field_are_syntax_errors() {
     let e = err(&edit("height_m: 8)", "height_m: \"tall\")"));
-    assert!(
-        matches!(e, WorldError::Syntax { location, .. } if location.line == 8),
-        "{e}"
-    );
+    assert!(matches!(e, WorldError::Syntax { location, .. } if location.line == 8), "{e}");
     let e = err(&edit("start: (position: (x: 5, y: 5)),\n", ""));
     assert!(e.to_string().contains("start"), "{e}");
     let e = err(&edit("class: Suv", "class: Hovercraft"));
@@ -111,11 +92,7 @@ fn wrong_type_and_missing_field_are_syntax_errors() {
 
 #[test]
 fn options_accept_plain_and_some_forms() {
-    let w = World::from_str(
-        &edit("no_later_than_s: 20", "no_later_than_s: Some(20)"),
-        "t.ron",
-    )
-    .unwrap();
+    let w = World::from_str(&edit("no_later_than_s: 20", "no_later_than_s: Some(20)"), "t.ron").unwrap();
     assert_eq!(w.no_fly[1].no_later_than_s, Some(20.0));
     assert_eq!(w.no_fly[1].no_earlier_than_s, Some(10.0));
 }
@@ -141,12 +118,7 @@ fn all_semantic_errors_are_reported() {
         .replace("radius_m: 3)", "radius_m: 0)")
         .replace("grid_n: 10", "grid_n: 0");
     let e = err(&text);
-    for p in [
-        "map.grid_n",
-        "buildings[0].height_m",
-        "no_fly[0].shape.size.y",
-        "no_fly[1].shape.radius_m",
-    ] {
+    for p in ["map.grid_n", "buildings[0].height_m", "no_fly[0].shape.size.y", "no_fly[1].shape.radius_m"] {
         has_path(&e, p);
     }
     assert!(e.issues().iter().all(|i| i.location.is_some()));
@@ -156,71 +128,38 @@ fn all_semantic_errors_are_reported() {
 fn target_or_start_inside_a_building() {
     // (70, 30) is the centre of the rotated building; (76.5, 30) lies inside its rotated
     // footprint but (76.5, 24) only inside the unrotated one.
-    let e = err(&edit(
-        "position: (x: 50, y: 50)",
-        "position: (x: 70, y: 36)",
-    ));
+    let e = err(&edit("position: (x: 50, y: 50)", "position: (x: 70, y: 36)"));
     has_path(&e, "vehicles[0].position");
     assert!(e.to_string().contains("buildings[1]"), "{e}");
-    assert!(
-        World::from_str(
-            &edit("position: (x: 50, y: 50)", "position: (x: 76.5, y: 24)"),
-            "t"
-        )
-        .is_ok()
-    );
-    let e = err(&edit(
-        "position: (x: 50, y: 50)",
-        "position: (x: 70, y: 38.4)",
-    ));
+    assert!(World::from_str(&edit("position: (x: 50, y: 50)", "position: (x: 76.5, y: 24)"), "t").is_ok());
+    let e = err(&edit("position: (x: 50, y: 50)", "position: (x: 70, y: 38.4)"));
     has_path(&e, "vehicles[0].position");
-    let e = err(&edit(
-        "start: (position: (x: 5, y: 5))",
-        "start: (position: (x: 30, y: 34))",
-    ));
+    let e = err(&edit("start: (position: (x: 5, y: 5))", "start: (position: (x: 30, y: 34))"));
     has_path(&e, "start.position");
-    let e = err(&edit(
-        "start: (position: (x: 5, y: 5))",
-        "start: (position: (x: -1, y: 5))",
-    ));
+    let e = err(&edit("start: (position: (x: 5, y: 5))", "start: (position: (x: -1, y: 5))"));
     has_path(&e, "start.position");
     assert!(e.to_string().contains("outside the map"), "{e}");
-    let e = err(&edit(
-        "position: (x: 55, y: 50)",
-        "position: (x: 155, y: 50)",
-    ));
+    let e = err(&edit("position: (x: 55, y: 50)", "position: (x: 155, y: 50)"));
     has_path(&e, "vehicles[1].position");
 }
 
 #[test]
 fn nofly_window_must_not_end_before_it_starts() {
-    let e = err(&edit(
-        "no_earlier_than_s: 10, no_later_than_s: 20",
-        "no_earlier_than_s: 30, no_later_than_s: 20",
-    ));
+    let e = err(&edit("no_earlier_than_s: 10, no_later_than_s: 20", "no_earlier_than_s: 30, no_later_than_s: 20"));
     has_path(&e, "no_fly[1].no_later_than_s");
     assert!(e.to_string().contains("before it starts"), "{e}");
-    let e = err(&edit(
-        "(name: \"a\", shape",
-        "(name: \"a\", z_min_m: 50, z_max_m: 20, shape",
-    ));
+    let e = err(&edit("(name: \"a\", shape", "(name: \"a\", z_min_m: 50, z_max_m: 20, shape"));
     has_path(&e, "no_fly[0].z_max_m");
 }
 
 #[test]
 fn polygon_problems() {
-    let few = edit(
-        "[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20)]",
-        "[(x: 80, y: 10), (x: 95, y: 10)]",
-    );
+    let few = edit("[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20)]", "[(x: 80, y: 10), (x: 95, y: 10)]");
     let e = err(&few);
     has_path(&e, "no_fly[2].shape.points");
     assert!(e.to_string().contains("at least 3"), "{e}");
     // A bow tie.
-    let bow = edit(
-        "[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20)]",
-        "[(x: 80, y: 10), (x: 95, y: 20), (x: 95, y: 10), (x: 80, y: 20)]",
-    );
+    let bow = edit("[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20)]", "[(x: 80, y: 10), (x: 95, y: 20), (x: 95, y: 10), (x: 80, y: 20)]");
     let e = err(&bow);
     has_path(&e, "no_fly[2].shape.points");
     assert!(e.to_string().contains("self-intersecting"), "{e}");
@@ -233,38 +172,24 @@ fn polygon_problems() {
     let loc = e.issues()[0].location.unwrap();
     assert_eq!(loc.line, 23);
     // A repeated closing point is explained.
-    let e = err(&edit(
-        "[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20)]",
-        "[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20), (x: 80, y: 10)]",
-    ));
+    let e =
+        err(&edit("[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20)]", "[(x: 80, y: 10), (x: 95, y: 10), (x: 95, y: 20), (x: 80, y: 10)]"));
     assert!(e.to_string().contains("close implicitly"), "{e}");
 }
 
 #[test]
 fn belief_without_mass_inside_the_map() {
-    let e = err(&edit(
-        "belief: Uniform,",
-        "belief: Peaks([(center: (x: 50000, y: 50000), sigma_m: 5)]),",
-    ));
+    let e = err(&edit("belief: Uniform,", "belief: Peaks([(center: (x: 50000, y: 50000), sigma_m: 5)]),"));
     has_path(&e, "belief");
     assert!(e.to_string().contains("no mass"), "{e}");
-    let e = err(&edit(
-        "belief: Uniform,",
-        "belief: Polygons([(points: [(x: 200, y: 200), (x: 300, y: 200), (x: 300, y: 300)])]),",
-    ));
+    let e = err(&edit("belief: Uniform,", "belief: Polygons([(points: [(x: 200, y: 200), (x: 300, y: 200), (x: 300, y: 300)])]),"));
     has_path(&e, "belief");
     let e = err(&edit("belief: Uniform,", "belief: Raster([0, 0, 0])"));
     has_path(&e, "belief.raster");
     let zeros = vec!["0"; 100].join(", ");
-    let e = err(&edit(
-        "belief: Uniform,",
-        &format!("belief: Raster([{zeros}]),"),
-    ));
+    let e = err(&edit("belief: Uniform,", &format!("belief: Raster([{zeros}]),")));
     has_path(&e, "belief");
-    let e = err(&edit(
-        "belief: Uniform,",
-        "belief: Peaks([(center: (x: 50, y: 50), sigma_m: -5)]),",
-    ));
+    let e = err(&edit("belief: Uniform,", "belief: Peaks([(center: (x: 50, y: 50), sigma_m: -5)]),"));
     has_path(&e, "belief.peaks[0].sigma_m");
     assert_eq!(e.issues()[0].location.unwrap().line, 23);
 }
@@ -273,21 +198,12 @@ fn belief_without_mass_inside_the_map() {
 fn nan_and_infinity_are_refused_everywhere() {
     let e = err(&edit("center: (x: 30, y: 70)", "center: (x: NaN, y: 70)"));
     has_path(&e, "buildings[2].center.x");
-    let e = err(&edit(
-        "position: (x: 50, y: 12)",
-        "position: (x: 50, y: inf)",
-    ));
+    let e = err(&edit("position: (x: 50, y: 12)", "position: (x: 50, y: inf)"));
     has_path(&e, "trees[0].position.y");
-    let e = err(&edit(
-        "interest:",
-        "camera: (range_m: -inf),\n    perception: (p_detect_max: NaN),\n    interest:",
-    ));
+    let e = err(&edit("interest:", "camera: (range_m: -inf),\n    perception: (p_detect_max: NaN),\n    interest:"));
     has_path(&e, "camera.range_m");
     has_path(&e, "perception.p_detect_max");
-    let e = err(&edit(
-        "interest:",
-        "mission: (time_limit_s: NaN, sim_dt_s: inf),\n    interest:",
-    ));
+    let e = err(&edit("interest:", "mission: (time_limit_s: NaN, sim_dt_s: inf),\n    interest:"));
     has_path(&e, "mission.time_limit_s");
     has_path(&e, "mission.sim_dt_s");
 }
@@ -296,10 +212,7 @@ fn nan_and_infinity_are_refused_everywhere() {
 fn grid_and_lists_too_large_are_refused_before_allocation() {
     let e = err(&edit("grid_n: 10", "grid_n: 60000"));
     has_path(&e, "map.grid_n");
-    assert!(
-        e.to_string().contains(&limits::MAX_GRID_N.to_string()),
-        "{e}"
-    );
+    assert!(e.to_string().contains(&limits::MAX_GRID_N.to_string()), "{e}");
     let e = err(&edit("size_m: 100", "size_m: 1e9"));
     has_path(&e, "map.size_m");
     assert!(e.to_string().contains("limit"), "{e}");
@@ -320,70 +233,34 @@ fn grid_and_lists_too_large_are_refused_before_allocation() {
 
 #[test]
 fn planner_errors_are_mapped_under_planner() {
-    let e = err(&edit(
-        "belief: Uniform,",
-        "belief: Uniform,\n    planner: (alpha: -1, p_eps: 2, pomcp: (discount: 0, max_depth: 0)),",
-    ));
-    for p in [
-        "planner.alpha",
-        "planner.p_eps",
-        "planner.pomcp.discount",
-        "planner.pomcp.max_depth",
-    ] {
+    let e = err(&edit("belief: Uniform,", "belief: Uniform,\n    planner: (alpha: -1, p_eps: 2, pomcp: (discount: 0, max_depth: 0)),"));
+    for p in ["planner.alpha", "planner.p_eps", "planner.pomcp.discount", "planner.pomcp.max_depth"] {
         has_path(&e, p);
     }
-    let alpha = e
-        .issues()
-        .iter()
-        .find(|i| i.path == "planner.alpha")
-        .unwrap();
+    let alpha = e.issues().iter().find(|i| i.path == "planner.alpha").unwrap();
     assert_eq!(alpha.location.unwrap().line, 24);
-    let e = err(&edit(
-        "belief: Uniform,",
-        "belief: Uniform,\n    planner: (height: (h_init_m: 20)),",
-    ));
+    let e = err(&edit("belief: Uniform,", "belief: Uniform,\n    planner: (height: (h_init_m: 20)),"));
     has_path(&e, "planner.height");
-    let e = err(&edit(
-        "interest:",
-        "mission: (h_init_m: 20, h_max_m: 10, tau: 30),\n    interest:",
-    ));
+    let e = err(&edit("interest:", "mission: (h_init_m: 20, h_max_m: 10, tau: 30),\n    interest:"));
     has_path(&e, "mission.h_max_m");
     has_path(&e, "mission.tau");
 }
 
 #[test]
 fn other_semantic_checks() {
-    let e = err(&edit(
-        "interest: [(class: Sedan, colour: Red)],",
-        "interest: [(class: Van, colour: Green)],",
-    ));
+    let e = err(&edit("interest: [(class: Sedan, colour: Red)],", "interest: [(class: Van, colour: Green)],"));
     has_path(&e, "interest");
     let e = err(&edit("(name: \"b\"", "(name: \"a\""));
     has_path(&e, "no_fly[1].name");
     let e = err(&edit("name: \"t\"", "name: \"\""));
     has_path(&e, "name");
-    let e = err(&edit(
-        "interest:",
-        "camera: (frame_rate_hz: 100),\n    interest:",
-    ));
+    let e = err(&edit("interest:", "camera: (frame_rate_hz: 100),\n    interest:"));
     has_path(&e, "camera.frame_rate_hz");
     // Start inside an active no-fly zone.
-    let e = err(&edit(
-        "start: (position: (x: 5, y: 5))",
-        "start: (position: (x: 50, y: 90))",
-    ));
+    let e = err(&edit("start: (position: (x: 5, y: 5))", "start: (position: (x: 50, y: 90))"));
     has_path(&e, "start.position");
     // ...but not when the zone only opens later.
-    assert!(
-        World::from_str(
-            &edit(
-                "start: (position: (x: 5, y: 5))",
-                "start: (position: (x: 90, y: 90))"
-            ),
-            "t"
-        )
-        .is_ok()
-    );
+    assert!(World::from_str(&edit("start: (position: (x: 5, y: 5))", "start: (position: (x: 90, y: 90))"), "t").is_ok());
 }
 
 #[test]
@@ -398,32 +275,15 @@ fn conditions_shorten_range_and_raise_confusion() {
     let clear = Perception::default().effective();
     assert_eq!(clear.range_half_m, 40.0);
     for c in [Conditions::Fog, Conditions::Night, Conditions::Rain] {
-        let e = Perception {
-            conditions: c,
-            ..Perception::default()
-        }
-        .effective();
+        let e = Perception { conditions: c, ..Perception::default() }.effective();
         assert!(e.range_half_m < clear.range_half_m, "{c:?}");
-        assert!(
-            e.class_confusion > clear.class_confusion
-                && e.colour_confusion > clear.colour_confusion,
-            "{c:?}"
-        );
+        assert!(e.class_confusion > clear.class_confusion && e.colour_confusion > clear.colour_confusion, "{c:?}");
         assert!(e.p_detect_max <= clear.p_detect_max);
     }
-    let fog = Perception {
-        conditions: Conditions::Fog,
-        ..Perception::default()
-    }
-    .effective();
+    let fog = Perception { conditions: Conditions::Fog, ..Perception::default() }.effective();
     assert_eq!(fog.range_half_m, 20.0);
     assert!((clear.p_detect_at(40.0) - 0.95 / 2.0).abs() < 1e-12);
     // Confusion is capped at 0.5.
-    let p = Perception {
-        conditions: Conditions::Night,
-        colour_confusion: 0.4,
-        ..Perception::default()
-    }
-    .effective();
+    let p = Perception { conditions: Conditions::Night, colour_confusion: 0.4, ..Perception::default() }.effective();
     assert_eq!(p.colour_confusion, 0.5);
 }

@@ -81,11 +81,7 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         (any::<usize>(), 1usize..30).prop_map(|(p, n)| Mutation::Delete(p, n)),
         (any::<usize>(), 0..TOKENS.len()).prop_map(|(p, t)| Mutation::Insert(p, t)),
         (any::<usize>(), 1usize..80).prop_map(|(p, n)| Mutation::Duplicate(p, n)),
-        (
-            any::<usize>(),
-            prop::sample::select(vec!['0', '9', '-', '.', 'e', 'N', 'x'])
-        )
-            .prop_map(|(p, c)| Mutation::Digit(p, c)),
+        (any::<usize>(), prop::sample::select(vec!['0', '9', '-', '.', 'e', 'N', 'x'])).prop_map(|(p, c)| Mutation::Digit(p, c)),
     ]
 }
 
@@ -153,11 +149,7 @@ fn points() -> impl Strategy<Value = Vec<Vec2>> {
 
 fn shape() -> impl Strategy<Value = NoFlyShape> {
     prop_oneof![
-        (vec2(), vec2(), num()).prop_map(|(center, size, yaw_deg)| NoFlyShape::Box {
-            center,
-            size,
-            yaw_deg
-        }),
+        (vec2(), vec2(), num()).prop_map(|(center, size, yaw_deg)| NoFlyShape::Box { center, size, yaw_deg }),
         (vec2(), pos()).prop_map(|(center, radius_m)| NoFlyShape::Cylinder { center, radius_m }),
         points().prop_map(|points| NoFlyShape::Polygon { points }),
     ]
@@ -170,20 +162,10 @@ fn opt_time() -> impl Strategy<Value = Option<f64>> {
 fn belief() -> impl Strategy<Value = BeliefSpec> {
     prop_oneof![
         Just(BeliefSpec::Uniform),
-        prop::collection::vec(
-            (vec2(), pos(), num()).prop_map(|(center, sigma_m, weight)| Peak {
-                center,
-                sigma_m,
-                weight
-            }),
-            0..4
-        )
-        .prop_map(BeliefSpec::Peaks),
-        prop::collection::vec(
-            (points(), num()).prop_map(|(points, weight)| RegionOfInterest { points, weight }),
-            0..3
-        )
-        .prop_map(BeliefSpec::Polygons),
+        prop::collection::vec((vec2(), pos(), num()).prop_map(|(center, sigma_m, weight)| Peak { center, sigma_m, weight }), 0..4)
+            .prop_map(BeliefSpec::Peaks),
+        prop::collection::vec((points(), num()).prop_map(|(points, weight)| RegionOfInterest { points, weight }), 0..3)
+            .prop_map(BeliefSpec::Polygons),
         prop::collection::vec(num(), 0..30).prop_map(BeliefSpec::Raster),
     ]
 }

@@ -31,7 +31,12 @@ fn parse_args() -> Result<(usize, usize, Vec<u32>, u64), String> {
             "--episodes" => episodes = val()?.parse().map_err(|e| format!("--episodes: {e}"))?,
             "--episodes-large" => episodes_large = val()?.parse().map_err(|e| format!("--episodes-large: {e}"))?,
             "--seed" => seed = val()?.parse().map_err(|e| format!("--seed: {e}"))?,
-            "--sims" => sims = val()?.split(',').map(|s| s.trim().parse::<u32>().map_err(|e| format!("--sims `{s}`: {e}"))).collect::<Result<_, _>>()?,
+            "--sims" => {
+                sims = val()?
+                    .split(',')
+                    .map(|s| s.trim().parse::<u32>().map_err(|e| format!("--sims `{s}`: {e}")))
+                    .collect::<Result<_, _>>()?
+            }
             "-h" | "--help" => {
                 return Err("usage: rocksample_return [--episodes N] [--episodes-large M] [--sims A,B,..] [--seed S]".into());
             }
@@ -54,7 +59,9 @@ fn main() {
     };
     let model = RockSample::standard_7_8();
     println!("RockSample(7,8), c = 20, discount 0.95, horizon 90, legal-action random rollouts");
-    println!("| sims/step | episodes | mean discounted return | SE | mean steps | refills/ep | sims per CPU-s | sims per planning-s (wall) |");
+    println!(
+        "| sims/step | episodes | mean discounted return | SE | mean steps | refills/ep | sims per CPU-s | sims per planning-s (wall) |"
+    );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &sims in &sims_list {
         let n = if sims > 4096 { episodes_large } else { episodes };

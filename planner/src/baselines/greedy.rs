@@ -1,11 +1,11 @@
 //! The Greedy baseline: move to the adjacent cell of highest belief (ties at random).
 
+use crate::PlannerError;
 use crate::config::PlannerConfig;
 use crate::grid::Move;
 use crate::height::CellCache;
 use crate::planner::{Observation, Plan, PlanStats, Planner, SimRng};
 use crate::shrinking::{check_observation, waypoints};
-use crate::PlannerError;
 use rand::RngExt;
 use std::time::Instant;
 

@@ -2,12 +2,12 @@
 //! region row by row (boustrophedon) until every target is found, one cell per epoch.
 
 use super::cell_path;
+use crate::PlannerError;
 use crate::config::PlannerConfig;
 use crate::grid::Cell;
 use crate::height::CellCache;
 use crate::planner::{Observation, Plan, PlanStats, Planner, SimRng};
 use crate::shrinking::{check_observation, waypoints};
-use crate::PlannerError;
 use std::time::Instant;
 
 /// Cells with a belief at or below this are "zero" for the sweep.

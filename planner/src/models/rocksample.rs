@@ -107,7 +107,13 @@ impl RockSample {
     /// Errors name the bad parameter: size 0 or above 255, more than 64 rocks,
     /// a rock or the start off the grid, two rocks on one cell, a
     /// non-positive half-efficiency distance, a discount outside (0, 1].
-    pub fn new(size: usize, rocks: &[(usize, usize)], start: (usize, usize), half_efficiency_distance: f64, discount: f64) -> Result<Self, PlannerError> {
+    pub fn new(
+        size: usize,
+        rocks: &[(usize, usize)],
+        start: (usize, usize),
+        half_efficiency_distance: f64,
+        discount: f64,
+    ) -> Result<Self, PlannerError> {
         if size == 0 || size > 255 {
             return Err(PlannerError::param("size", format!("is {size}; must be in 1..=255")));
         }
@@ -182,7 +188,14 @@ impl RockSample {
 
     /// The original POMCP experiment's solver settings: c = 20 (the reward range), this problem's discount, depth 90.
     pub fn original_pomcp_config(&self, simulations: u32) -> PomcpConfig {
-        PomcpConfig { c: 20.0, discount: self.discount, max_depth: 90, iterations: simulations, max_time_ms: None, max_nodes: crate::pomcp::MAX_NODES_LIMIT }
+        PomcpConfig {
+            c: 20.0,
+            discount: self.discount,
+            max_depth: 90,
+            iterations: simulations,
+            max_time_ms: None,
+            max_nodes: crate::pomcp::MAX_NODES_LIMIT,
+        }
     }
 
     /// Sensor accuracy eta of checking rock `rock` from cell (x, y); 0.5 for an unknown rock or cell.
@@ -398,7 +411,13 @@ pub struct EpisodeOutcome {
 /// The episode ends on the exit or after `horizon` real steps. `cfg` is
 /// validated first; a bad field is an error naming it. (The RNG type is
 /// concrete so the whole episode is compiled, optimised, in this crate.)
-pub fn run_episode(model: &RockSample, cfg: &PomcpConfig, horizon: usize, env_rng: &mut SimRng, plan_rng: &mut SimRng) -> Result<EpisodeOutcome, PlannerError> {
+pub fn run_episode(
+    model: &RockSample,
+    cfg: &PomcpConfig,
+    horizon: usize,
+    env_rng: &mut SimRng,
+    plan_rng: &mut SimRng,
+) -> Result<EpisodeOutcome, PlannerError> {
     cfg.validate()?;
     let mut solver = Pomcp::new(model, cfg.clone()).keep_particles(true);
     let mut truth = model.sample_initial(env_rng);
@@ -449,7 +468,13 @@ pub fn run_episode(model: &RockSample, cfg: &PomcpConfig, horizon: usize, env_rn
 }
 
 /// Rejection refill (see [`run_episode`]); the flag is false when no particle matched.
-fn refill_by_rejection<R: Rng + ?Sized>(model: &RockSample, prev: &[RockState], a: usize, obs: RockObs, rng: &mut R) -> (Vec<RockState>, bool) {
+fn refill_by_rejection<R: Rng + ?Sized>(
+    model: &RockSample,
+    prev: &[RockState],
+    a: usize,
+    obs: RockObs,
+    rng: &mut R,
+) -> (Vec<RockState>, bool) {
     if prev.is_empty() {
         return (Vec::new(), false);
     }

@@ -83,8 +83,12 @@ impl Tiger {
     /// Only listens are informative; an open always yields [`TigerObs::Nothing`].
     pub fn obs_prob(&self, s: TigerState, action: usize, obs: TigerObs) -> f64 {
         match (action, s, obs) {
-            (Self::LISTEN, TigerState::Left, TigerObs::HearLeft) | (Self::LISTEN, TigerState::Right, TigerObs::HearRight) => self.listen_accuracy,
-            (Self::LISTEN, TigerState::Left, TigerObs::HearRight) | (Self::LISTEN, TigerState::Right, TigerObs::HearLeft) => 1.0 - self.listen_accuracy,
+            (Self::LISTEN, TigerState::Left, TigerObs::HearLeft) | (Self::LISTEN, TigerState::Right, TigerObs::HearRight) => {
+                self.listen_accuracy
+            }
+            (Self::LISTEN, TigerState::Left, TigerObs::HearRight) | (Self::LISTEN, TigerState::Right, TigerObs::HearLeft) => {
+                1.0 - self.listen_accuracy
+            }
             (Self::OPEN_LEFT | Self::OPEN_RIGHT, TigerState::Left | TigerState::Right, TigerObs::Nothing) => 1.0,
             _ => 0.0,
         }

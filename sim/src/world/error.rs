@@ -69,7 +69,8 @@ pub fn snippet(text: &str, offset: usize, width: usize) -> String {
     let total = line.chars().count();
     let (pre, post) = (if first > 0 { "..." } else { "" }, if first + 2 * SNIPPET_CONTEXT < total { "..." } else { "" });
     // Keep tabs so the caret lines up under tab-indented text.
-    let lead: String = pre.chars().map(|_| ' ').chain(line.chars().skip(first).take(col - first).map(|c| if c == '\t' { '\t' } else { ' ' })).collect();
+    let lead: String =
+        pre.chars().map(|_| ' ').chain(line.chars().skip(first).take(col - first).map(|c| if c == '\t' { '\t' } else { ' ' })).collect();
     let avail = shown.chars().count().saturating_sub(col - first).max(1);
     let carets = "^".repeat(width.clamp(1, avail));
     format!("{pad} |\n{gutter} | {pre}{shown}{post}\n{pad} | {lead}{carets}")
@@ -91,23 +92,14 @@ pub struct Issue {
 impl Issue {
     /// An issue at a field path, not yet located in the text.
     pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            path: path.into(),
-            message: message.into(),
-            location: None,
-            snippet: None,
-        }
+        Self { path: path.into(), message: message.into(), location: None, snippet: None }
     }
 
     /// Maps a planner error to an issue under `prefix` (e.g. `planner` -> `planner.alpha`).
     pub fn from_planner(prefix: &str, e: &sarbox_planner::PlannerError) -> Self {
         match e {
             sarbox_planner::PlannerError::Param { name, why } => {
-                let path = if prefix.is_empty() {
-                    name.clone()
-                } else {
-                    format!("{prefix}.{name}")
-                };
+                let path = if prefix.is_empty() { name.clone() } else { format!("{prefix}.{name}") };
                 Issue::new(path, why.clone())
             }
             other => Issue::new(prefix, other.to_string()),
@@ -179,11 +171,7 @@ pub enum WorldError {
 }
 
 fn render_issues(source_name: &str, issues: &[Issue]) -> String {
-    issues
-        .iter()
-        .map(|i| format!("{source_name}:{i}"))
-        .collect::<Vec<_>>()
-        .join("\n")
+    issues.iter().map(|i| format!("{source_name}:{i}")).collect::<Vec<_>>().join("\n")
 }
 
 impl WorldError {
@@ -210,18 +198,11 @@ impl WorldError {
 
 /// Builds a [`WorldError::Syntax`] from ron's spanned error.
 pub(crate) fn syntax(text: &str, source_name: &str, e: &ron::error::SpannedError) -> WorldError {
-    let start = Location {
-        line: e.span.start.line.max(1),
-        column: e.span.start.col.max(1),
-    };
+    let start = Location { line: e.span.start.line.max(1), column: e.span.start.col.max(1) };
     let off = start.to_offset(text);
     // Re-derive the location from the clamped offset so it always points into the text.
     let location = Location::from_offset(text, off);
-    let width = if e.span.end.line == e.span.start.line {
-        e.span.end.col.saturating_sub(e.span.start.col)
-    } else {
-        1
-    };
+    let width = if e.span.end.line == e.span.start.line { e.span.end.col.saturating_sub(e.span.start.col) } else { 1 };
     WorldError::Syntax {
         source_name: source_name.to_string(),
         location,

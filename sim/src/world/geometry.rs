@@ -86,9 +86,7 @@ pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
     let o2 = orient(a, b, d);
     let o3 = orient(c, d, a);
     let o4 = orient(c, d, b);
-    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0))
-        && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0))
-    {
+    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0)) && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0)) {
         return true;
     }
     (o1 == 0.0 && on_segment(a, b, c))
@@ -109,8 +107,7 @@ pub fn polygon_problem(poly: &[Vec2]) -> Option<String> {
         let j = (i + 1) % n;
         if poly[i] == poly[j] {
             return Some(if j == 0 {
-                "the last point repeats the first; polygons close implicitly, drop the last point"
-                    .to_string()
+                "the last point repeats the first; polygons close implicitly, drop the last point".to_string()
             } else {
                 format!("points {i} and {j} are equal (zero-length edge)")
             });
@@ -124,21 +121,13 @@ pub fn polygon_problem(poly: &[Vec2]) -> Option<String> {
             let adjacent_wrap = i == 0 && j == n - 1;
             if adjacent_next {
                 // Shared vertex b == c: only a fold-back (collinear overlap) is a problem.
-                if orient(a, b, d) == 0.0 && on_segment(a, b, d)
-                    || orient(c, d, a) == 0.0 && on_segment(c, d, a)
-                {
-                    return Some(format!(
-                        "edges {i} and {j} overlap (the outline folds back on itself)"
-                    ));
+                if orient(a, b, d) == 0.0 && on_segment(a, b, d) || orient(c, d, a) == 0.0 && on_segment(c, d, a) {
+                    return Some(format!("edges {i} and {j} overlap (the outline folds back on itself)"));
                 }
             } else if adjacent_wrap {
                 // Shared vertex a == d.
-                if orient(a, b, c) == 0.0 && on_segment(a, b, c)
-                    || orient(c, d, b) == 0.0 && on_segment(c, d, b)
-                {
-                    return Some(format!(
-                        "edges {j} and {i} overlap (the outline folds back on itself)"
-                    ));
+                if orient(a, b, c) == 0.0 && on_segment(a, b, c) || orient(c, d, b) == 0.0 && on_segment(c, d, b) {
+                    return Some(format!("edges {j} and {i} overlap (the outline folds back on itself)"));
                 }
             } else if segments_intersect(a, b, c, d) {
                 return Some(format!(
@@ -174,12 +163,7 @@ pub fn polygon_weights(grid: &Grid, regions: &[RegionOfInterest]) -> Vec<f64> {
             continue;
         }
         // Only visit cells overlapping the polygon's bounding box.
-        let (mut x0, mut y0, mut x1, mut y1) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
         for p in &r.points {
             x0 = x0.min(p.x);
             y0 = y0.min(p.y);
@@ -197,10 +181,7 @@ pub fn polygon_weights(grid: &Grid, regions: &[RegionOfInterest]) -> Vec<f64> {
                 let mut inside = 0usize;
                 for b in 0..k {
                     for a in 0..k {
-                        let p = Vec2::new(
-                            (i as f64 + (a as f64 + 0.5) / k as f64) * cs,
-                            (j as f64 + (b as f64 + 0.5) / k as f64) * cs,
-                        );
+                        let p = Vec2::new((i as f64 + (a as f64 + 0.5) / k as f64) * cs, (j as f64 + (b as f64 + 0.5) / k as f64) * cs);
                         if point_in_polygon(p, &r.points) {
                             inside += 1;
                         }

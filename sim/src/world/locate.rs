@@ -17,10 +17,7 @@ const MAX_DEPTH: usize = 256;
 #[derive(Debug)]
 enum Kind {
     Atom,
-    Paren {
-        fields: Vec<(String, Node)>,
-        items: Vec<Node>,
-    },
+    Paren { fields: Vec<(String, Node)>, items: Vec<Node> },
     List(Vec<Node>),
     Map,
 }
@@ -102,11 +99,7 @@ fn step<'n>(node: &'n Node, seg: &Seg<'_>, depth: usize) -> Option<&'n Node> {
             {
                 return Some(n);
             }
-            if node
-                .name
-                .as_deref()
-                .is_some_and(|n| n.eq_ignore_ascii_case(name))
-            {
+            if node.name.as_deref().is_some_and(|n| n.eq_ignore_ascii_case(name)) {
                 return Some(node);
             }
             wrapper.and_then(|w| step(w, seg, depth + 1))
@@ -114,9 +107,7 @@ fn step<'n>(node: &'n Node, seg: &Seg<'_>, depth: usize) -> Option<&'n Node> {
         Seg::Index(k) => match &node.kind {
             Kind::List(items) => items.get(*k),
             Kind::Paren { items, .. } => match wrapper {
-                Some(w) if matches!(w.kind, Kind::List(_)) || w.name.is_some() => {
-                    step(w, seg, depth + 1)
-                }
+                Some(w) if matches!(w.kind, Kind::List(_)) || w.name.is_some() => step(w, seg, depth + 1),
                 _ => items.get(*k),
             },
             _ => None,
@@ -126,10 +117,7 @@ fn step<'n>(node: &'n Node, seg: &Seg<'_>, depth: usize) -> Option<&'n Node> {
 
 /// Scans RON text; None when the text is not RON the scanner understands.
 pub(crate) fn parse(text: &str) -> Option<Tree> {
-    let mut p = Scanner {
-        s: text.as_bytes(),
-        i: 0,
-    };
+    let mut p = Scanner { s: text.as_bytes(), i: 0 };
     p.skip_ws();
     // Extensions: #![enable(...)]
     while p.peek() == Some(b'#') {
@@ -289,12 +277,7 @@ impl Scanner<'_> {
                     match self.peek()? {
                         b']' => {
                             self.i += 1;
-                            return Some(Node {
-                                start,
-                                end: self.i,
-                                name: None,
-                                kind: Kind::List(items),
-                            });
+                            return Some(Node { start, end: self.i, name: None, kind: Kind::List(items) });
                         }
                         b',' => self.i += 1,
                         _ => {
@@ -314,12 +297,7 @@ impl Scanner<'_> {
                     match self.peek()? {
                         b'}' => {
                             self.i += 1;
-                            return Some(Node {
-                                start,
-                                end: self.i,
-                                name: None,
-                                kind: Kind::Map,
-                            });
+                            return Some(Node { start, end: self.i, name: None, kind: Kind::Map });
                         }
                         b',' | b':' => self.i += 1,
                         _ => {
@@ -334,50 +312,25 @@ impl Scanner<'_> {
             }
             b'"' => {
                 self.string()?;
-                Some(Node {
-                    start,
-                    end: self.i,
-                    name: None,
-                    kind: Kind::Atom,
-                })
+                Some(Node { start, end: self.i, name: None, kind: Kind::Atom })
             }
             b'\'' => {
                 self.char_lit()?;
-                Some(Node {
-                    start,
-                    end: self.i,
-                    name: None,
-                    kind: Kind::Atom,
-                })
+                Some(Node { start, end: self.i, name: None, kind: Kind::Atom })
             }
             b'r' if self.is_raw_string_start() => {
                 self.raw_string()?;
-                Some(Node {
-                    start,
-                    end: self.i,
-                    name: None,
-                    kind: Kind::Atom,
-                })
+                Some(Node { start, end: self.i, name: None, kind: Kind::Atom })
             }
             b'b' if self.peek_at(1) == Some(b'"') => {
                 self.i += 1;
                 self.string()?;
-                Some(Node {
-                    start,
-                    end: self.i,
-                    name: None,
-                    kind: Kind::Atom,
-                })
+                Some(Node { start, end: self.i, name: None, kind: Kind::Atom })
             }
             b'b' if self.peek_at(1) == Some(b'\'') => {
                 self.i += 1;
                 self.char_lit()?;
-                Some(Node {
-                    start,
-                    end: self.i,
-                    name: None,
-                    kind: Kind::Atom,
-                })
+                Some(Node { start, end: self.i, name: None, kind: Kind::Atom })
             }
             c if is_ident_start(c) => {
                 let name = self.ident();
@@ -385,19 +338,12 @@ impl Scanner<'_> {
                 if self.peek() == Some(b'(') {
                     self.paren(start, Some(name), depth)
                 } else {
-                    Some(Node {
-                        start,
-                        end: self.i,
-                        name: Some(name),
-                        kind: Kind::Atom,
-                    })
+                    Some(Node { start, end: self.i, name: Some(name), kind: Kind::Atom })
                 }
             }
             c if c == b'-' || c == b'+' || c == b'.' || c.is_ascii_digit() => {
                 self.i += 1;
-                while self.peek().is_some_and(|c| {
-                    c.is_ascii_alphanumeric() || matches!(c, b'.' | b'_' | b'+' | b'-')
-                }) {
+                while self.peek().is_some_and(|c| c.is_ascii_alphanumeric() || matches!(c, b'.' | b'_' | b'+' | b'-')) {
                     // A sign only continues a number right after an exponent marker.
                     if matches!(self.peek(), Some(b'+') | Some(b'-'))
                         && !matches!(self.s.get(self.i.wrapping_sub(1)), Some(b'e') | Some(b'E'))
@@ -406,12 +352,7 @@ impl Scanner<'_> {
                     }
                     self.i += 1;
                 }
-                Some(Node {
-                    start,
-                    end: self.i,
-                    name: None,
-                    kind: Kind::Atom,
-                })
+                Some(Node { start, end: self.i, name: None, kind: Kind::Atom })
             }
             _ => None,
         }
@@ -427,12 +368,7 @@ impl Scanner<'_> {
             match self.peek()? {
                 b')' => {
                     self.i += 1;
-                    return Some(Node {
-                        start,
-                        end: self.i,
-                        name,
-                        kind: Kind::Paren { fields, items },
-                    });
+                    return Some(Node { start, end: self.i, name, kind: Kind::Paren { fields, items } });
                 }
                 b',' => self.i += 1,
                 c => {
@@ -471,10 +407,7 @@ mod tests {
         assert_eq!(&text[t.locate("a[1].y")..t.locate("a[1].y") + 1], "4");
         assert_eq!(&text[t.locate("a[0]")..t.locate("a[0]") + 2], "(x");
         assert_eq!(&text[t.locate("b")..t.locate("b") + 4], "Some");
-        assert_eq!(
-            &text[t.locate("c.peaks[0].s")..t.locate("c.peaks[0].s") + 1],
-            "\""
-        );
+        assert_eq!(&text[t.locate("c.peaks[0].s")..t.locate("c.peaks[0].s") + 1], "\"");
         assert_eq!(&text[t.locate("c[0].s")..t.locate("c[0].s") + 1], "\"");
         // A missing field falls back to the enclosing value.
         assert_eq!(t.locate("a[1].z"), t.locate("a[1]"));

@@ -42,31 +42,18 @@ impl World {
                 i
             })
             .collect();
-        Err(WorldError::Invalid {
-            source_name: source_name.to_string(),
-            issues,
-        })
+        Err(WorldError::Invalid { source_name: source_name.to_string(), issues })
     }
 
     /// Reads, parses and validates a world file.
     pub fn load(path: impl AsRef<Path>) -> Result<World, WorldError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let meta = std::fs::metadata(path).map_err(|e| WorldError::Io {
-            path: name.clone(),
-            source: e,
-        })?;
+        let meta = std::fs::metadata(path).map_err(|e| WorldError::Io { path: name.clone(), source: e })?;
         if meta.len() > MAX_FILE_BYTES as u64 {
-            return Err(WorldError::TooLarge {
-                source_name: name,
-                bytes: meta.len(),
-                limit: MAX_FILE_BYTES as u64,
-            });
+            return Err(WorldError::TooLarge { source_name: name, bytes: meta.len(), limit: MAX_FILE_BYTES as u64 });
         }
-        let text = std::fs::read_to_string(path).map_err(|e| WorldError::Io {
-            path: name.clone(),
-            source: e,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|e| WorldError::Io { path: name.clone(), source: e })?;
         Self::from_str(&text, &name)
     }
 
@@ -88,24 +75,13 @@ impl World {
     /// Runs the semantic checks on a world built in code (messages carry field paths, no positions).
     pub fn validate(&self) -> Result<(), WorldError> {
         let issues = validate::validate(self);
-        if issues.is_empty() {
-            Ok(())
-        } else {
-            Err(WorldError::Invalid {
-                source_name: format!("world `{}`", self.name),
-                issues,
-            })
-        }
+        if issues.is_empty() { Ok(()) } else { Err(WorldError::Invalid { source_name: format!("world `{}`", self.name), issues }) }
     }
 
     /// Serialises the world as pretty RON that [`World::from_str`] reads back.
     pub fn to_ron(&self) -> Result<String, WorldError> {
-        let cfg = ron::ser::PrettyConfig::new()
-            .struct_names(false)
-            .depth_limit(3);
-        ron::ser::to_string_pretty(self, cfg).map_err(|e| WorldError::Serialize {
-            message: e.to_string(),
-        })
+        let cfg = ron::ser::PrettyConfig::new().struct_names(false).depth_limit(3);
+        ron::ser::to_string_pretty(self, cfg).map_err(|e| WorldError::Serialize { message: e.to_string() })
     }
 
     /// The vehicles that match any entity of interest, in file order.
@@ -141,17 +117,12 @@ impl World {
 
     /// The planner configuration with `height` taken from the mission section.
     pub fn planner_config(&self) -> PlannerConfig {
-        PlannerConfig {
-            height: self.height_params(),
-            ..self.planner.clone()
-        }
+        PlannerConfig { height: self.height_params(), ..self.planner.clone() }
     }
 
     /// Prior mass of the belief: `mission.expected_targets`, or the number of targets (at least 1).
     pub fn expected_targets(&self) -> f64 {
-        self.mission
-            .expected_targets
-            .unwrap_or_else(|| self.targets().count().max(1) as f64)
+        self.mission.expected_targets.unwrap_or_else(|| self.targets().count().max(1) as f64)
     }
 
     /// Relative prior weight of every cell, row-major (not normalised).
@@ -164,29 +135,21 @@ impl World {
             BeliefSpec::Raster(r) => BeliefShape::Raster(r.clone()),
             BeliefSpec::Polygons(regions) => return Ok(geometry::polygon_weights(&grid, regions)),
         };
-        shape
-            .weights(&grid)
-            .map_err(|e| self.invalid(vec![Issue::from_planner("", &e)]))
+        shape.weights(&grid).map_err(|e| self.invalid(vec![Issue::from_planner("", &e)]))
     }
 
     /// The initial belief over the planning grid, scaled to [`World::expected_targets`].
     pub fn belief_prior(&self) -> Result<Belief, WorldError> {
         let w = self.belief_weights()?;
-        Belief::from_weights(&self.grid(), &w, self.expected_targets())
-            .map_err(|e| self.invalid(vec![Issue::from_planner("", &e)]))
+        Belief::from_weights(&self.grid(), &w, self.expected_targets()).map_err(|e| self.invalid(vec![Issue::from_planner("", &e)]))
     }
 
     /// The index of the first building whose footprint contains `p` (grown by `margin_m`).
     pub fn building_at(&self, p: Vec2, margin_m: f64) -> Option<usize> {
-        self.buildings
-            .iter()
-            .position(|b| geometry::in_rotated_rect(p, b.center, b.size, b.yaw_deg, margin_m))
+        self.buildings.iter().position(|b| geometry::in_rotated_rect(p, b.center, b.size, b.yaw_deg, margin_m))
     }
 
     fn invalid(&self, issues: Vec<Issue>) -> WorldError {
-        WorldError::Invalid {
-            source_name: format!("world `{}`", self.name),
-            issues,
-        }
+        WorldError::Invalid { source_name: format!("world `{}`", self.name), issues }
     }
 }

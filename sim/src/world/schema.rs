@@ -93,11 +93,7 @@ pub struct Map {
 
 impl Default for Map {
     fn default() -> Self {
-        Self {
-            size_m: 400.0,
-            grid_n: 20,
-            origin: None,
-        }
+        Self { size_m: 400.0, grid_n: 20, origin: None }
     }
 }
 
@@ -225,18 +221,13 @@ pub struct NoFlyZone {
 impl NoFlyZone {
     /// True when the zone is active at mission time `t_s` (closed window).
     pub fn active_at(&self, t_s: f64) -> bool {
-        self.no_earlier_than_s.is_none_or(|a| t_s >= a)
-            && self.no_later_than_s.is_none_or(|b| t_s <= b)
+        self.no_earlier_than_s.is_none_or(|a| t_s >= a) && self.no_later_than_s.is_none_or(|b| t_s <= b)
     }
     /// True when the horizontal point `p` lies inside the zone's footprint (boundary included).
     pub fn contains_xy(&self, p: Vec2) -> bool {
         use super::geometry::{in_rotated_rect, point_in_polygon};
         match &self.shape {
-            NoFlyShape::Box {
-                center,
-                size,
-                yaw_deg,
-            } => in_rotated_rect(p, *center, *size, *yaw_deg, 0.0),
+            NoFlyShape::Box { center, size, yaw_deg } => in_rotated_rect(p, *center, *size, *yaw_deg, 0.0),
             NoFlyShape::Cylinder { center, radius_m } => p.dist(*center) <= *radius_m,
             NoFlyShape::Polygon { points } => point_in_polygon(p, points),
         }
@@ -292,13 +283,8 @@ pub enum VehicleClass {
 
 impl VehicleClass {
     /// All classes, in file order.
-    pub const ALL: [VehicleClass; 5] = [
-        VehicleClass::Sedan,
-        VehicleClass::Suv,
-        VehicleClass::Truck,
-        VehicleClass::Van,
-        VehicleClass::Pickup,
-    ];
+    pub const ALL: [VehicleClass; 5] =
+        [VehicleClass::Sedan, VehicleClass::Suv, VehicleClass::Truck, VehicleClass::Van, VehicleClass::Pickup];
 }
 
 /// Vehicle paint colours.
@@ -322,15 +308,7 @@ pub enum Colour {
 
 impl Colour {
     /// All colours, in file order.
-    pub const ALL: [Colour; 7] = [
-        Colour::Red,
-        Colour::Blue,
-        Colour::White,
-        Colour::Black,
-        Colour::Silver,
-        Colour::Green,
-        Colour::Yellow,
-    ];
+    pub const ALL: [Colour; 7] = [Colour::Red, Colour::Blue, Colour::White, Colour::Black, Colour::Silver, Colour::Green, Colour::Yellow];
 }
 
 /// A vehicle on the ground (a target if it matches an entity of interest, else a distractor).
@@ -411,20 +389,12 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Self {
-            hfov_deg: 90.0,
-            vfov_deg: 60.0,
-            pitch_deg: -45.0,
-            range_m: 60.0,
-            frame_rate_hz: 5.0,
-        }
+        Self { hfov_deg: 90.0, vfov_deg: 60.0, pitch_deg: -45.0, range_m: 60.0, frame_rate_hz: 5.0 }
     }
 }
 
 /// Environmental conditions of a scenario; they scale the perception model.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Conditions {
     /// Daylight, good visibility (no change).
     #[default]
@@ -584,11 +554,6 @@ pub struct Quadrotor {
 
 impl Default for Quadrotor {
     fn default() -> Self {
-        Self {
-            max_speed_mps: 8.0,
-            max_accel_mps2: 4.0,
-            max_climb_mps: 3.0,
-            radius_m: 0.6,
-        }
+        Self { max_speed_mps: 8.0, max_accel_mps2: 4.0, max_climb_mps: 3.0, radius_m: 0.6 }
     }
 }

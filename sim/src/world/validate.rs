@@ -48,10 +48,7 @@ impl V {
         if v.is_finite() && v > 0.0 {
             return true;
         }
-        self.err(
-            path,
-            format!("is {v}{unit}; must be a positive finite number"),
-        );
+        self.err(path, format!("is {v}{unit}; must be a positive finite number"));
         false
     }
     /// Finite and >= 0.
@@ -95,31 +92,19 @@ impl V {
 pub(crate) fn check_grid_limits(w: &World) -> Result<(), Issue> {
     let s = w.map.size_m;
     if !(s.is_finite() && s > 0.0) {
-        return Err(Issue::new(
-            "map.size_m",
-            format!("is {s} m; must be a positive finite length"),
-        ));
+        return Err(Issue::new("map.size_m", format!("is {s} m; must be a positive finite length")));
     }
     if s > MAX_MAP_SIZE_M {
-        return Err(Issue::new(
-            "map.size_m",
-            format!("is {s} m; the limit is {MAX_MAP_SIZE_M} m"),
-        ));
+        return Err(Issue::new("map.size_m", format!("is {s} m; the limit is {MAX_MAP_SIZE_M} m")));
     }
     let n = w.map.grid_n;
     if n == 0 {
-        return Err(Issue::new(
-            "map.grid_n",
-            "is 0; the grid needs at least 1 cell per side",
-        ));
+        return Err(Issue::new("map.grid_n", "is 0; the grid needs at least 1 cell per side"));
     }
     if n > MAX_GRID_N {
         return Err(Issue::new(
             "map.grid_n",
-            format!(
-                "is {n}; the limit is {MAX_GRID_N} cells per side ({} cells)",
-                MAX_GRID_N as usize * MAX_GRID_N as usize
-            ),
+            format!("is {n}; the limit is {MAX_GRID_N} cells per side ({} cells)", MAX_GRID_N as usize * MAX_GRID_N as usize),
         ));
     }
     Ok(())
@@ -127,10 +112,7 @@ pub(crate) fn check_grid_limits(w: &World) -> Result<(), Issue> {
 
 /// Every semantic problem of a world, in a fixed order (file order within each section).
 pub(crate) fn validate(w: &World) -> Vec<Issue> {
-    let mut v = V {
-        issues: Vec::new(),
-        dropped: 0,
-    };
+    let mut v = V { issues: Vec::new(), dropped: 0 };
     if w.name.trim().is_empty() {
         v.err("name", "is empty; give the world a name");
     }
@@ -193,19 +175,12 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
             if z.name.trim().is_empty() {
                 v.err(format!("{p}.name"), "is empty; name the zone");
             } else if let Some((_, first)) = names.iter().find(|(n, _)| *n == z.name) {
-                v.err(
-                    format!("{p}.name"),
-                    format!("`{}` is already used by no_fly[{first}]", z.name),
-                );
+                v.err(format!("{p}.name"), format!("`{}` is already used by no_fly[{first}]", z.name));
             } else {
                 names.push((&z.name, k));
             }
             match &z.shape {
-                NoFlyShape::Box {
-                    center,
-                    size,
-                    yaw_deg,
-                } => {
+                NoFlyShape::Box { center, size, yaw_deg } => {
                     v.point(&format!("{p}.shape.center"), *center);
                     v.positive(format!("{p}.shape.size.x"), size.x, " m");
                     v.positive(format!("{p}.shape.size.y"), size.y, " m");
@@ -215,35 +190,22 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
                     v.point(&format!("{p}.shape.center"), *center);
                     v.positive(format!("{p}.shape.radius_m"), *radius_m, " m");
                 }
-                NoFlyShape::Polygon { points } => {
-                    polygon(&mut v, &format!("{p}.shape.points"), points)
-                }
+                NoFlyShape::Polygon { points } => polygon(&mut v, &format!("{p}.shape.points"), points),
             }
             let lo = v.finite(format!("{p}.z_min_m"), z.z_min_m);
             let hi = v.finite(format!("{p}.z_max_m"), z.z_max_m);
             if lo && hi && z.z_max_m <= z.z_min_m {
                 v.err(
                     format!("{p}.z_max_m"),
-                    format!(
-                        "is {} m, not above z_min_m ({} m): the altitude band is empty",
-                        z.z_max_m, z.z_min_m
-                    ),
+                    format!("is {} m, not above z_min_m ({} m): the altitude band is empty", z.z_max_m, z.z_min_m),
                 );
             }
-            let a = z
-                .no_earlier_than_s
-                .map(|a| v.finite(format!("{p}.no_earlier_than_s"), a));
-            let b = z
-                .no_later_than_s
-                .map(|b| v.finite(format!("{p}.no_later_than_s"), b));
-            if let (Some(true), Some(true), Some(a), Some(b)) =
-                (a, b, z.no_earlier_than_s, z.no_later_than_s)
+            let a = z.no_earlier_than_s.map(|a| v.finite(format!("{p}.no_earlier_than_s"), a));
+            let b = z.no_later_than_s.map(|b| v.finite(format!("{p}.no_later_than_s"), b));
+            if let (Some(true), Some(true), Some(a), Some(b)) = (a, b, z.no_earlier_than_s, z.no_later_than_s)
                 && b <= a
             {
-                v.err(
-                    format!("{p}.no_later_than_s"),
-                    format!("the window ends ({b} s) before it starts (no_earlier_than_s = {a} s)"),
-                );
+                v.err(format!("{p}.no_later_than_s"), format!("the window ends ({b} s) before it starts (no_earlier_than_s = {a} s)"));
             }
         }
     }
@@ -251,38 +213,19 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
     let start = w.start.position;
     if v.point("start.position", start) {
         if size.is_finite() && size > 0.0 && !inside_map(start) {
-            v.err(
-                "start.position",
-                format!(
-                    "({}, {}) is outside the map [0, {size}] x [0, {size}]",
-                    start.x, start.y
-                ),
-            );
+            v.err("start.position", format!("({}, {}) is outside the map [0, {size}] x [0, {size}]", start.x, start.y));
         }
-        let r = if w.quadrotor.radius_m.is_finite() && w.quadrotor.radius_m > 0.0 {
-            w.quadrotor.radius_m
-        } else {
-            0.0
-        };
+        let r = if w.quadrotor.radius_m.is_finite() && w.quadrotor.radius_m > 0.0 { w.quadrotor.radius_m } else { 0.0 };
         for &k in &good_buildings {
             let b = &w.buildings[k];
             if in_rotated_rect(start, b.center, b.size, b.yaw_deg, r) {
-                v.err(
-                    "start.position",
-                    format!("is inside buildings[{k}] (or within the drone radius {r} m of it)"),
-                );
+                v.err("start.position", format!("is inside buildings[{k}] (or within the drone radius {r} m of it)"));
             }
         }
         if t_ok {
             for (k, t) in w.trees.iter().enumerate() {
-                if t.position.is_finite()
-                    && t.trunk_radius_m.is_finite()
-                    && start.dist(t.position) <= t.trunk_radius_m + r
-                {
-                    v.err(
-                        "start.position",
-                        format!("is inside the trunk of trees[{k}]"),
-                    );
+                if t.position.is_finite() && t.trunk_radius_m.is_finite() && start.dist(t.position) <= t.trunk_radius_m + r {
+                    v.err("start.position", format!("is inside the trunk of trees[{k}]"));
                 }
             }
         }
@@ -290,13 +233,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
             let h = w.mission.h_init_m;
             for (k, z) in w.no_fly.iter().enumerate() {
                 if z.active_at(0.0) && z.z_min_m <= h && z.z_max_m >= 0.0 && z.contains_xy(start) {
-                    v.err(
-                        "start.position",
-                        format!(
-                            "is inside no-fly zone `{}` (no_fly[{k}]), active at take-off",
-                            z.name
-                        ),
-                    );
+                    v.err("start.position", format!("is inside no-fly zone `{}` (no_fly[{k}]), active at take-off", z.name));
                 }
             }
         }
@@ -307,19 +244,12 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
     if veh_ok {
         for (k, veh) in w.vehicles.iter().enumerate() {
             let p = format!("vehicles[{k}]");
-            let role = if w.is_target(veh) {
-                "target"
-            } else {
-                "distractor"
-            };
+            let role = if w.is_target(veh) { "target" } else { "distractor" };
             if v.point(&format!("{p}.position"), veh.position) {
                 if size.is_finite() && size > 0.0 && !inside_map(veh.position) {
                     v.err(
                         format!("{p}.position"),
-                        format!(
-                            "({}, {}) is outside the map [0, {size}] x [0, {size}]",
-                            veh.position.x, veh.position.y
-                        ),
+                        format!("({}, {}) is outside the map [0, {size}] x [0, {size}]", veh.position.x, veh.position.y),
                     );
                 }
                 for &j in &good_buildings {
@@ -342,15 +272,9 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
         }
     }
     if w.interest.is_empty() {
-        v.err(
-            "interest",
-            "is empty; list at least one entity of interest, e.g. [(class: Sedan, colour: Red)]",
-        );
+        v.err("interest", "is empty; list at least one entity of interest, e.g. [(class: Sedan, colour: Red)]");
     } else if veh_ok && w.targets().next().is_none() {
-        v.err(
-            "interest",
-            "no vehicle matches any entity of interest: the world has no target",
-        );
+        v.err("interest", "no vehicle matches any entity of interest: the world has no target");
     }
 
     belief(&mut v, w, grid_ok);
@@ -359,10 +283,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
 
     if v.dropped > 0 {
         let n = v.dropped;
-        v.issues.push(Issue::new(
-            "",
-            format!("... and {n} more problem(s) not listed"),
-        ));
+        v.issues.push(Issue::new("", format!("... and {n} more problem(s) not listed")));
     }
     v.issues
 }
@@ -374,8 +295,7 @@ fn escape_distance(p: Vec2, b: &Building) -> f64 {
     let dy = p.y - b.center.y;
     let lx = (c * dx + s * dy).abs();
     let ly = (-s * dx + c * dy).abs();
-    (b.size.x / 2.0 - lx).min(b.size.y / 2.0 - ly).max(0.0)
-        + dist_to_rotated_rect(p, b.center, b.size, b.yaw_deg)
+    (b.size.x / 2.0 - lx).min(b.size.y / 2.0 - ly).max(0.0) + dist_to_rotated_rect(p, b.center, b.size, b.yaw_deg)
 }
 
 fn polygon(v: &mut V, path: &str, points: &[Vec2]) {
@@ -397,54 +317,29 @@ fn mission(v: &mut V, w: &World) {
     let h0 = v.positive("mission.h_init_m", m.h_init_m, " m");
     v.positive("mission.dh_m", m.dh_m, " m");
     if v.finite("mission.h_max_m", m.h_max_m) && h0 && m.h_max_m < m.h_init_m {
-        v.err(
-            "mission.h_max_m",
-            format!("is {} m; must be >= h_init_m ({} m)", m.h_max_m, m.h_init_m),
-        );
+        v.err("mission.h_max_m", format!("is {} m; must be >= h_init_m ({} m)", m.h_max_m, m.h_init_m));
     }
     let k_ok = (1..=64).contains(&m.samples_per_side);
     if !k_ok {
-        v.err(
-            "mission.samples_per_side",
-            format!("is {}; must be in 1..=64", m.samples_per_side),
-        );
+        v.err("mission.samples_per_side", format!("is {}; must be in 1..=64", m.samples_per_side));
     } else if m.tau > m.samples_per_side * m.samples_per_side {
         v.err(
             "mission.tau",
-            format!(
-                "is {}; a cell has only {} sample points (samples_per_side²)",
-                m.tau,
-                m.samples_per_side * m.samples_per_side
-            ),
+            format!("is {}; a cell has only {} sample points (samples_per_side²)", m.tau, m.samples_per_side * m.samples_per_side),
         );
     }
     let dt = v.positive("mission.sim_dt_s", m.sim_dt_s, " s");
     if dt && m.sim_dt_s > 1.0 {
-        v.err(
-            "mission.sim_dt_s",
-            format!(
-                "is {} s; the simulation step must be at most 1 s",
-                m.sim_dt_s
-            ),
-        );
+        v.err("mission.sim_dt_s", format!("is {} s; the simulation step must be at most 1 s", m.sim_dt_s));
     }
     if t && dt && m.time_limit_s / m.sim_dt_s > MAX_SIM_STEPS {
-        v.err(
-            "mission.time_limit_s",
-            format!(
-                "{} s at sim_dt_s = {} s is more than {MAX_SIM_STEPS} steps",
-                m.time_limit_s, m.sim_dt_s
-            ),
-        );
+        v.err("mission.time_limit_s", format!("{} s at sim_dt_s = {} s is more than {MAX_SIM_STEPS} steps", m.time_limit_s, m.sim_dt_s));
     }
     if let Some(l) = m.planning_latency_s {
         v.non_negative("mission.planning_latency_s", l, " s");
     }
     if !(m.report_threshold.is_finite() && m.report_threshold > 0.0 && m.report_threshold <= 1.0) {
-        v.err(
-            "mission.report_threshold",
-            format!("is {}; must be in (0, 1]", m.report_threshold),
-        );
+        v.err("mission.report_threshold", format!("is {}; must be in (0, 1]", m.report_threshold));
     }
     if let Some(e) = m.expected_targets {
         v.positive("mission.expected_targets", e, "");
@@ -457,10 +352,7 @@ fn belief(v: &mut V, w: &World, grid_ok: bool) {
         BeliefSpec::Uniform => {}
         BeliefSpec::Peaks(peaks) => {
             if peaks.is_empty() {
-                v.err(
-                    "belief.peaks",
-                    "is empty; give at least one peak or use Uniform",
-                );
+                v.err("belief.peaks", "is empty; give at least one peak or use Uniform");
             }
             if v.count("belief.peaks", peaks.len(), MAX_OBJECTS) {
                 for (k, p) in peaks.iter().enumerate() {
@@ -472,10 +364,7 @@ fn belief(v: &mut V, w: &World, grid_ok: bool) {
         }
         BeliefSpec::Polygons(regions) => {
             if regions.is_empty() {
-                v.err(
-                    "belief.polygons",
-                    "is empty; give at least one region or use Uniform",
-                );
+                v.err("belief.polygons", "is empty; give at least one region or use Uniform");
             }
             if v.count("belief.polygons", regions.len(), MAX_OBJECTS) {
                 for (k, r) in regions.iter().enumerate() {
@@ -486,15 +375,7 @@ fn belief(v: &mut V, w: &World, grid_ok: bool) {
         }
         BeliefSpec::Raster(values) => {
             if grid_ok && values.len() != w.grid().len() {
-                v.err(
-                    "belief.raster",
-                    format!(
-                        "has {} values; the {n}x{n} grid needs {}",
-                        values.len(),
-                        w.grid().len(),
-                        n = w.map.grid_n
-                    ),
-                );
+                v.err("belief.raster", format!("has {} values; the {n}x{n} grid needs {}", values.len(), w.grid().len(), n = w.map.grid_n));
             } else if grid_ok {
                 for (k, x) in values.iter().enumerate() {
                     v.non_negative(format!("belief.raster[{k}]"), *x, "");
@@ -508,19 +389,12 @@ fn belief(v: &mut V, w: &World, grid_ok: bool) {
             Ok(wts) => {
                 let s: f64 = wts.iter().sum();
                 if !(s.is_finite() && s > 0.0) {
-                    v.err(
-                        "belief",
-                        "has no mass inside the map: every cell of the grid gets zero weight",
-                    );
+                    v.err("belief", "has no mass inside the map: every cell of the grid gets zero weight");
                 }
             }
             Err(e) => {
                 for i in e.issues() {
-                    let path = if i.path.is_empty() {
-                        "belief".to_string()
-                    } else {
-                        i.path.clone()
-                    };
+                    let path = if i.path.is_empty() { "belief".to_string() } else { i.path.clone() };
                     v.err(path, i.message.clone());
                 }
             }
@@ -531,16 +405,10 @@ fn belief(v: &mut V, w: &World, grid_ok: bool) {
 fn sensors(v: &mut V, w: &World) {
     let c = &w.camera;
     if !(c.hfov_deg.is_finite() && c.hfov_deg > 0.0 && c.hfov_deg < 180.0) {
-        v.err(
-            "camera.hfov_deg",
-            format!("is {}°; must be in (0, 180)", c.hfov_deg),
-        );
+        v.err("camera.hfov_deg", format!("is {}°; must be in (0, 180)", c.hfov_deg));
     }
     if !(c.vfov_deg.is_finite() && c.vfov_deg > 0.0 && c.vfov_deg < 180.0) {
-        v.err(
-            "camera.vfov_deg",
-            format!("is {}°; must be in (0, 180)", c.vfov_deg),
-        );
+        v.err("camera.vfov_deg", format!("is {}°; must be in (0, 180)", c.vfov_deg));
     }
     v.within("camera.pitch_deg", c.pitch_deg, -90.0, 90.0);
     v.positive("camera.range_m", c.range_m, " m");
@@ -549,29 +417,18 @@ fn sensors(v: &mut V, w: &World) {
         if dt.is_finite() && dt > 0.0 && c.frame_rate_hz * dt > 1.0 + 1e-9 {
             v.err(
                 "camera.frame_rate_hz",
-                format!(
-                    "is {} Hz; at most one frame per simulation step ({} Hz at sim_dt_s = {dt} s)",
-                    c.frame_rate_hz,
-                    1.0 / dt
-                ),
+                format!("is {} Hz; at most one frame per simulation step ({} Hz at sim_dt_s = {dt} s)", c.frame_rate_hz, 1.0 / dt),
             );
         }
     }
     let p = &w.perception;
     if !(p.p_detect_max.is_finite() && p.p_detect_max > 0.0 && p.p_detect_max <= 1.0) {
-        v.err(
-            "perception.p_detect_max",
-            format!("is {}; must be in (0, 1]", p.p_detect_max),
-        );
+        v.err("perception.p_detect_max", format!("is {}; must be in (0, 1]", p.p_detect_max));
     }
     v.positive("perception.range_half_m", p.range_half_m, " m");
     v.within("perception.class_confusion", p.class_confusion, 0.0, 1.0);
     v.within("perception.colour_confusion", p.colour_confusion, 0.0, 1.0);
-    v.non_negative(
-        "perception.false_positives_per_frame",
-        p.false_positives_per_frame,
-        "",
-    );
+    v.non_negative("perception.false_positives_per_frame", p.false_positives_per_frame, "");
     v.non_negative("perception.location_sigma_m", p.location_sigma_m, " m");
     let q = &w.quadrotor;
     v.positive("quadrotor.max_speed_mps", q.max_speed_mps, " m/s");
@@ -632,11 +489,7 @@ fn planner(v: &mut V, w: &World, grid_ok: bool) {
     if *h != HeightParams::default() && *h != w.height_params() {
         v.err("planner.height", "differs from the mission section; set h_init_m, dh_m, h_max_m, tau and samples_per_side in `mission` and drop `planner.height`");
     }
-    let mut rest = PlannerConfig {
-        pomcp: PomcpConfig::default(),
-        height: HeightParams::default(),
-        ..w.planner.clone()
-    };
+    let mut rest = PlannerConfig { pomcp: PomcpConfig::default(), height: HeightParams::default(), ..w.planner.clone() };
     for _ in 0..8 {
         match rest.validate() {
             Ok(()) => break,
