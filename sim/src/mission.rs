@@ -347,16 +347,29 @@ pub fn run_mission_with(
                         queue.extend(p.steps);
                     }
                     None => {
-                        // Nothing can be planned (boxed in): hover a second, then ask again.
+                        // Nothing can be planned (boxed in). Hover a second and ask again — but
+                        // first step aside if a no-fly volume is about to open over the drone.
+                        let escape = refuge(&scene, &mut nav, &grid, quad.position(), t);
                         report.epochs.push(EpochRecord {
                             t_s: t,
                             position: quad.position(),
                             cells: vec![],
-                            waypoints: vec![],
+                            waypoints: escape.map(|p| p.waypoint).into_iter().collect(),
                             stats: PlanStats::default(),
-                            fallback: Some(why.unwrap_or_default() + "; fallback failed too: hovering"),
+                            fallback: Some(
+                                why.unwrap_or_default()
+                                    + if escape.is_some() {
+                                        "; fallback failed too: stepping aside"
+                                    } else {
+                                        "; fallback failed too: hovering"
+                                    },
+                            ),
                         });
-                        hover_until = t + 1.0;
+                        if let Some(step) = escape {
+                            queue.push_back(step);
+                        } else {
+                            hover_until = t + 1.0;
+                        }
                         unreachable.clear();
                     }
                 }
@@ -464,6 +477,40 @@ pub fn run_mission_with(
     timing.total_s = wall.elapsed().as_secs_f64();
     report.timing = timing;
     Ok(report)
+}
+
+/// Seconds ahead a hovering drone looks for no-fly volumes about to open over it.
+const REFUGE_HORIZON_S: f64 = 60.0;
+
+/// A place to wait when no plan exists: `None` while the drone's own spot stays clear of
+/// every no-fly volume for [`REFUGE_HORIZON_S`]; otherwise the nearest sample-lattice point of
+/// the map (at the drone's height) that stays clear that long and that the navigator can reach.
+fn refuge(scene: &Scene, nav: &mut Navigator, grid: &sarbox_planner::Grid, p: Vec3, t: f64) -> Option<sarbox_planner::PlanStep> {
+    let soon = scene.active_during(t, t + REFUGE_HORIZON_S);
+    if scene.is_free_with(p, &soon, 0.0) {
+        return None;
+    }
+    let k = 5;
+    let cs = grid.cell_size();
+    let mut cands: Vec<(f64, Cell, Vec3)> = Vec::new();
+    for cell in grid.cells() {
+        for b in 0..k {
+            for a in 0..k {
+                let q =
+                    Vec3::new((cell.i as f64 + (a as f64 + 0.5) / k as f64) * cs, (cell.j as f64 + (b as f64 + 0.5) / k as f64) * cs, p.z);
+                if scene.is_free_with(q, &soon, 0.0) {
+                    cands.push((q.dist(p), cell, q));
+                }
+            }
+        }
+    }
+    cands.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // A handful of the nearest: the navigator escapes a zone that is free now but opens soon.
+    cands
+        .into_iter()
+        .take(12)
+        .find(|c| nav.plan(scene, p, c.2, t).is_ok())
+        .map(|(_, cell, q)| sarbox_planner::PlanStep { cell, waypoint: q })
 }
 
 /// Convenience: builds the world's own planner (or `kind` instead) and flies one mission.
