@@ -441,14 +441,15 @@ impl Scene {
         }
         // parry's ball cast can miss a grazing hit on a rotated box corner (found by the soak:
         // a 0.54 m ball cast reported free where 0.49 m and 0.64 m casts hit). Confirm with
-        // exact intersection tests at samples `s` apart, each ball grown by s/2 so together they
-        // cover every point of the swept ball.
+        // exact intersection tests at samples `s` apart: a point of the swept capsule lies within
+        // r of the axis and within s/2 of a sample along it, so balls of sqrt(r² + (s/2)²) at the
+        // samples cover the whole capsule.
         let len = norm(d);
         let s = (0.5 * r).clamp(0.05, 0.25);
         let n = (len / s).ceil() as usize;
         for k in 0..=n {
             let t = k as f64 / n as f64;
-            if self.ball_hits_obstacle(add(a, scale(d, t)), r + 0.5 * s) {
+            if self.ball_hits_obstacle(add(a, scale(d, t)), (r * r + 0.25 * s * s).sqrt()) {
                 return false;
             }
         }
