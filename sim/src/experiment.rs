@@ -14,9 +14,8 @@
 //! differences in [`CompareTable`] use that.
 //!
 //! Statistics: mean, sample standard deviation, standard error sd/sqrt(n) and
-//! a Student-t 95% confidence interval mean ± t(0.975, n-1)·SE (exact table
-//! values for df ≤ 30; for larger df the value of the largest tabulated df not
-//! above it, i.e. 40, 60, 120, then the normal 1.96 — slightly conservative).
+//! a Student-t 95% confidence interval mean ± t(0.975, n-1)·SE, with the quantile
+//! of [`crate::stats::t95`] (a table for df ≤ 30, Cornish–Fisher beyond).
 //! Epochs to find all targets count a run that did not find them all (epoch
 //! limit hit, planner failure or empty plan) as the epoch limit (paper: 100).
 //!
@@ -33,22 +32,8 @@ use std::sync::Arc;
 /// Builds a planner from a config: [`sarbox_planner::build_planner`] or a test double.
 pub type PlannerFactory = dyn Fn(&PlannerConfig, &Grid) -> Result<Box<dyn Planner + Send>, PlannerError> + Sync;
 
-/// Two-sided 95% Student-t quantile t(0.975, df) (see the module doc for df > 30).
-pub fn t95(df: usize) -> f64 {
-    const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101,
-        2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
-    ];
-    match df {
-        0 => f64::INFINITY,
-        1..=30 => T[df - 1],
-        31..=39 => T[29],
-        40..=59 => 2.021,
-        60..=119 => 2.000,
-        120..=999 => 1.980,
-        _ => 1.960,
-    }
-}
+/// Two-sided 95% Student-t quantile t(0.975, df): the one in [`crate::stats`].
+pub use crate::stats::t95;
 
 /// Mean, spread and 95% confidence interval of a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -28,17 +28,15 @@ fn small_compare() -> CompareSpec {
 
 #[test]
 fn summary_and_t_quantiles() {
-    assert_eq!(t95(1), 12.706);
-    assert_eq!(t95(29), 2.045);
-    assert_eq!(t95(30), 2.042);
-    assert_eq!(t95(35), 2.042);
-    assert_eq!(t95(2000), 1.96);
+    for (df, t) in [(1, 12.706), (29, 2.045), (30, 2.042), (35, 2.030), (2000, 1.961)] {
+        assert!((t95(df) - t).abs() < 1e-3, "t95({df}) = {}", t95(df));
+    }
     let s = Summary::of(&[1.0, 2.0, 3.0, 4.0]);
     assert_eq!(s.n, 4);
     assert!((s.mean - 2.5).abs() < 1e-12);
     assert!((s.sd - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
     assert!((s.se - s.sd / 2.0).abs() < 1e-12);
-    assert!((s.half_width() - 3.182 * s.se).abs() < 1e-9);
+    assert!((s.half_width() - t95(3) * s.se).abs() < 1e-9 && (t95(3) - 3.182).abs() < 1e-3);
     let one = Summary::of(&[7.0]);
     assert_eq!((one.mean, one.se, one.ci_lo, one.ci_hi), (7.0, 0.0, 7.0, 7.0));
     let none = Summary::of(&[]);
