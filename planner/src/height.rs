@@ -140,17 +140,9 @@ impl CellAirspace {
         }
         best.map(|(_, v)| v.at_height(s.height_m))
     }
-    /// Index of the valid position of `c` closest to `from` (None when no-fly).
-    pub fn waypoint_index(&self, c: Cell, from: Vec2) -> Option<usize> {
-        let s = self.slot(c)?;
-        let mut best: Option<(f64, usize)> = None;
-        for (k, v) in s.valid.iter().enumerate() {
-            let d = v.dist2(from);
-            if best.is_none_or(|(bd, _)| d < bd) {
-                best = Some((d, k));
-            }
-        }
-        best.map(|b| b.1)
+    /// Number of cells the planner may not enter.
+    pub fn no_fly_count(&self) -> u32 {
+        self.slots.iter().filter(|s| s.is_none()).count() as u32
     }
 }
 

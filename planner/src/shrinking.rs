@@ -50,6 +50,26 @@ pub(crate) fn check_observation(obs: &Observation<'_>) -> Result<Cell, PlannerEr
     Ok(cell)
 }
 
+/// The common start of a decision epoch: the drone's cell and this epoch's cell airspace
+/// (unreachable cells forbidden), or None when no target remains (the plan is then empty).
+pub(crate) fn begin_epoch(
+    obs: &Observation<'_>,
+    cache: &mut CellCache,
+    height: &crate::HeightParams,
+) -> Result<Option<(Cell, CellAirspace)>, PlannerError> {
+    let here = check_observation(obs)?;
+    if obs.targets_remaining == 0 {
+        return Ok(None);
+    }
+    Ok(Some((here, cache.get(obs.airspace, obs.belief.grid(), height, obs.time_s, obs.unreachable))))
+}
+
+/// A one-step plan into `cell` (what the baselines emit each epoch).
+pub(crate) fn single_step(cells: &CellAirspace, obs: &Observation<'_>, cell: Cell, t0: Instant) -> Plan {
+    let steps = waypoints(cells, obs.position.xy(), &[cell]);
+    Plan { steps, stats: PlanStats { time_s: t0.elapsed().as_secs_f64(), no_fly_cells: cells.no_fly_count(), ..Default::default() } }
+}
+
 /// Turns a cell sequence into waypoints: each the valid position closest to the previous one.
 pub(crate) fn waypoints(cells: &CellAirspace, from: crate::Vec2, seq: &[Cell]) -> Vec<PlanStep> {
     let mut pos = from;
@@ -138,13 +158,9 @@ impl Planner for ShrinkingPomcp {
 
     fn plan(&mut self, obs: &Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError> {
         let start = Instant::now();
-        let root_cell = check_observation(obs)?;
+        let Some((root_cell, cells)) = begin_epoch(obs, &mut self.cells, &self.cfg.height)? else { return Ok(Plan::default()) };
         let grid = *obs.belief.grid();
-        if obs.targets_remaining == 0 {
-            return Ok(Plan::default());
-        }
-        let cells = self.cells.get(obs.airspace, &grid, &self.cfg.height, obs.time_s, obs.unreachable);
-        let no_fly = cells.slots.iter().filter(|s| s.is_none()).count() as u32;
+        let no_fly = cells.no_fly_count();
         self.distances.borrow_mut().prepare(
             obs.airspace,
             &grid,

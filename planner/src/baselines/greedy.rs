@@ -4,8 +4,8 @@ use crate::PlannerError;
 use crate::config::PlannerConfig;
 use crate::grid::Move;
 use crate::height::CellCache;
-use crate::planner::{Observation, Plan, PlanStats, Planner, SimRng};
-use crate::shrinking::{check_observation, waypoints};
+use crate::planner::{Observation, Plan, Planner, SimRng};
+use crate::shrinking::{begin_epoch, single_step};
 use rand::RngExt;
 use std::time::Instant;
 
@@ -29,12 +29,8 @@ impl Planner for Greedy {
 
     fn plan(&mut self, obs: &Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError> {
         let t0 = Instant::now();
-        let here = check_observation(obs)?;
+        let Some((here, cells)) = begin_epoch(obs, &mut self.cells, &self.cfg.height)? else { return Ok(Plan::default()) };
         let grid = *obs.belief.grid();
-        if obs.targets_remaining == 0 {
-            return Ok(Plan::default());
-        }
-        let cells = self.cells.get(obs.airspace, &grid, &self.cfg.height, obs.time_s, obs.unreachable);
         let mut best = Vec::new();
         let mut best_p = f64::NEG_INFINITY;
         for m in Move::ALL {
@@ -52,8 +48,6 @@ impl Planner for Greedy {
             return Err(PlannerError::Boxed { i: here.i, j: here.j });
         }
         let pick = best[rng.random_range(0..best.len())];
-        let steps = waypoints(&cells, obs.position.xy(), &[pick]);
-        let no_fly_cells = cells.slots.iter().filter(|s| s.is_none()).count() as u32;
-        Ok(Plan { steps, stats: PlanStats { time_s: t0.elapsed().as_secs_f64(), no_fly_cells, ..Default::default() } })
+        Ok(single_step(&cells, obs, pick, t0))
     }
 }

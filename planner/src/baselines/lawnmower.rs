@@ -6,8 +6,8 @@ use crate::PlannerError;
 use crate::config::PlannerConfig;
 use crate::grid::Cell;
 use crate::height::CellCache;
-use crate::planner::{Observation, Plan, PlanStats, Planner, SimRng};
-use crate::shrinking::{check_observation, waypoints};
+use crate::planner::{Observation, Plan, Planner, SimRng};
+use crate::shrinking::{begin_epoch, single_step};
 use std::time::Instant;
 
 /// Cells with a belief at or below this are "zero" for the sweep.
@@ -62,12 +62,8 @@ impl Planner for Lawnmower {
 
     fn plan(&mut self, obs: &Observation<'_>, _rng: &mut SimRng) -> Result<Plan, PlannerError> {
         let t0 = Instant::now();
-        let here = check_observation(obs)?;
+        let Some((here, cells)) = begin_epoch(obs, &mut self.cells, &self.cfg.height)? else { return Ok(Plan::default()) };
         let grid = *obs.belief.grid();
-        if obs.targets_remaining == 0 {
-            return Ok(Plan::default());
-        }
-        let cells = self.cells.get(obs.airspace, &grid, &self.cfg.height, obs.time_s, obs.unreachable);
         if self.pattern.is_empty() {
             let region: Vec<bool> = obs.belief.values().iter().map(|p| *p > ZERO).collect();
             self.pattern = boustrophedon(&grid, &region, here);
@@ -91,9 +87,7 @@ impl Planner for Lawnmower {
                 if let Some(path) = cell_path(&grid, &cells, here, goal)
                     && let Some(first) = path.first()
                 {
-                    let steps = waypoints(&cells, obs.position.xy(), &[*first]);
-                    let no_fly_cells = cells.slots.iter().filter(|s| s.is_none()).count() as u32;
-                    return Ok(Plan { steps, stats: PlanStats { time_s: t0.elapsed().as_secs_f64(), no_fly_cells, ..Default::default() } });
+                    return Ok(single_step(&cells, obs, *first, t0));
                 }
                 self.done[k] = true;
             }
