@@ -5,8 +5,8 @@
 use sarbox_planner::{Peak, PlannerConfig, PlannerKind, PomcpConfig, Vec2};
 use sarbox_sim::mission::{MissionOptions, run_world};
 use sarbox_sim::world::{
-    BeliefSpec, Building, Camera, Colour, EntityOfInterest, Map, Mission, NoFlyShape, NoFlyZone, Perception, Quadrotor, Start, Tree,
-    Vehicle, VehicleClass, World,
+    BeliefSpec, Building, CameraSpec, Colour, EntityOfInterest, MapSpec, MissionSpec, NoFlyShape, NoFlyZone, PerceptionSpec, QuadrotorSpec,
+    Start, Tree, Vehicle, VehicleClass, World,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -14,9 +14,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let world = World {
         name: "built_in_code".into(),
         description: "A 120 m yard with two sheds, a crane no-fly zone and a missing white van".into(),
-        map: Map { size_m: 120.0, grid_n: 12, origin: None },
+        map: MapSpec { size_m: 120.0, grid_n: 12, origin: None },
         start: Start { position: Vec2::new(6.0, 6.0), heading_deg: 0.0 },
-        mission: Mission { time_limit_s: 150.0, ..Mission::default() },
+        mission: MissionSpec { time_limit_s: 150.0, ..MissionSpec::default() },
         buildings: vec![
             Building { center: Vec2::new(40.0, 40.0), size: Vec2::new(20.0, 12.0), height_m: 7.0, yaw_deg: 0.0 },
             Building { center: Vec2::new(85.0, 70.0), size: Vec2::new(14.0, 14.0), height_m: 9.0, yaw_deg: 30.0 },
@@ -39,9 +39,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         vehicles: vec![car(VehicleClass::Van, Colour::White, 95.0, 100.0), car(VehicleClass::Van, Colour::Blue, 30.0, 80.0)],
         interest: vec![EntityOfInterest { class: VehicleClass::Van, colour: Colour::White }],
         belief: BeliefSpec::Peaks(vec![Peak { center: Vec2::new(90.0, 95.0), sigma_m: 20.0, weight: 1.0 }]),
-        camera: Camera::default(),
-        perception: Perception::default(),
-        quadrotor: Quadrotor::default(),
+        camera: CameraSpec::default(),
+        perception: PerceptionSpec::default(),
+        quadrotor: QuadrotorSpec::default(),
         planner: PlannerConfig {
             kind: PlannerKind::Shrinking,
             pomcp: PomcpConfig { iterations: 300, ..PomcpConfig::default() },

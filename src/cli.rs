@@ -9,8 +9,8 @@ use sarbox::experiments3d;
 use sarbox::export::{self, Format, PathSource};
 use sarbox::runfolder::{self, RunConfig, RunFolderError, RunFolderWriter, SavedRun};
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiment::{CompareSpec, SweepSpec};
-use sarbox_sim::experiment3d::{self, Compare3dResult, Compare3dSpec, PlannerOverride};
+use sarbox_sim::experiments::grid2d::{CompareSpec, SweepSpec};
+use sarbox_sim::experiments::mission3d::{self, Compare3dResult, Compare3dSpec, PlannerOverride};
 use sarbox_sim::grid2d::BeliefKind;
 use sarbox_sim::mission::{self, MissionError};
 use sarbox_sim::world::World;
@@ -68,7 +68,7 @@ Examples:
 ";
 
 /// Plan and evaluate UAV search missions: Shrinking POMCP and its baselines, flown in a 2D
-/// surrogate simulator and in a rapier3d sandbox.
+/// surrogate simulator and in a 3D physics sandbox (parry3d collision queries).
 #[derive(Parser, Debug)]
 #[command(name = "sarbox", version, about, long_about = None, after_help = EXAMPLES)]
 struct Cli {
@@ -145,7 +145,7 @@ Examples:
 differences against the first planner; writes DIR/experiment.ron, records.json/.csv,
 table.md/.csv/.json, paired.csv and compare.png/.svg.
 
---sim 3d flies whole missions in the rapier sandbox on the worlds of --worlds (default the
+--sim 3d flies whole missions in the 3D sandbox on the worlds of --worlds (default the
 bundled one_peak, three_peaks, uniform, neighborhood) with --seeds seeds each (default 10;
 the README's figure uses 30). It reports COP completeness, accuracy and latency (mean
 [95% CI]) and paired differences against the baseline (default lawnmower) on the same
@@ -247,7 +247,7 @@ enum SimArg {
     /// The paper's 2D surrogate simulator (decision epochs).
     #[value(name = "2d")]
     TwoD,
-    /// The rapier sandbox with COP metrics (`compare` only).
+    /// The 3D sandbox (parry3d) with COP metrics (`compare` only).
     #[value(name = "3d")]
     ThreeD,
 }
@@ -498,8 +498,8 @@ fn cmd_check(a: CheckArgs) -> Res {
 }
 
 fn cmd_soak(a: SoakArgs) -> Res {
-    use sarbox_sim::randworld::RandSize;
-    use sarbox_sim::soak::{SoakSpec, soak};
+    use sarbox_sim::experiments::soak::{SoakSpec, soak};
+    use sarbox_sim::world::random::RandSize;
     let size = match a.size.as_str() {
         "small" => RandSize::Small,
         "full" => RandSize::Full,
@@ -626,8 +626,7 @@ fn cmd_export(a: ExportArgs) -> Res {
 
 fn read_spec<T: serde::de::DeserializeOwned>(path: &Path) -> Res<T> {
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display())).input()?;
-    ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+    sarbox_sim::world::ron_options()
         .from_str(&text)
         .map_err(|e| anyhow!("{}:{}:{}: error: {}", path.display(), e.span.start.line, e.span.start.col, e.code))
         .input()
@@ -791,7 +790,7 @@ fn cmd_compare3d(a: CompareArgs) -> Res {
         let (spec, pool, bar) = (&spec, &pool, &bar);
         s.spawn(move || {
             pool.install(|| {
-                experiment3d::compare3d_with_progress(spec, &|r| {
+                mission3d::compare3d_with_progress(spec, &|r| {
                     bar.inc(1);
                     bar.set_message(format!("last: {} on {}, seed {}", r.planner.name(), r.world, r.seed));
                 })
@@ -802,7 +801,7 @@ fn cmd_compare3d(a: CompareArgs) -> Res {
     bar.finish_and_clear();
     let result = match result {
         Ok(Ok(r)) => r,
-        Ok(Err(e @ experiment3d::Compare3dError::Spec { .. })) => return Err(Fail::Input(e.into())),
+        Ok(Err(e @ mission3d::Compare3dError::Spec { .. })) => return Err(Fail::Input(e.into())),
         Ok(Err(e)) => return Err(Fail::Run(anyhow!(e).context("the 3D comparison failed"))),
         Err(_) => return Err(Fail::Run(anyhow!("the 3D comparison panicked (a bug: please report it with the spec)"))),
     };

@@ -16,7 +16,7 @@
 
 use crate::runfolder::{RunFolderError, RunFolderWriter};
 use sarbox_planner::{Grid, Plan, Planner, PlannerConfig, PlannerError, SimRng};
-use sarbox_sim::experiment::{self, CompareSpec, CompareTable, RunRecord, SweepSpec, SweepTable};
+use sarbox_sim::experiments::grid2d::{self, CompareSpec, CompareTable, RunRecord, SweepSpec, SweepTable};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -169,13 +169,13 @@ pub fn run(spec: &ExperimentSpec, done: Arc<AtomicUsize>) -> Result<Outcome, Exp
             &s.scenario
         }
     };
-    let inner = experiment::shared_factory(scenario)?;
+    let inner = grid2d::shared_factory(scenario)?;
     let factory = move |cfg: &PlannerConfig, grid: &Grid| -> Result<Box<dyn Planner + Send>, PlannerError> {
         Ok(Box::new(Counted { inner: inner(cfg, grid)?, done: Arc::clone(&done) }))
     };
     Ok(match spec {
-        ExperimentSpec::Sweep(s) => Outcome::Sweep(experiment::sweep_with(s, &factory)?),
-        ExperimentSpec::Compare(s) => Outcome::Compare(experiment::compare_with(s, &factory)?),
+        ExperimentSpec::Sweep(s) => Outcome::Sweep(grid2d::sweep_with(s, &factory)?),
+        ExperimentSpec::Compare(s) => Outcome::Compare(grid2d::compare_with(s, &factory)?),
     })
 }
 
@@ -202,7 +202,7 @@ pub fn write_folder(dir: &Path, spec: &ExperimentSpec, outcome: &Outcome) -> Res
         format!("// sarbox {} experiment; `sarbox merge` joins shard folders of the same spec.\n{ron}\n", spec.kind()).as_bytes(),
     )?;
     w.write("records.json", ser("records", &outcome.records())?.as_bytes())?;
-    w.write("records.csv", experiment::records_csv(outcome.records()).as_bytes())?;
+    w.write("records.csv", grid2d::records_csv(outcome.records()).as_bytes())?;
     w.write("table.md", outcome.markdown().as_bytes())?;
     let mut figs = Vec::new();
     match outcome {

@@ -21,8 +21,8 @@
 
 use crate::runfolder::{RunFolderError, RunFolderWriter};
 use sarbox_planner::PlannerKind;
-use sarbox_sim::camera::CoverageSampling;
-use sarbox_sim::experiment3d::{self, Compare3dResult, Compare3dSpec, PlannerOverride, RunCurves};
+use sarbox_sim::experiments::mission3d::{self, Compare3dResult, Compare3dSpec, PlannerOverride, RunCurves};
+use sarbox_sim::sensing::camera::CoverageSampling;
 use sarbox_sim::world::World;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -44,7 +44,7 @@ pub enum Experiment3dError {
     },
     /// The harness refused the spec or the merge.
     #[error(transparent)]
-    Harness(#[from] experiment3d::Compare3dError),
+    Harness(#[from] mission3d::Compare3dError),
     /// A world argument is neither a file nor a bundled world.
     #[error("no world file or bundled world named `{name}` (bundled: {bundled}; `sarbox worlds` lists them)")]
     UnknownWorld {
@@ -297,13 +297,13 @@ pub struct Merged3d {
     pub missing_jobs: usize,
 }
 
-/// Joins 3D shard folders of one comparison ([`experiment3d::merge`]).
+/// Joins 3D shard folders of one comparison ([`mission3d::merge`]).
 pub fn merge(dirs: &[PathBuf]) -> Result<Merged3d, Experiment3dError> {
     let mut results = Vec::new();
     for d in dirs {
         results.push(load_folder(d)?);
     }
-    let result = experiment3d::merge(results)?;
+    let result = mission3d::merge(results)?;
     let missing_jobs = result.spec.all_jobs().len().saturating_sub(result.runs.len());
     Ok(Merged3d { result, missing_jobs })
 }

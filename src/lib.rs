@@ -20,8 +20,7 @@ pub mod export;
 pub mod plot;
 pub mod runfolder;
 
-/// The sarbox version written into every run config.
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+pub use sarbox_sim::VERSION;
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a rename.
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {

@@ -16,9 +16,9 @@
 //! | `path.png/.svg`, `belief.png/.svg`, `success.png/.svg` | figures ([`crate::plot`]) |
 //! | `path.plan`, `path.geojson` | exports ([`crate::export`]), when the world has a geographic origin |
 
-use sarbox_sim::camera::CoverageSampling;
-use sarbox_sim::cop::{Cop, CopError, CopMetrics, Report, ReportId};
+use sarbox_sim::metrics::cop::{Cop, CopError, CopMetrics, Report, ReportId};
 use sarbox_sim::mission::{EndReason, MissionOptions, MissionReport};
+use sarbox_sim::sensing::camera::CoverageSampling;
 use sarbox_sim::world::{World, WorldError};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -134,7 +134,7 @@ impl RunConfig {
     }
     /// Pretty RON, readable back with [`RunConfig::from_str`].
     pub fn to_ron(&self) -> Result<String, RunFolderError> {
-        let cfg = ron::ser::PrettyConfig::new().struct_names(false).depth_limit(4);
+        let cfg = sarbox_sim::world::ron_pretty(4);
         let body =
             ron::ser::to_string_pretty(self, cfg).map_err(|e| RunFolderError::Serialize { what: "run config", message: e.to_string() })?;
         Ok(format!(
@@ -144,15 +144,12 @@ impl RunConfig {
     /// Parses a config and validates its world; `name` names the source in messages.
     #[allow(clippy::should_implement_trait)]
     pub fn from_str(text: &str, name: &str) -> Result<Self, RunFolderError> {
-        let cfg: RunConfig = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str(text)
-            .map_err(|e| RunFolderError::ConfigSyntax {
-                path: name.to_string(),
-                line: e.span.start.line.max(1),
-                column: e.span.start.col.max(1),
-                message: e.code.to_string(),
-            })?;
+        let cfg: RunConfig = sarbox_sim::world::ron_options().from_str(text).map_err(|e| RunFolderError::ConfigSyntax {
+            path: name.to_string(),
+            line: e.span.start.line.max(1),
+            column: e.span.start.col.max(1),
+            message: e.code.to_string(),
+        })?;
         cfg.world.validate()?;
         Ok(cfg)
     }

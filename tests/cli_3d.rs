@@ -2,7 +2,7 @@
 //! files, figures, shards that merge into the unsharded result, and the errors.
 
 use sarbox::experiments3d;
-use sarbox_sim::experiment3d::Compare3dResult;
+use sarbox_sim::experiments::mission3d::Compare3dResult;
 use std::path::Path;
 use std::process::{Command, Output};
 

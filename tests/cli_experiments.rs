@@ -1,7 +1,7 @@
 //! `sarbox sweep`, `sarbox compare` and `sarbox merge` on the 2D simulator: tables, figures,
 //! and shards that merge into exactly the unsharded result.
 
-use sarbox_sim::experiment::{CompareTable, SweepTable};
+use sarbox_sim::experiments::grid2d::{CompareTable, SweepTable};
 use std::path::Path;
 use std::process::{Command, Output};
 

@@ -14,7 +14,7 @@
 //! `PlannerConfig::of(kind)`'s default. One target, epoch limit 100 (runs that hit it count 100).
 
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiment::{CompareSpec, CompareTable, compare};
+use sarbox_sim::experiments::grid2d::{CompareSpec, CompareTable, compare};
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d, World2d};
 
 const SEEDS: u32 = 20;

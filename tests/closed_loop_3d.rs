@@ -1,8 +1,8 @@
-//! Closed loop in the 3D sandbox: whole missions (rapier scene, quadrotor, navigator, camera,
+//! Closed loop in the 3D sandbox: whole missions (parry3d scene, quadrotor, navigator, camera,
 //! noisy perception, world model, COP) flown by the real Shrinking POMCP and Lawnmower planners.
 //!
 //! Claims checked (issue 4, "Closed-loop tests in CI"), on 4 bundled worlds x 16 seeds, paired
-//! on the same seeds (`sarbox_sim::stats::paired` of shrinking − lawnmower):
+//! on the same seeds (`sarbox_sim::metrics::stats::paired` of shrinking − lawnmower):
 //! - Shrinking's COP completeness is not lower: the upper end of the 95% CI of the completeness
 //!   difference is >= 0;
 //! - Shrinking's COP reporting latency is lower: the whole 95% CI of the latency difference lies
@@ -33,7 +33,7 @@
 
 use rayon::prelude::*;
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiment3d::{Compare3dResult, Compare3dSpec, PlannerOverride, Run3d, compare3d, fly};
+use sarbox_sim::experiments::mission3d::{Compare3dResult, Compare3dSpec, PlannerOverride, Run3d, compare3d, fly};
 use sarbox_sim::world::{BeliefSpec, World};
 use std::path::PathBuf;
 use std::sync::OnceLock;

@@ -11,16 +11,16 @@
 //! ```
 //!
 //! Hashes are FNV-1a over f64 bits in a fixed order (`Run2d::fingerprint` for 2D,
-//! `sarbox_sim::soak::report_fingerprint` for 3D); wall-clock fields (`timing`,
+//! `sarbox_sim::experiments::soak::report_fingerprint` for 3D); wall-clock fields (`timing`,
 //! `PlanStats::time_s`, `Run2d::planner_time_s`) are excluded. See docs/determinism.md.
 
 use rayon::prelude::*;
 use sarbox_planner::{PlannerConfig, PlannerKind, build_planner};
+use sarbox_sim::experiments::soak::report_fingerprint;
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d, run_2d};
 use sarbox_sim::mission::{MissionOptions, run_world};
-use sarbox_sim::randworld::{RandSize, random_world};
-use sarbox_sim::soak::report_fingerprint;
 use sarbox_sim::world::World;
+use sarbox_sim::world::random::{RandSize, random_world};
 use std::path::PathBuf;
 
 const SMALL: &str = include_str!("../worlds/small.ron");

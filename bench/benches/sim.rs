@@ -5,11 +5,11 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
 use sarbox_planner::{SimRng, Vec3};
-use sarbox_sim::camera::{Camera, CoverageSampling};
-use sarbox_sim::navigator::{Navigator, NavigatorConfig, rasterize};
-use sarbox_sim::perception::PerceptionModel;
-use sarbox_sim::quadrotor::QuadrotorLimits;
-use sarbox_sim::scene::Scene;
+use sarbox_sim::physics::navigator::{Navigator, NavigatorConfig, rasterize};
+use sarbox_sim::physics::quadrotor::QuadrotorLimits;
+use sarbox_sim::physics::scene::Scene;
+use sarbox_sim::sensing::camera::{Camera, CoverageSampling};
+use sarbox_sim::sensing::perception::PerceptionModel;
 use sarbox_sim::world::World;
 use std::hint::black_box;
 

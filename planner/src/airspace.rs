@@ -1,10 +1,11 @@
 //! What the planner may ask of the world: is a drone-sized ball free here, now?
 //!
 //! The 2D surrogate answers from an obstacle raster ([`RasterAirspace`]); the
-//! 3D sandbox answers with rapier collision queries. Valid positions, height
+//! 3D sandbox answers with parry3d collision queries. Valid positions, height
 //! adjustment and the rollout raster are all built from this one question.
 
 use crate::geom::{Vec2, Vec3};
+use crate::hash::fnv1a;
 use serde::{Deserialize, Serialize};
 
 /// The planner's view of obstacles and active no-fly volumes.
@@ -24,18 +25,6 @@ pub trait Airspace {
     fn fingerprint(&self) -> u64 {
         0
     }
-}
-
-/// FNV-1a over 64-bit words: the fingerprint hash used by the airspaces.
-pub fn fnv1a(words: impl IntoIterator<Item = u64>) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for w in words {
-        for b in w.to_le_bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    h
 }
 
 /// A boolean obstacle raster over the map at a fixed resolution (true = blocked).

@@ -3,6 +3,10 @@
 use crate::geom::Vec2;
 use serde::{Deserialize, Serialize};
 
+/// Largest grid side N any sarbox grid may have (a million cells; the paper uses 20). World
+/// files and 2D scenarios both refuse more, before anything of that size is allocated.
+pub const MAX_GRID_N: u16 = 1000;
+
 /// One grid cell, `(i, j)` = (column counted east, row counted north).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct Cell {

@@ -13,6 +13,7 @@ pub mod config;
 pub mod error;
 pub mod geom;
 pub mod grid;
+pub mod hash;
 pub mod height;
 pub mod models;
 pub mod planner;

@@ -1,10 +1,10 @@
 //! Long soak: `cargo run --release -p sarbox-sim --example soak -- [missions] [seed] [small|full] [examples per kind]`.
 //!
-//! Flies random missions with every planner (see `sarbox_sim::soak`) and prints the counts
+//! Flies random missions with every planner (see `sarbox_sim::experiments::soak`) and prints the counts
 //! and examples as JSON-like debug text.
 
-use sarbox_sim::randworld::RandSize;
-use sarbox_sim::soak::{SoakSpec, soak};
+use sarbox_sim::experiments::soak::{SoakSpec, soak};
+use sarbox_sim::world::random::RandSize;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

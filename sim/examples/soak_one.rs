@@ -4,9 +4,9 @@
 //! the soak's checks of that mission.
 
 use sarbox_planner::PlannerKind;
+use sarbox_sim::experiments::soak::check_mission;
 use sarbox_sim::mission::{MissionOptions, run_world};
-use sarbox_sim::randworld::{RandSize, random_world};
-use sarbox_sim::soak::check_mission;
+use sarbox_sim::world::random::{RandSize, random_world};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -5,18 +5,14 @@
 
 #![warn(missing_docs)]
 
-pub mod camera;
-pub mod cop;
-pub mod experiment;
-pub mod experiment3d;
+/// The sarbox version (one number for the whole workspace), written into every result file.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+pub mod experiments;
 pub mod grid2d;
+pub mod metrics;
 pub mod mission;
-pub mod navigator;
-pub mod perception;
-pub mod quadrotor;
-pub mod randworld;
-pub mod scene;
-pub mod soak;
-pub mod stats;
+pub mod physics;
+pub mod sensing;
 pub mod world;
 pub mod worldmodel;

@@ -24,7 +24,7 @@
 //! A reported track's cell is set to 0 in the belief: that target is found, and the
 //! planner looks for the rest.
 
-use crate::perception::Detection;
+use crate::sensing::perception::Detection;
 use crate::world::{Colour, EntityOfInterest, VehicleClass};
 use sarbox_planner::{Belief, Cell, Vec2};
 use serde::{Deserialize, Serialize};

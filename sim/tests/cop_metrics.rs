@@ -1,7 +1,7 @@
 //! COP bookkeeping and metrics on hand-made scenarios with known answers.
 
 use sarbox_planner::Vec2;
-use sarbox_sim::cop::{Cop, CopConfig, CopError, Report, ReportId, Target, targets_of_interest};
+use sarbox_sim::metrics::cop::{Cop, CopConfig, CopError, Report, ReportId, Target, targets_of_interest};
 use sarbox_sim::world::{Colour, EntityOfInterest, Vehicle, VehicleClass};
 
 use Colour::*;
@@ -321,6 +321,6 @@ fn metrics_are_deterministic_and_serialise() {
     let a = cop.metrics();
     assert_eq!(a, cop.clone().metrics());
     let text = ron::to_string(&a).unwrap();
-    let back: sarbox_sim::cop::CopMetrics = ron::from_str(&text).unwrap();
+    let back: sarbox_sim::metrics::cop::CopMetrics = ron::from_str(&text).unwrap();
     assert_eq!(back, a);
 }

@@ -2,7 +2,7 @@
 
 use proptest::prelude::*;
 use sarbox_planner::Vec2;
-use sarbox_sim::cop::{Cop, CopConfig, Report, ReportId, Target};
+use sarbox_sim::metrics::cop::{Cop, CopConfig, Report, ReportId, Target};
 use sarbox_sim::world::{Colour, VehicleClass};
 
 fn class(i: usize) -> VehicleClass {

@@ -2,7 +2,7 @@
 //! the paired statistics on a constructed case, serde round trip, and errors on bad specs.
 
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiment3d::{
+use sarbox_sim::experiments::mission3d::{
     ALL_WORLDS, Compare3dError, Compare3dResult, Compare3dSpec, Metric, PlannerOverride, Run3d, RunCurves, compare3d, merge,
 };
 use sarbox_sim::mission::EndReason;
@@ -312,7 +312,7 @@ fn progress_sees_every_run_and_does_not_change_the_result() {
     let mut spec = tiny();
     spec.shard = Some((1, 2));
     let calls = AtomicUsize::new(0);
-    let with = sarbox_sim::experiment3d::compare3d_with_progress(&spec, &|r| {
+    let with = sarbox_sim::experiments::mission3d::compare3d_with_progress(&spec, &|r| {
         assert_eq!(r.job % 2, 1);
         calls.fetch_add(1, Ordering::Relaxed);
     })

@@ -13,7 +13,7 @@
 //! - `SARBOX_OUT`: a directory to write `summary.md`, `runs.csv`, `summary.csv`, `paired.csv` into.
 
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiment3d::{Compare3dSpec, PlannerOverride, compare3d};
+use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride, compare3d};
 use sarbox_sim::world::{BeliefSpec, World};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -85,7 +85,7 @@ fn measure_bundled_worlds() {
 #[test]
 #[ignore = "diagnosis: run with --ignored --nocapture"]
 fn print_violations() {
-    use sarbox_sim::experiment3d::fly;
+    use sarbox_sim::experiments::mission3d::fly;
     let name = env_or("SARBOX_WORLD", "nofly_window");
     let world = World::load(worlds_dir().join(format!("{name}.ron"))).expect("bundled world");
     let planner = PlannerKind::from_name(&env_or("SARBOX_PLANNER", "shrinking")).expect("planner");

@@ -2,7 +2,7 @@
 //! and the Markdown / CSV formatting.
 
 use sarbox_planner::{PlannerError, PlannerKind, build_planner};
-use sarbox_sim::experiment::{
+use sarbox_sim::experiments::grid2d::{
     CompareSpec, CompareTable, Summary, SweepSpec, SweepTable, Tuned, compare, compare_with, sweep, sweep_with, t95,
 };
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d};
@@ -201,7 +201,7 @@ fn a_custom_planner_factory_plugs_in() {
 fn the_shared_distance_table_changes_nothing_but_speed() {
     let sc = Scenario2d::paper(BeliefKind::ThreePeaks);
     let w = sarbox_sim::grid2d::World2d::new(&sc).unwrap();
-    let shared = sarbox_sim::experiment::shared_factory(&sc).unwrap();
+    let shared = sarbox_sim::experiments::grid2d::shared_factory(&sc).unwrap();
     let spec = CompareSpec::default();
     for kind in [PlannerKind::Shrinking, PlannerKind::Mcts] {
         let mut cfg = spec.config(kind, BeliefKind::ThreePeaks);

@@ -1,26 +1,26 @@
 //! Scene queries: balls, rays, sweeps and timed no-fly volumes against hand-built worlds.
 
 use sarbox_planner::{Airspace, ObstacleRaster, PlannerConfig, Vec2, Vec3};
-use sarbox_sim::navigator::rasterize;
-use sarbox_sim::scene::{ObstacleKind, Scene};
+use sarbox_sim::physics::navigator::rasterize;
+use sarbox_sim::physics::scene::{ObstacleKind, Scene};
 use sarbox_sim::world::*;
 
 fn world() -> World {
     World {
         name: "scene-test".into(),
         description: String::new(),
-        map: Map { size_m: 100.0, grid_n: 10, origin: None },
+        map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
         start: Start { position: Vec2::new(5.0, 5.0), heading_deg: 0.0 },
-        mission: Mission::default(),
+        mission: MissionSpec::default(),
         buildings: vec![],
         trees: vec![],
         no_fly: vec![],
         vehicles: vec![],
         interest: vec![],
         belief: BeliefSpec::Uniform,
-        camera: Camera::default(),
-        perception: Perception::default(),
-        quadrotor: Quadrotor::default(),
+        camera: CameraSpec::default(),
+        perception: PerceptionSpec::default(),
+        quadrotor: QuadrotorSpec::default(),
         planner: PlannerConfig::default(),
     }
 }
@@ -246,6 +246,6 @@ fn bad_geometry_is_an_error_not_a_panic() {
 fn scene_is_shareable_across_threads() {
     fn assert_send_sync<T: Send + Sync>() {}
     assert_send_sync::<Scene>();
-    assert_send_sync::<sarbox_sim::navigator::Navigator>();
-    assert_send_sync::<sarbox_sim::camera::Camera>();
+    assert_send_sync::<sarbox_sim::physics::navigator::Navigator>();
+    assert_send_sync::<sarbox_sim::sensing::camera::Camera>();
 }

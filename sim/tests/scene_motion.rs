@@ -3,27 +3,27 @@
 
 use proptest::prelude::*;
 use sarbox_planner::{PlannerConfig, Vec2, Vec3};
-use sarbox_sim::navigator::{FollowStatus, NavError, NavPath, Navigator, NavigatorConfig, PathFollower, UnreachableReason};
-use sarbox_sim::quadrotor::{Quadrotor, QuadrotorLimits};
-use sarbox_sim::scene::Scene;
+use sarbox_sim::physics::navigator::{FollowStatus, NavError, NavPath, Navigator, NavigatorConfig, PathFollower, UnreachableReason};
+use sarbox_sim::physics::quadrotor::{Quadrotor, QuadrotorLimits};
+use sarbox_sim::physics::scene::Scene;
 use sarbox_sim::world::*;
 
 fn world() -> World {
     World {
         name: "motion-test".into(),
         description: String::new(),
-        map: Map { size_m: 100.0, grid_n: 10, origin: None },
+        map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
         start: Start { position: Vec2::new(5.0, 5.0), heading_deg: 0.0 },
-        mission: Mission::default(),
+        mission: MissionSpec::default(),
         buildings: vec![],
         trees: vec![],
         no_fly: vec![],
         vehicles: vec![],
         interest: vec![],
         belief: BeliefSpec::Uniform,
-        camera: Camera::default(),
-        perception: Perception::default(),
-        quadrotor: sarbox_sim::world::Quadrotor::default(),
+        camera: CameraSpec::default(),
+        perception: PerceptionSpec::default(),
+        quadrotor: sarbox_sim::world::QuadrotorSpec::default(),
         planner: PlannerConfig::default(),
     }
 }
@@ -33,7 +33,7 @@ fn building(cx: f64, cy: f64, w: f64, d: f64, h: f64) -> Building {
 }
 
 fn limits() -> QuadrotorLimits {
-    QuadrotorLimits::from(&sarbox_sim::world::Quadrotor::default())
+    QuadrotorLimits::from(&sarbox_sim::world::QuadrotorSpec::default())
 }
 
 fn navigator() -> Navigator {

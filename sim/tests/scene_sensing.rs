@@ -2,27 +2,27 @@
 
 use rand::SeedableRng;
 use sarbox_planner::{Cell, PlannerConfig, SimRng, Vec2, Vec3};
-use sarbox_sim::camera::{Camera, CoverageSampling, TARGET_SIGHT_HEIGHT_M};
-use sarbox_sim::perception::PerceptionModel;
-use sarbox_sim::scene::Scene;
+use sarbox_sim::physics::scene::Scene;
+use sarbox_sim::sensing::camera::{Camera, CoverageSampling, TARGET_SIGHT_HEIGHT_M};
+use sarbox_sim::sensing::perception::PerceptionModel;
 use sarbox_sim::world::{self, *};
 
 fn world() -> World {
     World {
         name: "sensing-test".into(),
         description: String::new(),
-        map: Map { size_m: 100.0, grid_n: 10, origin: None },
+        map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
         start: Start { position: Vec2::new(5.0, 5.0), heading_deg: 0.0 },
-        mission: Mission::default(),
+        mission: MissionSpec::default(),
         buildings: vec![],
         trees: vec![],
         no_fly: vec![],
         vehicles: vec![],
         interest: vec![],
         belief: BeliefSpec::Uniform,
-        camera: world::Camera::default(),
-        perception: Perception::default(),
-        quadrotor: world::Quadrotor::default(),
+        camera: world::CameraSpec::default(),
+        perception: PerceptionSpec::default(),
+        quadrotor: world::QuadrotorSpec::default(),
         planner: PlannerConfig::default(),
     }
 }
@@ -37,7 +37,7 @@ fn ground(x: f64, y: f64) -> Vec3 {
 
 /// The default camera (hfov 90, vfov 60, pitch -45, range 60) at (50, 50, 10) looking east.
 fn camera() -> Camera {
-    let mut c = Camera::new(&world::Camera::default()).unwrap();
+    let mut c = Camera::new(&world::CameraSpec::default()).unwrap();
     c.set_pose(Vec3::new(50.0, 50.0, 10.0), 0.0);
     c
 }
@@ -63,7 +63,7 @@ fn camera_sees_ahead_not_behind_nor_beyond_range_nor_through_a_building() {
     assert!(!c.in_frustum(ground(51.0, 50.0)));
     assert!(!c.in_frustum(ground(90.0, 50.0)));
     // Out of range: a short-range camera along its own axis.
-    let mut short = Camera::new(&world::Camera { range_m: 10.0, ..world::Camera::default() }).unwrap();
+    let mut short = Camera::new(&world::CameraSpec { range_m: 10.0, ..world::CameraSpec::default() }).unwrap();
     short.set_pose(Vec3::new(50.0, 50.0, 10.0), 0.0);
     let f = short.forward();
     let along = |d: f64| Vec3::new(50.0 + f.x * d, 50.0 + f.y * d, 10.0 + f.z * d);
@@ -97,9 +97,9 @@ fn camera_sees_ahead_not_behind_nor_beyond_range_nor_through_a_building() {
 fn seen_cells_cover_the_footprint_and_respect_occlusion() {
     let s = Scene::build(&world()).unwrap();
     let grid = world().grid();
-    let mut c = Camera::new(&world::Camera::default()).unwrap();
+    let mut c = Camera::new(&world::CameraSpec::default()).unwrap();
     c.set_pose(Vec3::new(45.0, 45.0, 10.0), 0.0);
-    let p = |r: f64| PerceptionModel::new(&Perception::default()).unwrap().p_detect(r);
+    let p = |r: f64| PerceptionModel::new(&PerceptionSpec::default()).unwrap().p_detect(r);
     let cells = c.seen_cells(&s, &grid, &CoverageSampling::default(), p);
     let has = |i: u16, j: u16| cells.iter().any(|sc| sc.cell == Cell::new(i, j));
     // Camera in cell (4, 4) looking east; the ground footprint is about x in 47.7..62, |y - 45| < 17.
@@ -156,7 +156,7 @@ fn perception_is_deterministic_for_a_seed() {
 fn detection_rate_matches_the_range_curve() {
     for range_half_m in [40.0, 10.0] {
         let mut w = world();
-        w.perception = Perception { range_half_m, false_positives_per_frame: 0.0, ..Perception::default() };
+        w.perception = PerceptionSpec { range_half_m, false_positives_per_frame: 0.0, ..PerceptionSpec::default() };
         let s = Scene::build(&w).unwrap();
         let c = camera();
         let v = [vehicle(60.0, 50.0, VehicleClass::Sedan, Colour::Red)];
@@ -176,7 +176,7 @@ fn detection_rate_matches_the_range_curve() {
 #[test]
 fn confusion_noise_and_appearance_time() {
     let mut w = world();
-    w.perception = Perception {
+    w.perception = PerceptionSpec {
         p_detect_max: 1.0,
         range_half_m: 1e6,
         class_confusion: 0.3,
@@ -209,8 +209,8 @@ fn confusion_noise_and_appearance_time() {
     assert!((mx - 60.0).abs() < 4.0 * 2.0 / (n as f64).sqrt());
     assert!((sx - 2.0).abs() < 0.1, "{sx}");
     // Conditions scale the model: fog halves the range and raises confusion.
-    let fog = PerceptionModel::new(&Perception { conditions: Conditions::Fog, ..Perception::default() }).unwrap();
-    let clear = PerceptionModel::new(&Perception::default()).unwrap();
+    let fog = PerceptionModel::new(&PerceptionSpec { conditions: Conditions::Fog, ..PerceptionSpec::default() }).unwrap();
+    let clear = PerceptionModel::new(&PerceptionSpec::default()).unwrap();
     assert!(fog.p_detect(30.0) < clear.p_detect(30.0));
     assert!(fog.params().class_confusion > clear.params().class_confusion);
 }
@@ -218,7 +218,7 @@ fn confusion_noise_and_appearance_time() {
 #[test]
 fn false_positive_count_is_poisson_mean() {
     let mut w = world();
-    w.perception = Perception { false_positives_per_frame: 2.0, ..Perception::default() };
+    w.perception = PerceptionSpec { false_positives_per_frame: 2.0, ..PerceptionSpec::default() };
     let s = Scene::build(&w).unwrap();
     let c = camera();
     let m = PerceptionModel::new(&w.perception).unwrap();

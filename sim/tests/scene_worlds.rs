@@ -1,11 +1,11 @@
 //! Every bundled world builds a scene, and the navigator and camera work on it.
 
 use sarbox_planner::Vec3;
-use sarbox_sim::camera::{Camera, CoverageSampling};
-use sarbox_sim::navigator::{Navigator, NavigatorConfig};
-use sarbox_sim::perception::PerceptionModel;
-use sarbox_sim::quadrotor::QuadrotorLimits;
-use sarbox_sim::scene::Scene;
+use sarbox_sim::physics::navigator::{Navigator, NavigatorConfig};
+use sarbox_sim::physics::quadrotor::QuadrotorLimits;
+use sarbox_sim::physics::scene::Scene;
+use sarbox_sim::sensing::camera::{Camera, CoverageSampling};
+use sarbox_sim::sensing::perception::PerceptionModel;
 use sarbox_sim::world::World;
 
 fn bundled() -> Vec<(String, World)> {

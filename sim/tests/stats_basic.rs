@@ -1,6 +1,6 @@
 //! Statistics helpers against known values.
 
-use sarbox_sim::stats::{Summary, ci95, mean, median, paired, quantile, sample_sd, std_error, t95};
+use sarbox_sim::metrics::stats::{Summary, ci95, mean, median, paired, quantile, sample_sd, std_error, t95};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol

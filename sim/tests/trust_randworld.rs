@@ -1,8 +1,8 @@
 //! The random world generator: every world is valid, reproducible and covers every feature.
 
 use proptest::prelude::*;
-use sarbox_sim::randworld::{RandSize, START_CLEARANCE_M, VEHICLE_CLEARANCE_M, random_world};
 use sarbox_sim::world::geometry::dist_to_rotated_rect;
+use sarbox_sim::world::random::{RandSize, START_CLEARANCE_M, VEHICLE_CLEARANCE_M, random_world};
 use sarbox_sim::world::*;
 
 fn check(seed: u64, size: RandSize) {

@@ -1,6 +1,6 @@
 //! CI soak: a few hundred short random missions with every planner, every invariant checked.
 //!
-//! Counts (see `sarbox_sim::soak`): collisions, no-fly incursions, panics, stuck drones
+//! Counts (see `sarbox_sim::experiments::soak`): collisions, no-fly incursions, panics, stuck drones
 //! (inside a 1 m ball for 30 s of mission time before the mission ended), NaN anywhere,
 //! planner fallbacks, errors. Collisions, panics, NaN and errors must be zero. No-fly
 //! incursions, stuck windows and fallbacks are allowed only where the drone was boxed in
@@ -10,10 +10,10 @@
 //! boxing drones in; see docs/determinism.md).
 
 use sarbox_planner::PlannerKind;
-use sarbox_sim::randworld::RandSize;
-use sarbox_sim::soak::{SoakSpec, soak};
+use sarbox_sim::experiments::soak::{SoakSpec, soak};
+use sarbox_sim::world::random::RandSize;
 
-fn print(r: &sarbox_sim::soak::SoakReport) {
+fn print(r: &sarbox_sim::experiments::soak::SoakReport) {
     eprintln!(
         "soak: {} missions, collisions {}, no-fly {}, panics {}, stuck {}, nan {}, fallbacks {}, errors {}, boxed in {}, unexplained {}; {:.0} sim s, {} epochs",
         r.missions,
@@ -34,7 +34,7 @@ fn print(r: &sarbox_sim::soak::SoakReport) {
     }
 }
 
-fn assert_sound(r: &sarbox_sim::soak::SoakReport) {
+fn assert_sound(r: &sarbox_sim::experiments::soak::SoakReport) {
     print(r);
     assert_eq!(r.collisions, 0, "collisions");
     assert_eq!(r.no_fly_incursions, 0, "no-fly incursions");
@@ -84,15 +84,15 @@ fn soak_strict_all_zero() {
 #[test]
 fn regression_collision_seed_5536297510928208077() {
     let seed = 5536297510928208077;
-    let w = sarbox_sim::randworld::random_world(seed, RandSize::Small);
-    let c = sarbox_sim::soak::check_mission(&w, PlannerKind::Mcts, seed);
+    let w = sarbox_sim::world::random::random_world(seed, RandSize::Small);
+    let c = sarbox_sim::experiments::soak::check_mission(&w, PlannerKind::Mcts, seed);
     assert_eq!(c.collisions, 0, "{:?}", c.first_violation);
 }
 
 #[test]
 fn stuck_detector_definition() {
     use sarbox_planner::Vec3;
-    use sarbox_sim::soak::stuck_window;
+    use sarbox_sim::experiments::soak::stuck_window;
     let p = |x: f64| Vec3::new(x, 0.0, 10.0);
     // Hovering 40 s in place: stuck from the first sample.
     let hover: Vec<_> = (0..=80).map(|k| (k as f64 * 0.5, p(0.0))).collect();

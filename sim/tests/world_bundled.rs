@@ -121,7 +121,7 @@ fn small_world_is_small() {
     assert!((1..=2).contains(&w.targets().count()));
 }
 
-/// A geometric stand-in for the rapier airspace: ball-vs-box and ball-vs-cylinder distances.
+/// A geometric stand-in for the 3D scene airspace: ball-vs-box and ball-vs-cylinder distances.
 struct GeomAirspace<'a>(&'a World);
 
 fn cyl_dist(p: Vec3, c: Vec2, r: f64, z0: f64, z1: f64) -> f64 {

@@ -1,6 +1,6 @@
 //! Syntax and semantic errors of world files: positions, carets and field paths.
 
-use sarbox_sim::world::{Conditions, Perception, World, WorldError, limits};
+use sarbox_sim::world::{Conditions, PerceptionSpec, World, WorldError, limits};
 
 const BASE: &str = r#"// test world
 World(
@@ -272,18 +272,18 @@ fn io_errors_name_the_path() {
 
 #[test]
 fn conditions_shorten_range_and_raise_confusion() {
-    let clear = Perception::default().effective();
+    let clear = PerceptionSpec::default().effective();
     assert_eq!(clear.range_half_m, 40.0);
     for c in [Conditions::Fog, Conditions::Night, Conditions::Rain] {
-        let e = Perception { conditions: c, ..Perception::default() }.effective();
+        let e = PerceptionSpec { conditions: c, ..PerceptionSpec::default() }.effective();
         assert!(e.range_half_m < clear.range_half_m, "{c:?}");
         assert!(e.class_confusion > clear.class_confusion && e.colour_confusion > clear.colour_confusion, "{c:?}");
         assert!(e.p_detect_max <= clear.p_detect_max);
     }
-    let fog = Perception { conditions: Conditions::Fog, ..Perception::default() }.effective();
+    let fog = PerceptionSpec { conditions: Conditions::Fog, ..PerceptionSpec::default() }.effective();
     assert_eq!(fog.range_half_m, 20.0);
     assert!((clear.p_detect_at(40.0) - 0.95 / 2.0).abs() < 1e-12);
     // Confusion is capped at 0.5.
-    let p = Perception { conditions: Conditions::Night, colour_confusion: 0.4, ..Perception::default() }.effective();
+    let p = PerceptionSpec { conditions: Conditions::Night, colour_confusion: 0.4, ..PerceptionSpec::default() }.effective();
     assert_eq!(p.colour_confusion, 0.5);
 }

@@ -203,9 +203,9 @@ prop_compose! {
         World {
             name: "fuzz".into(),
             description: String::new(),
-            map: Map { size_m: size, grid_n, origin: None },
+            map: MapSpec { size_m: size, grid_n, origin: None },
             start: Start { position: start, heading_deg: 0.0 },
-            mission: Mission {
+            mission: MissionSpec {
                 time_limit_s: m.0, h_init_m: m.1, dh_m: m.2, h_max_m: m.3, tau: m.4, samples_per_side: m.5,
                 sim_dt_s: m.6, planning_latency_s: m.7, report_threshold: m.8, expected_targets: None,
             },
@@ -215,9 +215,9 @@ prop_compose! {
             vehicles: vehicles.into_iter().map(|(class, colour, position, yaw_deg, appears_at_s)| Vehicle { class, colour, position, yaw_deg, appears_at_s }).collect(),
             interest: interest.into_iter().map(|(class, colour)| EntityOfInterest { class, colour }).collect(),
             belief,
-            camera: Camera { hfov_deg: cam.0, vfov_deg: cam.1, pitch_deg: cam.2, range_m: cam.3, frame_rate_hz: cam.4 },
-            perception: Perception { conditions: per.0, p_detect_max: per.1, range_half_m: per.2, class_confusion: per.3, colour_confusion: per.4, false_positives_per_frame: per.5, location_sigma_m: per.6 },
-            quadrotor: Quadrotor { max_speed_mps: quad.0, max_accel_mps2: quad.1, max_climb_mps: quad.2, radius_m: quad.3 },
+            camera: CameraSpec { hfov_deg: cam.0, vfov_deg: cam.1, pitch_deg: cam.2, range_m: cam.3, frame_rate_hz: cam.4 },
+            perception: PerceptionSpec { conditions: per.0, p_detect_max: per.1, range_half_m: per.2, class_confusion: per.3, colour_confusion: per.4, false_positives_per_frame: per.5, location_sigma_m: per.6 },
+            quadrotor: QuadrotorSpec { max_speed_mps: quad.0, max_accel_mps2: quad.1, max_climb_mps: quad.2, radius_m: quad.3 },
             planner,
         }
     }

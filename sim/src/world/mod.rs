@@ -7,6 +7,7 @@
 pub mod error;
 pub mod geometry;
 mod locate;
+pub mod random;
 pub mod schema;
 mod validate;
 
@@ -16,6 +17,18 @@ pub use validate::limits;
 
 use sarbox_planner::{Belief, BeliefShape, Grid, HeightParams, PlannerConfig, Vec2};
 use std::path::Path;
+
+/// The RON dialect of every sarbox file (worlds, run configs, experiment specs): optional
+/// fields may be written without `Some(...)`.
+pub fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+}
+
+/// How sarbox writes RON: pretty, no struct names (the files stay hand-editable), nesting up
+/// to `depth` levels on separate lines.
+pub fn ron_pretty(depth: usize) -> ron::ser::PrettyConfig {
+    ron::ser::PrettyConfig::new().struct_names(false).depth_limit(depth)
+}
 
 /// Largest world file accepted, bytes (checked before parsing).
 pub const MAX_FILE_BYTES: usize = 64 * 1024 * 1024;
@@ -66,10 +79,7 @@ impl World {
                 limit: MAX_FILE_BYTES as u64,
             });
         }
-        ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str::<World>(text)
-            .map_err(|e| error::syntax(text, source_name, &e))
+        ron_options().from_str::<World>(text).map_err(|e| error::syntax(text, source_name, &e))
     }
 
     /// Runs the semantic checks on a world built in code (messages carry field paths, no positions).
@@ -80,7 +90,7 @@ impl World {
 
     /// Serialises the world as pretty RON that [`World::from_str`] reads back.
     pub fn to_ron(&self) -> Result<String, WorldError> {
-        let cfg = ron::ser::PrettyConfig::new().struct_names(false).depth_limit(3);
+        let cfg = ron_pretty(3);
         ron::ser::to_string_pretty(self, cfg).map_err(|e| WorldError::Serialize { message: e.to_string() })
     }
 

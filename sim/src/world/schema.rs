@@ -41,12 +41,12 @@ pub struct World {
     pub description: String,
     /// Map extent and planning grid.
     #[serde(default)]
-    pub map: Map,
+    pub map: MapSpec,
     /// Where the drone takes off.
     pub start: Start,
     /// Time limit, altitudes and simulation step.
     #[serde(default)]
-    pub mission: Mission,
+    pub mission: MissionSpec,
     /// Box-shaped buildings.
     #[serde(default)]
     pub buildings: Vec<Building>,
@@ -67,13 +67,13 @@ pub struct World {
     pub belief: BeliefSpec,
     /// Forward camera.
     #[serde(default)]
-    pub camera: Camera,
+    pub camera: CameraSpec,
     /// Perception noise model.
     #[serde(default)]
-    pub perception: Perception,
+    pub perception: PerceptionSpec,
     /// Quadrotor motion limits.
     #[serde(default)]
-    pub quadrotor: Quadrotor,
+    pub quadrotor: QuadrotorSpec,
     /// Planner choice and parameters (`planner.height` is taken from `mission`).
     #[serde(default)]
     pub planner: PlannerConfig,
@@ -82,7 +82,7 @@ pub struct World {
 /// Map extent and planning grid; the map is the square [0, size_m] x [0, size_m].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Map {
+pub struct MapSpec {
     /// Side length L of the square map, metres.
     pub size_m: f64,
     /// Cells per side N of the planning grid.
@@ -91,7 +91,7 @@ pub struct Map {
     pub origin: Option<GeoOrigin>,
 }
 
-impl Default for Map {
+impl Default for MapSpec {
     fn default() -> Self {
         Self { size_m: 400.0, grid_n: 20, origin: None }
     }
@@ -121,7 +121,7 @@ pub struct Start {
 /// Mission settings: clock, altitudes (the paper's height adjustment) and reporting.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Mission {
+pub struct MissionSpec {
     /// Mission time limit, seconds.
     pub time_limit_s: f64,
     /// Initial search altitude h_init, metres.
@@ -144,7 +144,7 @@ pub struct Mission {
     pub expected_targets: Option<f64>,
 }
 
-impl Default for Mission {
+impl Default for MissionSpec {
     fn default() -> Self {
         Self {
             time_limit_s: 300.0,
@@ -374,7 +374,7 @@ pub enum BeliefSpec {
 /// Forward camera, fixed to the drone and yawing with it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Camera {
+pub struct CameraSpec {
     /// Horizontal field of view, degrees.
     pub hfov_deg: f64,
     /// Vertical field of view, degrees.
@@ -387,7 +387,7 @@ pub struct Camera {
     pub frame_rate_hz: f64,
 }
 
-impl Default for Camera {
+impl Default for CameraSpec {
     fn default() -> Self {
         Self { hfov_deg: 90.0, vfov_deg: 60.0, pitch_deg: -45.0, range_m: 60.0, frame_rate_hz: 5.0 }
     }
@@ -464,10 +464,10 @@ impl Conditions {
     }
 }
 
-/// Seeded perception noise model (clear-weather values; see [`Perception::effective`]).
+/// Seeded perception noise model (clear-weather values; see [`PerceptionSpec::effective`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Perception {
+pub struct PerceptionSpec {
     /// Environmental conditions that scale the parameters below.
     pub conditions: Conditions,
     /// Detection probability at zero range.
@@ -484,7 +484,7 @@ pub struct Perception {
     pub location_sigma_m: f64,
 }
 
-impl Default for Perception {
+impl Default for PerceptionSpec {
     fn default() -> Self {
         Self {
             conditions: Conditions::Clear,
@@ -523,7 +523,7 @@ impl PerceptionParams {
     }
 }
 
-impl Perception {
+impl PerceptionSpec {
     /// The effective parameters under this scenario's conditions.
     pub fn effective(&self) -> PerceptionParams {
         let f = self.conditions.factors();
@@ -541,7 +541,7 @@ impl Perception {
 /// Kinematic quadrotor limits.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Quadrotor {
+pub struct QuadrotorSpec {
     /// Highest horizontal speed, m/s.
     pub max_speed_mps: f64,
     /// Highest acceleration, m/s².
@@ -552,7 +552,7 @@ pub struct Quadrotor {
     pub radius_m: f64,
 }
 
-impl Default for Quadrotor {
+impl Default for QuadrotorSpec {
     fn default() -> Self {
         Self { max_speed_mps: 8.0, max_accel_mps2: 4.0, max_climb_mps: 3.0, radius_m: 0.6 }
     }

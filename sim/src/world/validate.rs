@@ -10,8 +10,8 @@ use sarbox_planner::{HeightParams, PlannerConfig, PlannerError, PomcpConfig, Rol
 
 /// Size limits a world must respect (they protect memory and run time).
 pub mod limits {
-    /// Largest planning grid side N.
-    pub const MAX_GRID_N: u16 = 1000;
+    /// Largest planning grid side N (the planner crate's limit).
+    pub use sarbox_planner::grid::MAX_GRID_N;
     /// Largest map side L, metres (100 km).
     pub const MAX_MAP_SIZE_M: f64 = 100_000.0;
     /// Most entries in any one list (buildings, trees, no-fly zones, vehicles, peaks, regions).

@@ -20,6 +20,7 @@ use crate::world::{self, NoFlyShape, World};
 use parry3d::math::{Pose, Rot3, Vector};
 use parry3d::query::{DefaultQueryDispatcher, Ray, ShapeCastOptions};
 use parry3d::shape::{Ball, CompositeShapeRef, Compound, ConvexPolyhedron, Cuboid, Cylinder, SharedShape};
+use sarbox_planner::hash::fnv1a;
 use sarbox_planner::{Airspace, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -200,7 +201,7 @@ impl ActiveSet {
         match self.bits.len() {
             0 => 0,
             1 => self.bits[0],
-            _ => fnv(self.bits.iter().copied()),
+            _ => fnv1a(self.bits.iter().copied()),
         }
     }
     fn insert(&mut self, i: usize) {
@@ -315,7 +316,7 @@ impl Scene {
             words.push(v.no_earlier_than_s.map_or(u64::MAX, f64::to_bits));
             words.push(v.no_later_than_s.map_or(u64::MAX, f64::to_bits));
         }
-        let fingerprint = fnv(words.into_iter());
+        let fingerprint = fnv1a(words);
         Self { map_size_m, drone_radius_m, obstacles, compound, no_fly, fingerprint }
     }
 
@@ -664,17 +665,6 @@ fn prism_words(p: &Prism, w: &mut Vec<u64>) {
         }
     }
     w.extend([p.z_min.to_bits(), p.z_max.to_bits()]);
-}
-
-fn fnv(words: impl Iterator<Item = u64>) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for w in words {
-        for byte in w.to_le_bytes() {
-            h ^= byte as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    h
 }
 
 fn check_finite(what: &str, v: f64) -> Result<(), SceneError> {

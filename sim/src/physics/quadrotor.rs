@@ -51,8 +51,8 @@ pub struct QuadrotorLimits {
     pub radius_m: f64,
 }
 
-impl From<&world::Quadrotor> for QuadrotorLimits {
-    fn from(q: &world::Quadrotor) -> Self {
+impl From<&world::QuadrotorSpec> for QuadrotorLimits {
+    fn from(q: &world::QuadrotorSpec) -> Self {
         Self { max_speed_mps: q.max_speed_mps, max_accel_mps2: q.max_accel_mps2, max_climb_mps: q.max_climb_mps, radius_m: q.radius_m }
     }
 }

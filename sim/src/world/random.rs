@@ -77,7 +77,7 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
     let h_init_m = g.f(8.0, 15.0).round();
     let samples_per_side = g.rng.random_range(3..=5usize);
     let sim_dt_s = if g.chance(0.5) { 0.05 } else { 0.1 };
-    let mission = Mission {
+    let mission = MissionSpec {
         time_limit_s,
         h_init_m,
         dh_m: g.f(2.0, 4.0).round(),
@@ -89,8 +89,12 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
         report_threshold: g.f(0.6, 0.95),
         expected_targets: None,
     };
-    let quadrotor =
-        Quadrotor { max_speed_mps: g.f(4.0, 10.0), max_accel_mps2: g.f(2.0, 5.0), max_climb_mps: g.f(2.0, 4.0), radius_m: g.f(0.3, 0.8) };
+    let quadrotor = QuadrotorSpec {
+        max_speed_mps: g.f(4.0, 10.0),
+        max_accel_mps2: g.f(2.0, 5.0),
+        max_climb_mps: g.f(2.0, 4.0),
+        radius_m: g.f(0.3, 0.8),
+    };
     let start = Vec2::new(g.f(0.1 * l, 0.9 * l), g.f(0.1 * l, 0.9 * l));
     let near_start = |p: Vec2, r: f64| p.dist(start) < r + quadrotor.radius_m + START_CLEARANCE_M;
 
@@ -179,14 +183,14 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
 
     let belief = g.belief(l, n);
     let frame_rate_hz = g.f(1.0, (1.0 / sim_dt_s).min(10.0));
-    let camera = Camera {
+    let camera = CameraSpec {
         hfov_deg: g.f(50.0, 110.0),
         vfov_deg: g.f(40.0, 80.0),
         pitch_deg: g.f(-80.0, -20.0),
         range_m: g.f(30.0, 90.0),
         frame_rate_hz,
     };
-    let perception = Perception {
+    let perception = PerceptionSpec {
         conditions: g.pick(&[Conditions::Clear, Conditions::Fog, Conditions::Night, Conditions::Rain]),
         p_detect_max: g.f(0.6, 1.0),
         range_half_m: g.f(20.0, 60.0),
@@ -222,7 +226,7 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
     World {
         name: format!("random-{seed:016x}"),
         description: format!("random world of seed {seed} ({size:?})"),
-        map: Map { size_m: l, grid_n: n, origin: None },
+        map: MapSpec { size_m: l, grid_n: n, origin: None },
         start: Start { position: start, heading_deg: g.f(-180.0, 180.0) },
         mission,
         buildings,

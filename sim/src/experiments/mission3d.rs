@@ -20,31 +20,31 @@
 //! budgets (`pomcp.max_time_ms`) are refused: they would make a run depend on the machine.
 //!
 //! # Metrics and statistics
-//! Per run: the COP metrics of [`CopMetrics`](crate::cop::CopMetrics) (completeness at the time
+//! Per run: the COP metrics of [`CopMetrics`](crate::metrics::cop::CopMetrics) (completeness at the time
 //! limit, accuracy, mean latency with never-reported targets at the penalty
 //! `time_limit - scope_start`, never-reported count, found share, time to find all), mission
 //! time, flight distance, decision epochs, invariant violations, and planner CPU time (a
 //! measurement, excluded from equality via [`Compare3dResult::without_timing`]). Per planner
-//! and world: [`crate::stats::Summary`] (mean, sd, Student-t 95% CI, box-plot numbers) of
+//! and world: [`crate::metrics::stats::Summary`] (mean, sd, Student-t 95% CI, box-plot numbers) of
 //! every metric; an undefined value (accuracy without reports, time to find all when a target
 //! was never found) is skipped and counted in `Summary::skipped`, never read as 0. Paired:
-//! [`crate::stats::paired`] of `planner - baseline` per seed.
+//! [`crate::metrics::stats::paired`] of `planner - baseline` per seed.
 //!
 //! No file I/O here: the formatting helpers return Strings and every type is serde
 //! (de)serialisable; the CLI writes them (JSON with `serde_json`).
 
-use crate::camera::CoverageSampling;
+use crate::metrics::stats::{Paired, Summary, paired};
 use crate::mission::{EndReason, MissionError, MissionOptions, MissionReport, run_mission};
-use crate::stats::{Paired, Summary, paired};
+use crate::sensing::camera::CoverageSampling;
 use crate::world::World;
 use rayon::prelude::*;
+use sarbox_planner::hash::Fnv;
 use sarbox_planner::{PlannerConfig, PlannerKind};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use thiserror::Error;
 
-/// The sarbox version that produced a result (recorded in every [`Compare3dResult`]).
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+use crate::VERSION;
 
 /// Why a comparison could not be run or merged (bad input, not a bad outcome).
 #[derive(Debug, Error)]
@@ -378,37 +378,30 @@ pub struct Run3d {
     pub curves: Option<RunCurves>,
 }
 
-fn fnv(h: &mut u64, x: u64) {
-    for b in x.to_le_bytes() {
-        *h ^= u64::from(b);
-        *h = h.wrapping_mul(0x0000_0100_0000_01B3);
-    }
-}
-
 /// Hash of the deterministic content of a mission report (trajectory, epochs' cells, reports).
 pub fn fingerprint(r: &MissionReport) -> u64 {
-    let mut h = 0xCBF2_9CE4_8422_2325_u64;
+    let mut h = Fnv::new();
     for s in &r.trajectory {
         for v in [s.t_s, s.position.x, s.position.y, s.position.z, s.yaw_rad] {
-            fnv(&mut h, v.to_bits());
+            h.u64(v.to_bits());
         }
     }
     for e in &r.epochs {
-        fnv(&mut h, e.t_s.to_bits());
+        h.u64(e.t_s.to_bits());
         for c in &e.cells {
-            fnv(&mut h, u64::from(c.i));
-            fnv(&mut h, u64::from(c.j));
+            h.u64(u64::from(c.i));
+            h.u64(u64::from(c.j));
         }
     }
     for m in &r.reports {
         for v in [m.time_s, m.position.x, m.position.y] {
-            fnv(&mut h, v.to_bits());
+            h.u64(v.to_bits());
         }
-        fnv(&mut h, m.track as u64);
+        h.u64(m.track as u64);
     }
-    fnv(&mut h, r.duration_s.to_bits());
-    fnv(&mut h, r.violations.len() as u64);
-    h
+    h.u64(r.duration_s.to_bits());
+    h.u64(r.violations.len() as u64);
+    h.finish()
 }
 
 impl Run3d {

@@ -13,12 +13,12 @@
 //! points the camera sees, drawn uniformly over the image (up to [`FALSE_POSITIVE_TRIES`]
 //! draws each; one that finds no seen ground is dropped), with uniform class and colour.
 //! The scenario's conditions (fog, night, rain) are applied by
-//! [`world::Perception::effective`] before any of this. All randomness comes from the
+//! [`world::PerceptionSpec::effective`] before any of this. All randomness comes from the
 //! `SimRng` passed in, drawn in a fixed order (vehicles in file order, then false
 //! positives), so a frame is a function of its inputs and the generator state.
 
-use crate::camera::{Camera, TARGET_SIGHT_HEIGHT_M};
-use crate::scene::Scene;
+use crate::physics::scene::Scene;
+use crate::sensing::camera::{Camera, TARGET_SIGHT_HEIGHT_M};
 use crate::world::{self, Colour, PerceptionParams, Vehicle, VehicleClass};
 use rand::RngExt;
 use rand_distr::{Distribution, Normal, Poisson};
@@ -69,7 +69,7 @@ pub struct PerceptionModel {
 
 impl PerceptionModel {
     /// The model of a world's perception section, its conditions applied.
-    pub fn new(spec: &world::Perception) -> Result<Self, PerceptionError> {
+    pub fn new(spec: &world::PerceptionSpec) -> Result<Self, PerceptionError> {
         Self::from_params(spec.effective())
     }
 

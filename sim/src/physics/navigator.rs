@@ -24,8 +24,8 @@
 //! Rasters are cached per (height, active set) for the scene; the cache is dropped when a
 //! different scene is passed. No path gives [`NavError::Unreachable`] with the reason.
 
-use crate::quadrotor::{Quadrotor, QuadrotorLimits};
-use crate::scene::{ActiveSet, Scene};
+use crate::physics::quadrotor::{Quadrotor, QuadrotorLimits};
+use crate::physics::scene::{ActiveSet, Scene};
 use sarbox_planner::astar::RasterSearch;
 use sarbox_planner::{ObstacleRaster, Vec3};
 use serde::{Deserialize, Serialize};

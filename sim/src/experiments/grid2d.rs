@@ -15,7 +15,7 @@
 //!
 //! Statistics: mean, sample standard deviation, standard error sd/sqrt(n) and
 //! a Student-t 95% confidence interval mean ± t(0.975, n-1)·SE, with the quantile
-//! of [`crate::stats::t95`] (a table for df ≤ 30, Cornish–Fisher beyond).
+//! of [`crate::metrics::stats::t95`] (a table for df ≤ 30, Cornish–Fisher beyond).
 //! Epochs to find all targets count a run that did not find them all (epoch
 //! limit hit, planner failure or empty plan) as the epoch limit (paper: 100).
 //!
@@ -32,8 +32,8 @@ use std::sync::Arc;
 /// Builds a planner from a config: [`sarbox_planner::build_planner`] or a test double.
 pub type PlannerFactory = dyn Fn(&PlannerConfig, &Grid) -> Result<Box<dyn Planner + Send>, PlannerError> + Sync;
 
-/// Two-sided 95% Student-t quantile t(0.975, df): the one in [`crate::stats`].
-pub use crate::stats::t95;
+/// Two-sided 95% Student-t quantile t(0.975, df): the one in [`crate::metrics::stats`].
+pub use crate::metrics::stats::t95;
 
 /// Mean, spread and 95% confidence interval of a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -34,6 +34,7 @@
 
 use rand::{RngExt, SeedableRng};
 use sarbox_planner::astar::{RasterSearch, cost_to_m};
+use sarbox_planner::hash::Fnv;
 use sarbox_planner::{
     Airspace, Belief, BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, ObstacleRaster, Planner, PlannerError,
     RasterAirspace, SimRng, Vec2, Vec3,
@@ -47,8 +48,7 @@ pub const NOMINAL_SPEED_MPS: f64 = 5.0;
 /// Largest raster side (pixels) a scenario may ask for, to keep memory bounded.
 pub const MAX_RASTER_SIDE: usize = 4096;
 
-/// Largest grid side N a scenario may ask for (the paper uses 20).
-pub const MAX_GRID_N: u16 = 256;
+pub use sarbox_planner::grid::MAX_GRID_N;
 
 /// Stream id of the target-placement random stream (see [`streams`]).
 pub const STREAM_TARGETS: u64 = 1;
@@ -338,27 +338,7 @@ impl Run2d {
         for p in self.final_belief.values() {
             h.u64(p.to_bits());
         }
-        h.0
-    }
-}
-
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Self {
-        Fnv(0xcbf2_9ce4_8422_2325)
-    }
-    fn bytes(&mut self, b: &[u8]) {
-        for x in b {
-            self.0 ^= *x as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    fn u64(&mut self, v: u64) {
-        self.bytes(&v.to_le_bytes());
-    }
-    fn cell(&mut self, c: Cell) {
-        self.u64(((c.i as u64) << 16) | c.j as u64);
+        h.finish()
     }
 }
 

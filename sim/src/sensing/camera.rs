@@ -13,7 +13,7 @@
 //! would be detected this frame, the number the "searched, nothing found" update needs.
 //! A cell is reported when `visible_fraction >= min_visible_fraction` (default 1/2).
 
-use crate::scene::Scene;
+use crate::physics::scene::Scene;
 use crate::world;
 use sarbox_planner::{Cell, Grid, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -82,7 +82,7 @@ pub struct Camera {
 
 impl Camera {
     /// A camera from the world's camera section, at the origin looking east.
-    pub fn new(spec: &world::Camera) -> Result<Self, CameraError> {
+    pub fn new(spec: &world::CameraSpec) -> Result<Self, CameraError> {
         let bad = |name, value, why| Err(CameraError::BadParam { name, value, why });
         if !(spec.hfov_deg.is_finite() && spec.hfov_deg > 0.0 && spec.hfov_deg < 180.0) {
             return bad("hfov_deg", spec.hfov_deg, "must be in (0, 180)");

@@ -20,8 +20,9 @@
 //!   returned an empty plan, and the lawnmower planned or the drone hovered).
 
 use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world, stream_seed};
-use crate::randworld::{RandSize, random_world};
+use crate::world::random::{RandSize, random_world};
 use rayon::prelude::*;
+use sarbox_planner::hash::Fnv;
 use sarbox_planner::{PlannerKind, Vec3};
 use serde::{Deserialize, Serialize};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -414,25 +415,25 @@ pub fn report_fingerprint(r: &MissionReport) -> u64 {
     h.str(&r.planner);
     h.u64(r.seed);
     h.str(&format!("{:?}", r.end));
-    h.f(r.duration_s);
-    h.f(r.distance_m);
+    h.f64(r.duration_s);
+    h.f64(r.distance_m);
     h.u64(r.expected_targets as u64);
     h.u64(r.trajectory.len() as u64);
     for s in &r.trajectory {
-        h.f(s.t_s);
-        h.v3(s.position);
-        h.f(s.yaw_rad);
+        h.f64(s.t_s);
+        h.point(s.position);
+        h.f64(s.yaw_rad);
     }
     h.u64(r.epochs.len() as u64);
     for e in &r.epochs {
-        h.f(e.t_s);
-        h.v3(e.position);
+        h.f64(e.t_s);
+        h.point(e.position);
         h.u64(e.cells.len() as u64);
         for c in &e.cells {
-            h.u64(((c.i as u64) << 16) | c.j as u64);
+            h.cell(*c);
         }
         for w in &e.waypoints {
-            h.v3(*w);
+            h.point(*w);
         }
         h.u64(e.stats.iterations as u64);
         h.u64(e.stats.tree_nodes as u64);
@@ -443,82 +444,39 @@ pub fn report_fingerprint(r: &MissionReport) -> u64 {
     h.u64(r.detections.len() as u64);
     for d in &r.detections {
         h.str(&format!("{:?}{:?}{:?}", d.class, d.colour, d.true_vehicle));
-        h.f(d.position_estimate.x);
-        h.f(d.position_estimate.y);
-        h.f(d.range_m);
-        h.f(d.time_s);
+        h.f64(d.position_estimate.x);
+        h.f64(d.position_estimate.y);
+        h.f64(d.range_m);
+        h.f64(d.time_s);
     }
     h.u64(r.reports.len() as u64);
     for m in &r.reports {
         h.u64(m.track as u64);
-        h.f(m.time_s);
+        h.f64(m.time_s);
         h.str(&format!("{:?}{:?}", m.class, m.colour));
-        h.f(m.position.x);
-        h.f(m.position.y);
-        h.f(m.confidence);
+        h.f64(m.position.x);
+        h.f64(m.position.y);
+        h.f64(m.confidence);
     }
     for (t, b) in &r.belief_snapshots {
-        h.f(*t);
+        h.f64(*t);
         for x in b {
-            h.f(*x);
+            h.f64(*x);
         }
     }
     for (t, p) in &r.success_curve {
-        h.f(*t);
-        h.f(*p);
+        h.f64(*t);
+        h.f64(*p);
     }
     for (t, c) in &r.unreachable {
-        h.f(*t);
-        h.u64(((c.i as u64) << 16) | c.j as u64);
+        h.f64(*t);
+        h.cell(*c);
     }
     for v in &r.violations {
-        h.f(v.t_s);
-        h.v3(v.position);
+        h.f64(v.t_s);
+        h.point(v.position);
         h.str(&format!("{:?}", v.kind));
     }
     h.str(&format!("{:?}", r.cop));
-    h.0
-}
-
-/// 64-bit FNV-1a.
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv(pub u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Fnv {
-    /// The FNV-1a offset basis.
-    pub fn new() -> Self {
-        Fnv(0xcbf2_9ce4_8422_2325)
-    }
-    /// Hashes bytes.
-    pub fn bytes(&mut self, b: &[u8]) {
-        for x in b {
-            self.0 ^= *x as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    /// Hashes a u64 (little-endian bytes).
-    pub fn u64(&mut self, v: u64) {
-        self.bytes(&v.to_le_bytes());
-    }
-    /// Hashes an f64 by its bits.
-    pub fn f(&mut self, v: f64) {
-        self.u64(v.to_bits());
-    }
-    /// Hashes a point by its coordinates' bits.
-    pub fn v3(&mut self, p: Vec3) {
-        self.f(p.x);
-        self.f(p.y);
-        self.f(p.z);
-    }
-    /// Hashes a string, length-prefixed.
-    pub fn str(&mut self, s: &str) {
-        self.u64(s.len() as u64);
-        self.bytes(s.as_bytes());
-    }
+    h.finish()
 }

@@ -10,12 +10,12 @@
 //! limit. The invariants (no obstacle contact, no active no-fly volume) are checked every
 //! step and every violation is recorded with time and place.
 
-use crate::camera::{Camera, CoverageSampling};
-use crate::cop::{Cop, CopMetrics, Report, ReportId};
-use crate::navigator::{FollowStatus, NavError, Navigator, NavigatorConfig, PathFollower};
-use crate::perception::{Detection, PerceptionModel};
-use crate::quadrotor::{Quadrotor, QuadrotorLimits};
-use crate::scene::Scene;
+use crate::metrics::cop::{Cop, CopMetrics, Report, ReportId};
+use crate::physics::navigator::{FollowStatus, NavError, Navigator, NavigatorConfig, PathFollower};
+use crate::physics::quadrotor::{Quadrotor, QuadrotorLimits};
+use crate::physics::scene::Scene;
+use crate::sensing::camera::{Camera, CoverageSampling};
+use crate::sensing::perception::{Detection, PerceptionModel};
 use crate::world::{Vehicle, World, WorldError};
 use crate::worldmodel::{FrameNoise, ModelReport, WorldModel, WorldModelConfig};
 use rand::SeedableRng;

@@ -1,0 +1,6 @@
+//! Physics: the collision scene built from a world, the kinematic quadrotor and the navigator
+//! that flies it around obstacles. Geometry queries only; nothing here senses or plans.
+
+pub mod navigator;
+pub mod quadrotor;
+pub mod scene;
