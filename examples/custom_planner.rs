@@ -6,6 +6,7 @@
 //!
 //! `cargo run --example custom_planner`
 
+use sarbox_planner::geom::AtHeight;
 use sarbox_planner::{Cell, Move, Observation, Plan, PlanStats, PlanStep, Planner, PlannerError, SimRng};
 use sarbox_sim::mission::{MissionOptions, run_mission};
 use sarbox_sim::world::World;

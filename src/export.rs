@@ -11,7 +11,7 @@
 //! Altitudes are metres above the take-off point (QGroundControl frame 3,
 //! `MAV_FRAME_GLOBAL_RELATIVE_ALT`).
 
-use sarbox_planner::{Vec2, Vec3};
+use sarbox_planner::{Point2, Point3};
 use sarbox_sim::mission::{MissionReport, TrajectorySample};
 use sarbox_sim::world::{GeoOrigin, World};
 use serde_json::{Value, json};
@@ -101,14 +101,14 @@ impl GeoFrame {
         Self::new(o)
     }
     /// Map metres to (latitude, longitude) in degrees.
-    pub fn to_lat_lon(&self, p: Vec2) -> (f64, f64) {
+    pub fn to_lat_lon(&self, p: Point2) -> (f64, f64) {
         let lat = self.lat0_rad + p.y / EARTH_RADIUS_M;
         let lon = self.lon0_rad + p.x / (EARTH_RADIUS_M * self.lat0_rad.cos());
         (lat.to_degrees(), lon.to_degrees())
     }
     /// (latitude, longitude) in degrees back to map metres.
-    pub fn to_map(&self, lat_deg: f64, lon_deg: f64) -> Vec2 {
-        Vec2::new(
+    pub fn to_map(&self, lat_deg: f64, lon_deg: f64) -> Point2 {
+        Point2::new(
             (lon_deg.to_radians() - self.lon0_rad) * EARTH_RADIUS_M * self.lat0_rad.cos(),
             (lat_deg.to_radians() - self.lat0_rad) * EARTH_RADIUS_M,
         )
@@ -138,7 +138,7 @@ pub fn thin_trajectory(samples: &[TrajectorySample], every_s: f64, turn_deg: f64
 }
 
 /// The points of a path: the thinned flown trajectory (2 s, 20 degree turns) or the planned waypoints.
-pub fn path_points(report: &MissionReport, source: PathSource) -> Vec<Vec3> {
+pub fn path_points(report: &MissionReport, source: PathSource) -> Vec<Point3> {
     match source {
         PathSource::Flown => thin_trajectory(&report.trajectory, 2.0, 20.0).iter().map(|s| s.position).collect(),
         PathSource::Planned => report.epochs.iter().flat_map(|e| e.waypoints.iter().copied()).collect(),
@@ -211,7 +211,7 @@ pub fn qgc_plan(world: &World, report: &MissionReport, source: PathSource) -> Re
     }))
 }
 
-fn lon_lat_alt(frame: &GeoFrame, p: Vec3) -> Value {
+fn lon_lat_alt(frame: &GeoFrame, p: Point3) -> Value {
     let (lat, lon) = frame.to_lat_lon(p.xy());
     json!([round7(lon), round7(lat), round2(p.z)])
 }

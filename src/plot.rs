@@ -9,7 +9,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use sarbox_planner::{Grid, Vec2};
+use sarbox_planner::{Grid, Point2, Vector2};
 use sarbox_sim::experiments::grid2d::{CompareTable, RunRecord, SweepTable};
 use sarbox_sim::experiments::mission3d::{ALL_WORLDS, Compare3dResult, Metric};
 use sarbox_sim::mission::MissionReport;
@@ -120,7 +120,7 @@ pub const SERIES: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-fn circle_pts(c: Vec2, r: f64, n: usize) -> Vec<(f64, f64)> {
+fn circle_pts(c: Point2, r: f64, n: usize) -> Vec<(f64, f64)> {
     (0..n)
         .map(|k| {
             let a = std::f64::consts::TAU * k as f64 / n as f64;
@@ -129,7 +129,7 @@ fn circle_pts(c: Vec2, r: f64, n: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn rect_pts(c: Vec2, size: Vec2, yaw_deg: f64) -> Vec<(f64, f64)> {
+fn rect_pts(c: Point2, size: Vector2, yaw_deg: f64) -> Vec<(f64, f64)> {
     sarbox_sim::world::geometry::rect_corners(c, size, yaw_deg).iter().map(|p| (p.x, p.y)).collect()
 }
 

@@ -1,6 +1,7 @@
 //! The `sarbox` binary end to end: check, worlds, run folders, repeat from config, plot, export.
 
 use sarbox::export::{GeoFrame, thin_trajectory};
+use sarbox_planner::geom::distance;
 use sarbox_sim::mission::MissionReport;
 use sarbox_sim::world::GeoOrigin;
 use serde_json::Value;
@@ -226,7 +227,7 @@ fn exports_parse_back_and_round_trip_coordinates() {
     assert_eq!(coords.len(), thinned.len());
     for (c, s) in coords.iter().zip(&thinned) {
         let back = frame.to_map(c[1].as_f64().unwrap(), c[0].as_f64().unwrap());
-        assert!(back.dist(s.position.xy()) < 0.04, "{back:?} vs {:?}", s.position);
+        assert!(distance(&back, &s.position.xy()) < 0.04, "{back:?} vs {:?}", s.position);
     }
     let points: Vec<&Value> = feats.iter().filter(|f| f["properties"]["kind"] == "report").collect();
     let tracks: std::collections::BTreeSet<usize> = report.reports.iter().map(|r| r.track).collect();

@@ -7,7 +7,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rand::SeedableRng;
 use sarbox_planner::astar::RasterSearch;
-use sarbox_planner::rollout::DistanceTable;
+use sarbox_planner::rollout::DistanceCache;
 use sarbox_planner::*;
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d, World2d};
 use std::hint::black_box;
@@ -19,10 +19,11 @@ fn epoch(c: &mut Criterion) {
     for kind in [BeliefKind::Uniform, BeliefKind::OnePeak, BeliefKind::ThreePeaks] {
         let sc = Scenario2d::paper(kind);
         let world = World2d::new(&sc).unwrap();
-        let mut table = DistanceTable::new();
-        table.prepare(world.airspace(), &sc.grid, sc.height.samples_per_side, sc.raster_m, sc.height.h_init_m, 0.0);
-        table.complete();
-        let table = Arc::new(table);
+        // A warm cache: every field computed before timing, as in a long experiment.
+        let cache = Arc::new(DistanceCache::new());
+        cache
+            .table(world.airspace(), &sc.grid, sc.height.samples_per_side, sc.raster_m, sc.height.h_init_m, 0.0)
+            .complete(&mut RasterSearch::new());
         let belief = world.initial_belief().clone();
         let visited = vec![false; sc.grid.len()];
         for pk in PlannerKind::ALL {
@@ -31,7 +32,7 @@ fn epoch(c: &mut Criterion) {
             cfg.raster_m = sc.raster_m;
             let mut planner: Box<dyn Planner> = match pk {
                 PlannerKind::Shrinking | PlannerKind::Mcts => {
-                    Box::new(ShrinkingPomcp::new(cfg.clone()).unwrap().with_shared_distances(Arc::clone(&table)))
+                    Box::new(ShrinkingPomcp::new(cfg.clone()).unwrap().with_distance_cache(Arc::clone(&cache)))
                 }
                 _ => build_planner(&cfg, &sc.grid).unwrap(),
             };

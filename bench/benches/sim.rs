@@ -4,7 +4,7 @@
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
-use sarbox_planner::{SimRng, Vec3};
+use sarbox_planner::{Point3, SimRng};
 use sarbox_sim::physics::navigator::{Navigator, NavigatorConfig, rasterize};
 use sarbox_sim::physics::quadrotor::QuadrotorLimits;
 use sarbox_sim::physics::scene::Scene;
@@ -17,9 +17,9 @@ fn world() -> World {
     World::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/neighborhood.ron")).expect("bundled world loads")
 }
 
-fn points(n: usize, z: (f64, f64), seed: u64) -> Vec<Vec3> {
+fn points(n: usize, z: (f64, f64), seed: u64) -> Vec<Point3> {
     let mut rng = SimRng::seed_from_u64(seed);
-    (0..n).map(|_| Vec3::new(rng.random_range(0.0..400.0), rng.random_range(0.0..400.0), rng.random_range(z.0..=z.1))).collect()
+    (0..n).map(|_| Point3::new(rng.random_range(0.0..400.0), rng.random_range(0.0..400.0), rng.random_range(z.0..=z.1))).collect()
 }
 
 fn bench_queries(c: &mut Criterion) {
@@ -32,11 +32,11 @@ fn bench_queries(c: &mut Criterion) {
     g.bench_function("ray_blocked x1024 (random, up to 400 m)", |b| {
         b.iter(|| ps.iter().zip(&qs).filter(|(p, q)| s.ray_blocked(**p, **q)).count())
     });
-    let near: Vec<Vec3> = ps.iter().map(|p| Vec3::new((p.x + 30.0).min(400.0), p.y, 0.5)).collect();
+    let near: Vec<Point3> = ps.iter().map(|p| Point3::new((p.x + 30.0).min(400.0), p.y, 0.5)).collect();
     g.bench_function("ray_blocked x1024 (camera-like, 30 m down)", |b| {
         b.iter(|| ps.iter().zip(&near).filter(|(p, q)| s.ray_blocked(**p, **q)).count())
     });
-    let ends: Vec<Vec3> = ps.iter().map(|p| Vec3::new((p.x + 20.0).min(400.0), p.y, p.z)).collect();
+    let ends: Vec<Point3> = ps.iter().map(|p| Point3::new((p.x + 20.0).min(400.0), p.y, p.z)).collect();
     g.bench_function("sweep_free x1024 (20 m)", |b| b.iter(|| ps.iter().zip(&ends).filter(|(p, q)| s.sweep_free(**p, **q, 60.0)).count()));
     g.bench_function("build scene", |b| b.iter(|| Scene::build(black_box(&w)).unwrap()));
     g.finish();
@@ -48,7 +48,7 @@ fn bench_camera(c: &mut Criterion) {
     let grid = w.grid();
     let model = PerceptionModel::new(&w.perception).unwrap();
     let mut cam = Camera::new(&w.camera).unwrap();
-    let poses: Vec<(Vec3, f64)> = points(64, (10.0, 10.0), 3).into_iter().enumerate().map(|(k, p)| (p, k as f64 * 0.7)).collect();
+    let poses: Vec<(Point3, f64)> = points(64, (10.0, 10.0), 3).into_iter().enumerate().map(|(k, p)| (p, k as f64 * 0.7)).collect();
     let mut g = c.benchmark_group("camera");
     g.bench_function("seen_cells, one frame (mean of 64 poses)", |b| {
         let mut k = 0;
@@ -83,7 +83,7 @@ fn bench_navigator(c: &mut Criterion) {
     let r_inf = Navigator::new(limits, cfg).unwrap().inflation_radius_m(&s);
     g.bench_function("rasterize 400x400 at 10 m", |b| b.iter(|| rasterize(&s, 1.0, 10.0, &active, r_inf)));
     // Corner to corner at 10 m, through the streets and around the houses.
-    let (a, z) = (Vec3::new(5.0, 5.0, 10.0), Vec3::new(395.0, 385.0, 10.0));
+    let (a, z) = (Point3::new(5.0, 5.0, 10.0), Point3::new(395.0, 385.0, 10.0));
     g.bench_function("plan across the map, cold (raster build + A* + smoothing)", |b| {
         b.iter_batched(|| Navigator::new(limits, cfg).unwrap(), |mut nav| nav.plan(&s, a, z, 60.0).unwrap(), BatchSize::SmallInput)
     });
@@ -91,7 +91,7 @@ fn bench_navigator(c: &mut Criterion) {
     nav.plan(&s, a, z, 60.0).unwrap();
     g.bench_function("plan across the map, cached raster", |b| b.iter(|| nav.plan(&s, a, z, 60.0).unwrap()));
     // A typical epoch: the next cell, 20 m away.
-    let (p, q) = (Vec3::new(110.0, 110.0, 10.0), Vec3::new(130.0, 110.0, 10.0));
+    let (p, q) = (Point3::new(110.0, 110.0, 10.0), Point3::new(130.0, 110.0, 10.0));
     g.bench_function("plan to the adjacent cell", |b| b.iter(|| nav.plan(&s, p, q, 60.0).unwrap()));
     g.finish();
 }

@@ -25,7 +25,7 @@ fn main() {
             let mut rng = SimRng::seed_from_u64(7);
             let obs = Observation {
                 time_s: 0.0,
-                position: Vec3::new(10.0, 10.0, 10.0),
+                position: Point3::new(10.0, 10.0, 10.0),
                 belief: &belief,
                 visited: &visited,
                 targets_remaining: 1,

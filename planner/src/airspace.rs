@@ -4,7 +4,8 @@
 //! 3D sandbox answers with parry3d collision queries. Valid positions, height
 //! adjustment and the rollout raster are all built from this one question.
 
-use crate::geom::{Vec2, Vec3};
+use crate::geom::AtHeight;
+use crate::geom::{Point2, Point3};
 use crate::hash::fnv1a;
 use serde::{Deserialize, Serialize};
 
@@ -13,7 +14,7 @@ pub trait Airspace {
     /// Radius of the drone-sized ball used in every free-space test, metres.
     fn drone_radius(&self) -> f64;
     /// True when a drone-sized ball centred at `p` touches no obstacle and no no-fly volume active at `t_s`.
-    fn is_free(&self, p: Vec3, t_s: f64) -> bool;
+    fn is_free(&self, p: Point3, t_s: f64) -> bool;
     /// A key that changes whenever the set of active no-fly volumes changes (for caching per epoch).
     fn version_at(&self, _t_s: f64) -> u64 {
         0
@@ -67,11 +68,11 @@ impl ObstacleRaster {
         }
     }
     /// Centre of pixel (x, y) in metres.
-    pub fn center(&self, x: usize, y: usize) -> Vec2 {
-        Vec2::new((x as f64 + 0.5) * self.res_m, (y as f64 + 0.5) * self.res_m)
+    pub fn center(&self, x: usize, y: usize) -> Point2 {
+        Point2::new((x as f64 + 0.5) * self.res_m, (y as f64 + 0.5) * self.res_m)
     }
     /// The pixel holding a point (clamped to the raster), or None outside the map.
-    pub fn pixel_of(&self, p: Vec2) -> Option<(usize, usize)> {
+    pub fn pixel_of(&self, p: Point2) -> Option<(usize, usize)> {
         let size = self.w as f64 * self.res_m;
         if !(p.x >= 0.0 && p.y >= 0.0 && p.x <= size && p.y <= size) {
             return None;
@@ -102,7 +103,7 @@ impl Airspace for RasterAirspace {
     fn drone_radius(&self) -> f64 {
         self.radius_m
     }
-    fn is_free(&self, p: Vec3, _t_s: f64) -> bool {
+    fn is_free(&self, p: Point3, _t_s: f64) -> bool {
         let r = &self.raster;
         let size = r.w as f64 * r.res_m;
         if !(p.x >= 0.0 && p.y >= 0.0 && p.x <= size && p.y <= size) {

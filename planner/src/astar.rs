@@ -6,7 +6,8 @@
 //! marks what is current), so a query allocates nothing after warm-up.
 
 use crate::airspace::ObstacleRaster;
-use crate::geom::Vec2;
+use crate::geom::Point2;
+use crate::geom::distance;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -273,11 +274,11 @@ pub fn cost_to_m(cost: u32, res_m: f64) -> f64 {
 ///
 /// The path runs between the pixels holding the two points; the ends are joined
 /// to their pixel centres by straight lines.
-pub fn path_length_m(search: &mut RasterSearch, r: &ObstacleRaster, from: Vec2, to: Vec2) -> Option<f64> {
+pub fn path_length_m(search: &mut RasterSearch, r: &ObstacleRaster, from: Point2, to: Point2) -> Option<f64> {
     let a = r.pixel_of(from)?;
     let b = r.pixel_of(to)?;
     let c = search.astar_cost(r, a, b)?;
-    Some(cost_to_m(c, r.res_m) + from.dist(r.center(a.0, a.1)) + to.dist(r.center(b.0, b.1)))
+    Some(cost_to_m(c, r.res_m) + distance(&from, &r.center(a.0, a.1)) + distance(&to, &r.center(b.0, b.1)))
 }
 
 #[cfg(test)]

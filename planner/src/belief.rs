@@ -8,7 +8,8 @@
 //! probability, for one target or many.
 
 use crate::PlannerError;
-use crate::geom::Vec2;
+use crate::geom::Point2;
+use crate::geom::{Finite, distance};
 use crate::grid::{Cell, Grid};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -18,7 +19,8 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct Peak {
     /// Centre of the bump in map metres.
-    pub center: Vec2,
+    #[serde(with = "crate::geom::serde_xy")]
+    pub center: Point2,
     /// Standard deviation in metres.
     pub sigma_m: f64,
     /// Relative weight of this bump against the others.
@@ -50,15 +52,15 @@ impl BeliefShape {
     /// The paper's single-peak prior: one bump in the north-east quarter.
     pub fn one_peak(grid: &Grid) -> Self {
         let l = grid.size_m;
-        BeliefShape::Peaks(vec![Peak { center: Vec2::new(0.75 * l, 0.75 * l), sigma_m: 0.08 * l, weight: 1.0 }])
+        BeliefShape::Peaks(vec![Peak { center: Point2::new(0.75 * l, 0.75 * l), sigma_m: 0.08 * l, weight: 1.0 }])
     }
     /// The paper's three-peak prior: three separated bumps.
     pub fn three_peaks(grid: &Grid) -> Self {
         let l = grid.size_m;
         BeliefShape::Peaks(vec![
-            Peak { center: Vec2::new(0.2 * l, 0.8 * l), sigma_m: 0.05 * l, weight: 1.0 },
-            Peak { center: Vec2::new(0.8 * l, 0.75 * l), sigma_m: 0.05 * l, weight: 1.0 },
-            Peak { center: Vec2::new(0.7 * l, 0.2 * l), sigma_m: 0.05 * l, weight: 1.0 },
+            Peak { center: Point2::new(0.2 * l, 0.8 * l), sigma_m: 0.05 * l, weight: 1.0 },
+            Peak { center: Point2::new(0.8 * l, 0.75 * l), sigma_m: 0.05 * l, weight: 1.0 },
+            Peak { center: Point2::new(0.7 * l, 0.2 * l), sigma_m: 0.05 * l, weight: 1.0 },
         ])
     }
     /// Relative weight of each cell (not yet scaled), row-major.
@@ -93,7 +95,7 @@ impl BeliefShape {
                     .cells()
                     .map(|c| {
                         let x = grid.center(c);
-                        peaks.iter().map(|p| p.weight * (-(x.dist(p.center).powi(2)) / (2.0 * p.sigma_m * p.sigma_m)).exp()).sum()
+                        peaks.iter().map(|p| p.weight * (-(distance(&x, &p.center).powi(2)) / (2.0 * p.sigma_m * p.sigma_m)).exp()).sum()
                     })
                     .collect();
                 let max = w.iter().cloned().fold(0.0, f64::max);

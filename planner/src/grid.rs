@@ -1,6 +1,6 @@
 //! The planning grid: the L x L map cut into N x N cells, and the four moves.
 
-use crate::geom::Vec2;
+use crate::geom::Point2;
 use serde::{Deserialize, Serialize};
 
 /// Largest grid side N any sarbox grid may have (a million cells; the paper uses 20). World
@@ -103,7 +103,7 @@ impl Grid {
         Cell::new((idx % self.n as usize) as u16, (idx / self.n as usize) as u16)
     }
     /// The cell holding a point, or None outside the map.
-    pub fn cell_of(&self, p: Vec2) -> Option<Cell> {
+    pub fn cell_of(&self, p: Point2) -> Option<Cell> {
         if !(p.x >= 0.0 && p.y >= 0.0 && p.x <= self.size_m && p.y <= self.size_m) {
             return None;
         }
@@ -114,9 +114,9 @@ impl Grid {
         Some(Cell::new(i as u16, j as u16))
     }
     /// Centre of a cell in metres.
-    pub fn center(&self, c: Cell) -> Vec2 {
+    pub fn center(&self, c: Cell) -> Point2 {
         let cs = self.cell_size();
-        Vec2::new((c.i as f64 + 0.5) * cs, (c.j as f64 + 0.5) * cs)
+        Point2::new((c.i as f64 + 0.5) * cs, (c.j as f64 + 0.5) * cs)
     }
     /// The neighbour reached by a move, or None if it leaves the map.
     pub fn step(&self, c: Cell, m: Move) -> Option<Cell> {

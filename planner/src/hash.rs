@@ -2,7 +2,7 @@
 //! golden hashes). Not for security; chosen because it is tiny, stable across versions and
 //! platforms, and hashes f64 values by their exact bits.
 
-use crate::geom::Vec3;
+use crate::geom::Point3;
 use crate::grid::Cell;
 
 const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
@@ -46,7 +46,7 @@ impl Fnv {
         self.u64(v.to_bits());
     }
     /// Hashes a point's coordinates' bits, x, y, z.
-    pub fn point(&mut self, p: Vec3) {
+    pub fn point(&mut self, p: Point3) {
         self.f64(p.x);
         self.f64(p.y);
         self.f64(p.z);

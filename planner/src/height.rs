@@ -7,7 +7,8 @@
 
 use crate::PlannerError;
 use crate::airspace::Airspace;
-use crate::geom::{Vec2, Vec3};
+use crate::geom::{AtHeight, distance_squared};
+use crate::geom::{Point2, Point3};
 use crate::grid::{Cell, Grid};
 use serde::{Deserialize, Serialize};
 
@@ -65,17 +66,17 @@ pub struct CellSlot {
     /// Flight height chosen for the cell, metres.
     pub height_m: f64,
     /// Valid positions (lattice points where the drone ball is free), metres.
-    pub valid: Vec<Vec2>,
+    pub valid: Vec<Point2>,
 }
 
 /// Valid positions of a cell's sample lattice at height `h` and time `t_s`.
-pub fn valid_positions(air: &dyn Airspace, grid: &Grid, cell: Cell, h: f64, k: usize, t_s: f64) -> Vec<Vec2> {
+pub fn valid_positions(air: &dyn Airspace, grid: &Grid, cell: Cell, h: f64, k: usize, t_s: f64) -> Vec<Point2> {
     let cs = grid.cell_size();
-    let o = Vec2::new(cell.i as f64 * cs, cell.j as f64 * cs);
+    let o = Point2::new(cell.i as f64 * cs, cell.j as f64 * cs);
     let mut out = Vec::with_capacity(k * k);
     for b in 0..k {
         for a in 0..k {
-            let p = Vec2::new(o.x + (a as f64 + 0.5) / k as f64 * cs, o.y + (b as f64 + 0.5) / k as f64 * cs);
+            let p = Point2::new(o.x + (a as f64 + 0.5) / k as f64 * cs, o.y + (b as f64 + 0.5) / k as f64 * cs);
             if air.is_free(p.at_height(h), t_s) {
                 out.push(p);
             }
@@ -129,11 +130,11 @@ impl CellAirspace {
         self.slots[k] = None;
     }
     /// The paper's waypoint: the valid position in `c` closest to `from`, at the cell's height.
-    pub fn waypoint(&self, c: Cell, from: Vec2) -> Option<Vec3> {
+    pub fn waypoint(&self, c: Cell, from: Point2) -> Option<Point3> {
         let s = self.slot(c)?;
-        let mut best: Option<(f64, Vec2)> = None;
+        let mut best: Option<(f64, Point2)> = None;
         for v in &s.valid {
-            let d = v.dist2(from);
+            let d = distance_squared(&v, &from);
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, *v));
             }

@@ -27,7 +27,7 @@ pub use baselines::{Greedy, Lawnmower};
 pub use belief::{Belief, BeliefShape, Peak};
 pub use config::{PlannerConfig, PlannerKind, RolloutKind};
 pub use error::PlannerError;
-pub use geom::{Vec2, Vec3};
+pub use geom::{AtHeight, Finite, Isometry3, Point2, Point3, Vector2, Vector3, distance};
 pub use grid::{Cell, Grid, Move};
 pub use height::{CellAirspace, CellSlot, HeightParams};
 pub use planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};

@@ -3,7 +3,7 @@
 use crate::PlannerError;
 use crate::airspace::Airspace;
 use crate::belief::Belief;
-use crate::geom::Vec3;
+use crate::geom::Point3;
 use crate::grid::Cell;
 use serde::{Deserialize, Serialize};
 
@@ -16,7 +16,7 @@ pub struct Observation<'a> {
     /// Mission time, seconds.
     pub time_s: f64,
     /// The drone's exact position.
-    pub position: Vec3,
+    pub position: Point3,
     /// The current belief map.
     pub belief: &'a Belief,
     /// Cells already visited in this mission (row-major), for the first-visit token.
@@ -35,7 +35,7 @@ pub struct PlanStep {
     /// The cell entered.
     pub cell: Cell,
     /// The waypoint (valid position closest to the previous one, at the cell's height).
-    pub waypoint: Vec3,
+    pub waypoint: Point3,
 }
 
 /// What a decision epoch cost.

@@ -8,127 +8,125 @@
 //! target cell): the first time a target cell is asked for, one reverse
 //! multi-source Dijkstra over the same raster gives its length from every
 //! lattice point (A* and Dijkstra agree exactly on these integer costs —
-//! tested), and every later lookup is O(1). Tables are kept across iterations
-//! and epochs, and per airspace version, so a no-fly window that opens and
-//! closes again finds its old table.
+//! tested), and every later lookup is O(1).
+//!
+//! A [`DistanceCache`] keeps one [`DistanceTable`] per airspace version (a no-fly window
+//! that opens and closes again finds its old table) and is shared, thread-safe, by every
+//! planner that flies the same world: one mission's epochs, and every seed of an
+//! experiment. A field is computed once by whichever planner asks first; its values do
+//! not depend on who computed it, so sharing changes speed only, never a result.
 
 use crate::airspace::{Airspace, ObstacleRaster};
 use crate::astar::{RasterSearch, UNREACHED, cost_to_m};
-use crate::geom::Vec2;
+use crate::geom::{Point2, distance};
 use crate::grid::{Cell, Grid};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
-/// Tables kept for airspace versions other than the current one.
-const RETIRED_CAP: usize = 3;
+/// Tables a cache keeps (the most recently used ones; each is one airspace version).
+const TABLES_KEPT: usize = 4;
 
-#[derive(Clone, Debug)]
-struct TableState {
-    grid: Grid,
-    k: usize,
-    key: (u64, u64, u64),
-    raster: ObstacleRaster,
-    /// Per target cell: metres from each lattice point (cell-major, k*k per cell); NaN = unreachable.
-    fields: Vec<Option<Box<[f32]>>>,
+/// What a table was built for: airspace version and geometry, raster, height, grid, lattice.
+type TableKey = (u64, u64, u64);
+
+/// Shortest-path fields shared by every planner flying one world, one table per airspace version.
+#[derive(Debug, Default)]
+pub struct DistanceCache {
+    tables: Mutex<Vec<Arc<DistanceTable>>>,
+    computed: Arc<AtomicUsize>,
 }
 
-/// Shortest-path lengths from every sample-lattice point of the grid to each target cell.
-#[derive(Clone, Debug)]
-pub struct DistanceTable {
-    cur: TableState,
-    retired: Vec<TableState>,
-    search: RasterSearch,
-    computed: usize,
-}
-
-impl DistanceTable {
-    /// An empty table; [`DistanceTable::prepare`] fills the raster.
+impl DistanceCache {
+    /// An empty cache (tables are built on first use).
     pub fn new() -> Self {
-        Self {
-            cur: TableState {
-                grid: Grid::new(1, 1.0),
-                k: 1,
-                key: (u64::MAX, 0, 0),
-                raster: ObstacleRaster::free(1.0, 1.0),
-                fields: vec![None],
-            },
-            retired: Vec::new(),
-            search: RasterSearch::new(),
-            computed: 0,
-        }
+        Self::default()
     }
 
-    /// Makes the table match this airspace (version at `t_s`), grid, raster resolution and height.
-    /// Keeps computed fields when nothing changed, and brings back a recent version's table.
-    pub fn prepare(&mut self, air: &dyn Airspace, grid: &Grid, k: usize, res_m: f64, h: f64, t_s: f64) {
+    /// The table of this airspace (its version at `t_s`), grid, lattice of `k` x `k` points per
+    /// cell, raster resolution and height: found, or built (raster only; fields fill lazily).
+    pub fn table(&self, air: &dyn Airspace, grid: &Grid, k: usize, res_m: f64, h: f64, t_s: f64) -> Arc<DistanceTable> {
         let key = (
             air.version_at(t_s) ^ air.fingerprint().rotate_left(29),
             res_m.to_bits() ^ h.to_bits().rotate_left(17),
             (grid.n as u64) << 32 | k as u64,
         );
-        if key == self.cur.key && grid == &self.cur.grid {
-            return;
+        // A poisoned lock only means another thread panicked mid-lookup; the list is still valid.
+        let mut tables = self.tables.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(i) = tables.iter().position(|t| t.key == key && t.grid == *grid) {
+            let t = tables.remove(i);
+            tables.push(Arc::clone(&t));
+            return t;
         }
-        let next = match self.retired.iter().position(|s| s.key == key && s.grid == *grid) {
-            Some(i) => self.retired.remove(i),
-            None => TableState {
-                grid: *grid,
-                k: k.max(1),
-                key,
-                raster: ObstacleRaster::from_airspace(air, res_m, h, t_s),
-                fields: vec![None; grid.len()],
-            },
-        };
-        let old = std::mem::replace(&mut self.cur, next);
-        if old.key.0 != u64::MAX {
-            self.retired.push(old);
-            if self.retired.len() > RETIRED_CAP {
-                self.retired.remove(0);
-            }
+        let t = Arc::new(DistanceTable {
+            grid: *grid,
+            k: k.max(1),
+            key,
+            raster: ObstacleRaster::from_airspace(air, res_m, h, t_s),
+            fields: (0..grid.len()).map(|_| OnceLock::new()).collect(),
+            computed: Arc::clone(&self.computed),
+        });
+        tables.push(Arc::clone(&t));
+        if tables.len() > TABLES_KEPT {
+            tables.remove(0);
         }
+        t
     }
 
-    /// Computes the field of every cell now (for static airspaces shared by many runs).
-    pub fn complete(&mut self) {
-        for t in 0..self.cur.grid.len() {
-            self.field(t);
-        }
-    }
-
-    /// True when this table was prepared for the same airspace version, grid, lattice and raster.
-    pub fn same_key(&self, other: &DistanceTable) -> bool {
-        self.cur.key == other.cur.key && self.cur.grid == other.cur.grid
-    }
-
-    /// Number of target-cell fields computed so far (each is one full Dijkstra).
+    /// Number of target-cell fields computed so far by all tables (each is one full Dijkstra).
     pub fn fields_computed(&self) -> usize {
-        self.computed
+        self.computed.load(Ordering::Relaxed)
+    }
+}
+
+/// Shortest-path lengths from every sample-lattice point of the grid to each target cell, for
+/// one airspace version; fields are filled on first use and never change afterwards.
+#[derive(Debug)]
+pub struct DistanceTable {
+    grid: Grid,
+    k: usize,
+    key: TableKey,
+    raster: ObstacleRaster,
+    /// Per target cell: metres from each lattice point (cell-major, k*k per cell); NaN = unreachable.
+    fields: Vec<OnceLock<Box<[f32]>>>,
+    computed: Arc<AtomicUsize>,
+}
+
+impl DistanceTable {
+    /// Computes the field of every cell now (e.g. to time the cold start, or before sharing).
+    pub fn complete(&self, search: &mut RasterSearch) {
+        for t in 0..self.grid.len() {
+            self.field(t, search);
+        }
+    }
+
+    /// Number of this table's fields computed so far.
+    pub fn fields_ready(&self) -> usize {
+        self.fields.iter().filter(|f| f.get().is_some()).count()
     }
 
     /// The fine raster the lengths are measured on.
     pub fn raster(&self) -> &ObstacleRaster {
-        &self.cur.raster
+        &self.raster
     }
 
-    fn lattice_index(&self, p: Vec2) -> Option<usize> {
-        let s = &self.cur;
-        let c = s.grid.cell_of(p)?;
-        let cs = s.grid.cell_size();
-        let k = s.k;
+    fn lattice_index(&self, p: Point2) -> Option<usize> {
+        let c = self.grid.cell_of(p)?;
+        let cs = self.grid.cell_size();
+        let k = self.k;
         let a = (((p.x - c.i as f64 * cs) / cs * k as f64) as usize).min(k - 1);
         let b = (((p.y - c.j as f64 * cs) / cs * k as f64) as usize).min(k - 1);
-        Some(s.grid.index(c) * k * k + b * k + a)
+        Some(self.grid.index(c) * k * k + b * k + a)
     }
 
-    fn field(&mut self, t: usize) -> &[f32] {
-        if self.cur.fields[t].is_none() {
-            let f = self.compute_field(self.cur.grid.cell(t));
-            self.cur.fields[t] = Some(f);
-            self.computed += 1;
-        }
-        self.cur.fields[t].as_deref().expect("filled above")
+    fn field(&self, t: usize, search: &mut RasterSearch) -> &[f32] {
+        self.fields[t].get_or_init(|| {
+            self.computed.fetch_add(1, Ordering::Relaxed);
+            self.compute_field(self.grid.cell(t), search)
+        })
     }
 
-    fn compute_field(&mut self, target: Cell) -> Box<[f32]> {
-        let s = &self.cur;
+    fn compute_field(&self, target: Cell, search: &mut RasterSearch) -> Box<[f32]> {
+        let s = self;
         let cs = s.grid.cell_size();
         let r = &s.raster;
         let (x0, y0) = (target.i as f64 * cs, target.j as f64 * cs);
@@ -142,14 +140,14 @@ impl DistanceTable {
                 }
             }
         }
-        let field = self.search.distance_field(r, &sources);
+        let field = search.distance_field(r, &sources);
         let k = s.k;
         let mut out = vec![f32::NAN; s.grid.len() * k * k];
         for ci in 0..s.grid.len() {
             let c = s.grid.cell(ci);
             for b in 0..k {
                 for a in 0..k {
-                    let p = Vec2::new((c.i as f64 + (a as f64 + 0.5) / k as f64) * cs, (c.j as f64 + (b as f64 + 0.5) / k as f64) * cs);
+                    let p = Point2::new((c.i as f64 + (a as f64 + 0.5) / k as f64) * cs, (c.j as f64 + (b as f64 + 0.5) / k as f64) * cs);
                     if let Some((px, py)) = r.pixel_of(p) {
                         let d = field[py * r.w + px];
                         if d != UNREACHED {
@@ -163,26 +161,21 @@ impl DistanceTable {
     }
 
     /// The length from `from` to `target` if its field is already computed (no work, no mutation).
-    pub fn lookup(&self, from: Vec2, target: Cell) -> Option<f64> {
+    pub fn lookup(&self, from: Point2, target: Cell) -> Option<f64> {
         let li = self.lattice_index(from)?;
-        let d = self.cur.fields[self.cur.grid.index(target)].as_ref()?[li];
-        Some(if d.is_nan() { from.dist(self.cur.grid.center(target)) } else { d as f64 })
+        let d = self.fields[self.grid.index(target)].get()?[li];
+        Some(if d.is_nan() { distance(&from, &self.grid.center(target)) } else { d as f64 })
     }
 
     /// Shortest path length in metres on the fine raster from `from` (snapped to its cell's
     /// nearest sample-lattice point) to the nearest free pixel of `target`. Where no raster
     /// path exists at the planning height (the start pixel is inside an obstacle the drone
     /// overflies, or the target is walled in), falls back to the straight-line distance.
-    pub fn length_m(&mut self, from: Vec2, target: Cell) -> f64 {
+    /// `search` is the scratch the Dijkstra of a missing field runs in.
+    pub fn length_m(&self, from: Point2, target: Cell, search: &mut RasterSearch) -> f64 {
         let Some(li) = self.lattice_index(from) else { return f64::INFINITY };
-        let t = self.cur.grid.index(target);
-        let d = self.field(t)[li];
-        if d.is_nan() { from.dist(self.cur.grid.center(target)) } else { d as f64 }
-    }
-}
-
-impl Default for DistanceTable {
-    fn default() -> Self {
-        Self::new()
+        let t = self.grid.index(target);
+        let d = self.field(t, search)[li];
+        if d.is_nan() { distance(&from, &self.grid.center(target)) } else { d as f64 }
     }
 }

@@ -8,8 +8,9 @@
 //! R_token = the normalised belief of a cell on its first visit. Observation:
 //! `(new cell, captured something)` — discrete, so tree nodes are shared.
 
+use crate::astar::RasterSearch;
 use crate::config::RolloutKind;
-use crate::geom::Vec2;
+use crate::geom::Point2;
 use crate::grid::{Cell, Grid, Move};
 use crate::height::CellAirspace;
 use crate::pomcp::{PomcpConfig, Pomdp, Step, random_rollout};
@@ -23,7 +24,7 @@ pub struct SearchState {
     /// The drone's cell.
     pub cell: Cell,
     /// The drone's exact horizontal position.
-    pub pos: Vec2,
+    pub pos: Point2,
     /// Visited cells as a bitset over row-major cell indices.
     pub visited: Vec<u64>,
     /// Row-major cell index of each target (at most 64 targets).
@@ -73,10 +74,10 @@ pub struct SearchPomdp<'a> {
     pub p_detect: f64,
     /// Leaf evaluation.
     pub rollout: RolloutKind,
-    /// Shortest-path table for [`RolloutKind::AStar`] (filled lazily).
-    pub distances: &'a RefCell<DistanceTable>,
-    /// A completed table shared between planners (static airspace), consulted first.
-    pub shared: Option<&'a DistanceTable>,
+    /// Shortest-path table for [`RolloutKind::AStar`] (fields filled lazily, possibly shared).
+    pub distances: &'a DistanceTable,
+    /// Scratch for computing a missing field of `distances`.
+    pub search: &'a RefCell<RasterSearch>,
 }
 
 impl SearchPomdp<'_> {
@@ -86,7 +87,7 @@ impl SearchPomdp<'_> {
     }
 
     fn astar_value(&self, s: &SearchState, depth: usize, cfg: &PomcpConfig) -> f64 {
-        let mut table = self.distances.borrow_mut();
+        let mut search = self.search.borrow_mut();
         let cs = self.grid.cell_size();
         let mut best = f64::INFINITY;
         for (t, &tc) in s.targets.iter().enumerate() {
@@ -94,10 +95,7 @@ impl SearchPomdp<'_> {
                 continue;
             }
             let cell = self.grid.cell(tc as usize);
-            let l = match self.shared.and_then(|t| t.lookup(s.pos, cell)) {
-                Some(l) => l,
-                None => table.length_m(s.pos, cell),
-            };
+            let l = self.distances.length_m(s.pos, cell, &mut search);
             best = best.min(l);
         }
         if !best.is_finite() {

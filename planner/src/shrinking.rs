@@ -9,14 +9,16 @@
 //! one action (the root cell's own sparsity is not tested), and it stops
 //! early where the tree has no deeper node to follow.
 
+use crate::astar::RasterSearch;
 use crate::baselines::{Greedy, Lawnmower};
 use crate::belief::CellSampler;
 use crate::config::{PlannerConfig, PlannerKind};
+use crate::geom::Finite;
 use crate::grid::Grid;
 use crate::height::{CellAirspace, CellCache};
 use crate::planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
 use crate::pomcp::Pomcp;
-use crate::rollout::DistanceTable;
+use crate::rollout::DistanceCache;
 use crate::search_pomdp::{SearchObs, SearchPomdp, SearchState};
 use crate::{Cell, PlannerError};
 use std::cell::RefCell;
@@ -71,7 +73,7 @@ pub(crate) fn single_step(cells: &CellAirspace, obs: &Observation<'_>, cell: Cel
 }
 
 /// Turns a cell sequence into waypoints: each the valid position closest to the previous one.
-pub(crate) fn waypoints(cells: &CellAirspace, from: crate::Vec2, seq: &[Cell]) -> Vec<PlanStep> {
+pub(crate) fn waypoints(cells: &CellAirspace, from: crate::Point2, seq: &[Cell]) -> Vec<PlanStep> {
     let mut pos = from;
     seq.iter()
         .filter_map(|c| {
@@ -86,8 +88,8 @@ pub(crate) fn waypoints(cells: &CellAirspace, from: crate::Vec2, seq: &[Cell]) -
 pub struct ShrinkingPomcp {
     cfg: PlannerConfig,
     cells: CellCache,
-    distances: RefCell<DistanceTable>,
-    shared: Option<Arc<DistanceTable>>,
+    distances: Arc<DistanceCache>,
+    search: RefCell<RasterSearch>,
 }
 
 impl ShrinkingPomcp {
@@ -97,21 +99,21 @@ impl ShrinkingPomcp {
         if !matches!(cfg.kind, PlannerKind::Shrinking | PlannerKind::Mcts) {
             return Err(PlannerError::param("kind", "ShrinkingPomcp plays only Shrinking or Mcts"));
         }
-        Ok(Self { cfg, cells: CellCache::default(), distances: RefCell::new(DistanceTable::new()), shared: None })
+        Ok(Self { cfg, cells: CellCache::default(), distances: Arc::default(), search: RefCell::new(RasterSearch::new()) })
     }
-    /// Shares a completed shortest-path table (see [`DistanceTable::complete`]) between planners
-    /// flying the same static airspace; it is used whenever it matches the epoch's airspace.
-    pub fn with_shared_distances(mut self, table: Arc<DistanceTable>) -> Self {
-        self.shared = Some(table);
+    /// Shares a shortest-path cache with other planners flying the same world (every seed of an
+    /// experiment, or a mission's fallback); results are the same, only computed once.
+    pub fn with_distance_cache(mut self, cache: Arc<DistanceCache>) -> Self {
+        self.distances = cache;
         self
     }
     /// The configuration.
     pub fn config(&self) -> &PlannerConfig {
         &self.cfg
     }
-    /// How many shortest-path fields the A* rollout has computed so far (cache misses).
+    /// How many shortest-path fields the A* rollouts sharing this planner's cache have computed (cache misses).
     pub fn distance_fields_computed(&self) -> usize {
-        self.distances.borrow().fields_computed()
+        self.distances.fields_computed()
     }
     fn max_level(&self) -> usize {
         if self.cfg.kind == PlannerKind::Mcts { 1 } else { self.cfg.max_level }
@@ -161,7 +163,7 @@ impl Planner for ShrinkingPomcp {
         let Some((root_cell, cells)) = begin_epoch(obs, &mut self.cells, &self.cfg.height)? else { return Ok(Plan::default()) };
         let grid = *obs.belief.grid();
         let no_fly = cells.no_fly_count();
-        self.distances.borrow_mut().prepare(
+        let table = self.distances.table(
             obs.airspace,
             &grid,
             self.cfg.height.samples_per_side,
@@ -169,10 +171,6 @@ impl Planner for ShrinkingPomcp {
             self.cfg.height.h_init_m,
             obs.time_s,
         );
-        let shared = {
-            let own = self.distances.borrow();
-            self.shared.as_deref().filter(|t| t.same_key(&own))
-        };
         // With no belief mass left, search as if every unvisited cell were equally likely.
         let mut weights_belief = obs.belief.clone();
         if obs.belief.mass() <= 0.0 {
@@ -188,8 +186,8 @@ impl Planner for ShrinkingPomcp {
             alpha: self.cfg.alpha,
             p_detect: self.cfg.p_detect,
             rollout: self.cfg.rollout,
-            distances: &self.distances,
-            shared,
+            distances: &table,
+            search: &self.search,
         };
         let m = obs.targets_remaining.min(64);
         let sampler = CellSampler::new(&weights_belief);

@@ -2,8 +2,9 @@
 
 use proptest::prelude::*;
 use rand::SeedableRng;
+use sarbox_planner::astar::RasterSearch;
 use sarbox_planner::pomcp::Pomdp;
-use sarbox_planner::rollout::DistanceTable;
+use sarbox_planner::rollout::DistanceCache;
 use sarbox_planner::search_pomdp::{SearchObs, SearchPomdp, SearchState};
 use sarbox_planner::shrinking::action_sequence;
 use sarbox_planner::*;
@@ -29,7 +30,9 @@ fn reward_is_capture_plus_alpha_times_first_visit_token() {
     p[grid.index(Cell::new(1, 0))] = 5.0;
     let total: f64 = p.iter().sum();
     let p_norm: Vec<f64> = p.iter().map(|x| x / total).collect();
-    let table = RefCell::new(DistanceTable::new());
+    let cache = DistanceCache::new();
+    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
+    let search = RefCell::new(RasterSearch::new());
     let model = SearchPomdp {
         grid,
         cells: &cells,
@@ -38,7 +41,7 @@ fn reward_is_capture_plus_alpha_times_first_visit_token() {
         p_detect: 1.0,
         rollout: RolloutKind::AStar,
         distances: &table,
-        shared: None,
+        search: &search,
     };
     let target = grid.index(Cell::new(2, 0)) as u32;
     let mut s = state(&grid, Cell::new(0, 0), vec![target]);
@@ -74,7 +77,9 @@ fn no_fly_cells_are_illegal_moves() {
     let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
     assert!(cells.is_no_fly(Cell::new(1, 0)));
     let p_norm = vec![1.0 / 16.0; 16];
-    let table = RefCell::new(DistanceTable::new());
+    let cache = DistanceCache::new();
+    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
+    let search = RefCell::new(RasterSearch::new());
     let model = SearchPomdp {
         grid,
         cells: &cells,
@@ -83,7 +88,7 @@ fn no_fly_cells_are_illegal_moves() {
         p_detect: 1.0,
         rollout: RolloutKind::AStar,
         distances: &table,
-        shared: None,
+        search: &search,
     };
     let s = state(&grid, Cell::new(0, 0), vec![5]);
     assert!(!model.legal(&s, Move::East.index()));
@@ -108,9 +113,10 @@ proptest! {
         let (grid, air, belief) = peaked_setup(10, Cell::new(pi, pj));
         let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
         let p_norm = belief.normalized();
-        let table = RefCell::new(DistanceTable::new());
-        table.borrow_mut().prepare(&air, &grid, 5, 1.0, 10.0, 0.0);
-        let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, shared: None };
+        let cache = DistanceCache::new();
+        let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
+        let search = RefCell::new(RasterSearch::new());
+        let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, search: &search };
         let root = state(&grid, Cell::new(0, 0), vec![]);
         let sampler = sarbox_planner::belief::CellSampler::new(&belief);
         let mut rng = SimRng::seed_from_u64(seed);
@@ -205,7 +211,7 @@ fn bad_parameters_are_named() {
         let mut p = build_planner(&PlannerConfig::of(kind), &grid).unwrap();
         let obs = Observation {
             time_s: 0.0,
-            position: Vec3::new(-5.0, 10.0, 10.0),
+            position: Point3::new(-5.0, 10.0, 10.0),
             belief: &belief,
             visited: &visited,
             targets_remaining: 1,
@@ -223,7 +229,7 @@ fn mcts_emits_one_action_and_shrinking_a_sequence_towards_the_peak() {
     let visited = vec![false; grid.len()];
     let obs = Observation {
         time_s: 0.0,
-        position: Vec3::new(10.0, 10.0, 10.0),
+        position: Point3::new(10.0, 10.0, 10.0),
         belief: &belief,
         visited: &visited,
         targets_remaining: 1,
@@ -256,7 +262,7 @@ fn height_adjustment_climbs_over_low_obstacles_and_forbids_tall_ones() {
         fn map_size_m(&self) -> f64 {
             100.0
         }
-        fn is_free(&self, p: Vec3, _t: f64) -> bool {
+        fn is_free(&self, p: Point3, _t: f64) -> bool {
             let inside = |x0: f64, y0: f64, x1: f64, y1: f64, h: f64| {
                 p.x >= x0 - 0.5 && p.x <= x1 + 0.5 && p.y >= y0 - 0.5 && p.y <= y1 + 0.5 && p.z <= h + 0.5
             };
@@ -286,7 +292,7 @@ fn caches_never_mix_two_airspaces_with_the_same_version() {
     let mut plan_on = |air: &RasterAirspace| {
         let o = Observation {
             time_s: 0.0,
-            position: Vec3::new(10.0, 10.0, 10.0),
+            position: Point3::new(10.0, 10.0, 10.0),
             belief: &belief,
             visited: &visited,
             targets_remaining: 1,

@@ -26,7 +26,8 @@
 
 use crate::sensing::perception::Detection;
 use crate::world::{Colour, EntityOfInterest, VehicleClass};
-use sarbox_planner::{Belief, Cell, Vec2};
+use sarbox_planner::geom::distance;
+use sarbox_planner::{Belief, Cell, Point2};
 use serde::{Deserialize, Serialize};
 
 /// One COP report as the world model issues it.
@@ -41,7 +42,7 @@ pub struct ModelReport {
     /// Reported colour.
     pub colour: Colour,
     /// Reported location, metres.
-    pub position: Vec2,
+    pub position: Point2,
     /// The track's existence posterior when reported.
     pub confidence: f64,
 }
@@ -50,7 +51,7 @@ pub struct ModelReport {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     /// Running mean of associated detection positions.
-    pub position: Vec2,
+    pub position: Point2,
     /// Detections associated so far.
     pub hits: u32,
     /// Frames in which the track was detected at least once.
@@ -62,7 +63,7 @@ pub struct Track {
     /// Probability that the track is a target of interest, after the last update.
     pub p_interest: f64,
     /// The last report issued for this track, if any: (class, colour, position).
-    pub reported: Option<(VehicleClass, Colour, Vec2)>,
+    pub reported: Option<(VehicleClass, Colour, Point2)>,
 }
 
 impl Track {
@@ -202,7 +203,7 @@ impl WorldModel {
                 .tracks
                 .iter()
                 .enumerate()
-                .map(|(k, t)| (k, t.position.dist(d.position_estimate)))
+                .map(|(k, t)| (k, distance(&t.position, &d.position_estimate)))
                 .filter(|(_, r)| *r <= self.cfg.assoc_radius_m)
                 .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
             let pd = seen.iter().find(|s| Some(s.0) == grid.cell_of(d.position_estimate)).map(|s| s.1).unwrap_or(0.5).max(0.05);
@@ -212,7 +213,7 @@ impl WorldModel {
                     let t = &mut self.tracks[k];
                     t.hits += 1;
                     let w = 1.0 / t.hits as f64;
-                    t.position = Vec2::new(
+                    t.position = Point2::new(
                         t.position.x + w * (d.position_estimate.x - t.position.x),
                         t.position.y + w * (d.position_estimate.y - t.position.y),
                     );
@@ -269,7 +270,7 @@ impl WorldModel {
             let Some(((class, colour), _)) = best else { continue };
             let issue = match t.reported {
                 None => t.p_interest >= self.cfg.report_threshold && t.frames_hit >= self.cfg.min_frames,
-                Some((c, col, pos)) => c != class || col != colour || pos.dist(t.position) > self.cfg.correction_distance_m,
+                Some((c, col, pos)) => c != class || col != colour || distance(&pos, &t.position) > self.cfg.correction_distance_m,
             };
             if issue {
                 t.reported = Some((class, colour, t.position));

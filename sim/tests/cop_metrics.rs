@@ -1,17 +1,17 @@
 //! COP bookkeeping and metrics on hand-made scenarios with known answers.
 
-use sarbox_planner::Vec2;
+use sarbox_planner::Point2;
 use sarbox_sim::metrics::cop::{Cop, CopConfig, CopError, Report, ReportId, Target, targets_of_interest};
 use sarbox_sim::world::{Colour, EntityOfInterest, Vehicle, VehicleClass};
 
 use Colour::*;
 use VehicleClass::*;
 
-fn v(x: f64, y: f64) -> Vec2 {
-    Vec2::new(x, y)
+fn v(x: f64, y: f64) -> Point2 {
+    Point2::new(x, y)
 }
 
-fn rep(time_s: f64, class: VehicleClass, colour: Colour, position: Vec2) -> Report {
+fn rep(time_s: f64, class: VehicleClass, colour: Colour, position: Point2) -> Report {
     Report { time_s, class, colour, position }
 }
 

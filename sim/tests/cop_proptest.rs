@@ -1,7 +1,7 @@
 //! Properties of the COP metrics over random report streams.
 
 use proptest::prelude::*;
-use sarbox_planner::Vec2;
+use sarbox_planner::Point2;
 use sarbox_sim::metrics::cop::{Cop, CopConfig, Report, ReportId, Target};
 use sarbox_sim::world::{Colour, VehicleClass};
 
@@ -41,15 +41,15 @@ proptest! {
     ) {
         let targets: Vec<Target> = ts
             .iter()
-            .map(|&(c, k, x, y, t)| Target::new(class(c), colour(k), Vec2::new(x, y)).appearing_at(t))
+            .map(|&(c, k, x, y, t)| Target::new(class(c), colour(k), Point2::new(x, y)).appearing_at(t))
             .collect();
         let mut cop = Cop::new(targets.clone(), CopConfig { location_tolerance_m: tol, time_limit_s: 60.0 }).unwrap();
         let mut evs = evs;
         evs.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (time_s, c, k, near, dx, dy, fix) in evs {
             let position = match near.and_then(|i| targets.get(i)) {
-                Some(t) => Vec2::new(t.position.x + dx, t.position.y + dy),
-                None => Vec2::new(50.0 + 4.0 * dx, 50.0 + 4.0 * dy),
+                Some(t) => Point2::new(t.position.x + dx, t.position.y + dy),
+                None => Point2::new(50.0 + 4.0 * dx, 50.0 + 4.0 * dy),
             };
             let r = Report { time_s, class: class(c), colour: colour(k), position };
             match fix.filter(|&i| i < cop.len()) {

@@ -1,8 +1,9 @@
 //! The 2D surrogate simulator: validation, determinism, belief bookkeeping, step and distance
 //! accounting, target placement and the legality checker, flown with small test planners.
 
+use sarbox_planner::geom::{AtHeight, distance};
 use sarbox_planner::{
-    BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, Peak, Plan, PlanStep, Planner, PlannerError, SimRng, Vec2,
+    BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, Peak, Plan, PlanStep, Planner, PlannerError, Point2, SimRng,
 };
 use sarbox_sim::grid2d::{BeliefKind, EndReason, RectM, Run2d, Scenario2d, ViolationKind, World2d, run_2d, streams};
 use std::collections::VecDeque;
@@ -151,19 +152,19 @@ fn bad_scenarios_name_the_field() {
     assert_eq!(param_name(&sc.validate().unwrap_err()), Some("grid.size_m"));
 
     let mut sc = base.clone();
-    sc.start = Vec2::new(80.0, 160.0); // inside the first building
+    sc.start = Point2::new(80.0, 160.0); // inside the first building
     let e = sc.validate().unwrap_err();
     assert!(matches!(&e, PlannerError::Start { why, .. } if why.contains("obstacle")), "{e}");
 
     let mut sc = base.clone();
-    sc.start = Vec2::new(-5.0, 10.0);
+    sc.start = Point2::new(-5.0, 10.0);
     let e = sc.validate().unwrap_err();
     assert!(matches!(&e, PlannerError::Start { why, .. } if why.contains("outside")), "{e}");
-    sc.start = Vec2::new(10.0, f64::NAN);
+    sc.start = Point2::new(10.0, f64::NAN);
     assert!(matches!(sc.validate().unwrap_err(), PlannerError::Start { .. }));
 
     let mut sc = base.clone();
-    sc.start = Vec2::new(190.0, 190.0); // no-fly cell (9, 9)
+    sc.start = Point2::new(190.0, 190.0); // no-fly cell (9, 9)
     let e = sc.validate().unwrap_err();
     assert!(matches!(&e, PlannerError::Start { why, .. } if why.contains("no-fly")), "{e}");
 
@@ -213,7 +214,7 @@ fn bad_scenarios_name_the_field() {
     assert_eq!(param_name(&sc.validate().unwrap_err()), Some("obstacles[6]"));
 
     let mut sc = base;
-    sc.belief = BeliefShape::Peaks(vec![Peak { center: Vec2::new(1.0, 1.0), sigma_m: -3.0, weight: 1.0 }]);
+    sc.belief = BeliefShape::Peaks(vec![Peak { center: Point2::new(1.0, 1.0), sigma_m: -3.0, weight: 1.0 }]);
     assert_eq!(param_name(&sc.validate().unwrap_err()), Some("belief.peaks[0].sigma_m"));
 }
 
@@ -306,14 +307,14 @@ fn targets_are_sampled_where_the_belief_has_mass() {
     let sc = Scenario2d::paper(BeliefKind::OnePeak);
     let w = World2d::new(&sc).unwrap();
     let b = w.initial_belief();
-    let peak = Vec2::new(300.0, 300.0);
+    let peak = Point2::new(300.0, 300.0);
     let mut near = 0;
     for seed in 0..300 {
         let t = w.sample_targets(seed);
         assert_eq!(t.len(), 1);
         assert!(b.get(t[0]) > 0.0);
         assert!(w.is_legal(t[0]));
-        if sc.grid.center(t[0]).dist(peak) <= 3.0 * 0.08 * 400.0 {
+        if distance(&sc.grid.center(t[0]), &peak) <= 3.0 * 0.08 * 400.0 {
             near += 1;
         }
     }
@@ -358,7 +359,7 @@ fn random_streams_are_independent_and_seeded() {
 fn entering_an_obstacle_or_no_fly_cell_is_recorded_as_a_violation() {
     // Start just west of no-fly cell (9, 9): the first East step is illegal and not flown.
     let mut sc = Scenario2d::paper(BeliefKind::Uniform);
-    sc.start = Vec2::new(170.0, 190.0);
+    sc.start = Point2::new(170.0, 190.0);
     sc.epoch_limit = 4;
     let r = run_2d(&sc, &mut AlwaysEast, 0).unwrap();
     assert_eq!(r.epochs, 4);
@@ -369,7 +370,7 @@ fn entering_an_obstacle_or_no_fly_cell_is_recorded_as_a_violation() {
 
     // Same against a building cell wholly covered (cell (3, 7) of the first building).
     let mut sc = Scenario2d::paper(BeliefKind::Uniform);
-    sc.start = Vec2::new(50.0, 150.0);
+    sc.start = Point2::new(50.0, 150.0);
     sc.epoch_limit = 1;
     let r = run_2d(&sc, &mut AlwaysEast, 0).unwrap();
     assert_eq!(r.violations.len(), 1);

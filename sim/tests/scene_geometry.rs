@@ -1,6 +1,7 @@
 //! Scene queries: balls, rays, sweeps and timed no-fly volumes against hand-built worlds.
 
-use sarbox_planner::{Airspace, ObstacleRaster, PlannerConfig, Vec2, Vec3};
+use sarbox_planner::geom::Vector2;
+use sarbox_planner::{Airspace, ObstacleRaster, PlannerConfig, Point2, Point3};
 use sarbox_sim::physics::navigator::rasterize;
 use sarbox_sim::physics::scene::{ObstacleKind, Scene};
 use sarbox_sim::world::*;
@@ -10,7 +11,7 @@ fn world() -> World {
         name: "scene-test".into(),
         description: String::new(),
         map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
-        start: Start { position: Vec2::new(5.0, 5.0), heading_deg: 0.0 },
+        start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
         mission: MissionSpec::default(),
         buildings: vec![],
         trees: vec![],
@@ -26,7 +27,7 @@ fn world() -> World {
 }
 
 fn building(cx: f64, cy: f64, w: f64, d: f64, h: f64, yaw_deg: f64) -> Building {
-    Building { center: Vec2::new(cx, cy), size: Vec2::new(w, d), height_m: h, yaw_deg }
+    Building { center: Point2::new(cx, cy), size: Vector2::new(w, d), height_m: h, yaw_deg }
 }
 
 fn zone(name: &str, shape: NoFlyShape, z: (f64, f64), window: (Option<f64>, Option<f64>)) -> NoFlyZone {
@@ -41,21 +42,21 @@ fn ball_inside_building_is_not_free_and_just_outside_is() {
     w.buildings.push(building(50.0, 50.0, 10.0, 20.0, 15.0, 0.0));
     let s = Scene::build(&w).unwrap();
     assert_eq!(s.drone_radius_m(), R);
-    assert!(!s.is_free(Vec3::new(50.0, 50.0, 5.0), 0.0));
-    assert!(s.intersects_obstacle(Vec3::new(50.0, 50.0, 5.0)));
-    assert_eq!(s.obstacle_at(Vec3::new(50.0, 50.0, 5.0)), Some(ObstacleKind::Building(0)));
+    assert!(!s.is_free(Point3::new(50.0, 50.0, 5.0), 0.0));
+    assert!(s.intersects_obstacle(Point3::new(50.0, 50.0, 5.0)));
+    assert_eq!(s.obstacle_at(Point3::new(50.0, 50.0, 5.0)), Some(ObstacleKind::Building(0)));
     // East face at x = 55: a ball centred 0.5 m out still touches it, 0.65 m out is free.
-    assert!(!s.is_free(Vec3::new(55.5, 50.0, 5.0), 0.0));
-    assert!(s.is_free(Vec3::new(55.65, 50.0, 5.0), 0.0));
+    assert!(!s.is_free(Point3::new(55.5, 50.0, 5.0), 0.0));
+    assert!(s.is_free(Point3::new(55.65, 50.0, 5.0), 0.0));
     // North face at y = 60.
-    assert!(!s.is_free(Vec3::new(50.0, 60.5, 5.0), 0.0));
-    assert!(s.is_free(Vec3::new(50.0, 60.65, 5.0), 0.0));
+    assert!(!s.is_free(Point3::new(50.0, 60.5, 5.0), 0.0));
+    assert!(s.is_free(Point3::new(50.0, 60.65, 5.0), 0.0));
     // Roof at 15 m.
-    assert!(!s.is_free(Vec3::new(50.0, 50.0, 15.5), 0.0));
-    assert!(s.is_free(Vec3::new(50.0, 50.0, 15.65), 0.0));
+    assert!(!s.is_free(Point3::new(50.0, 50.0, 15.5), 0.0));
+    assert!(s.is_free(Point3::new(50.0, 50.0, 15.65), 0.0));
     // Off the map is never free.
-    assert!(!s.is_free(Vec3::new(-1.0, 50.0, 5.0), 0.0));
-    assert!(!s.is_free(Vec3::new(50.0, 100.5, 5.0), 0.0));
+    assert!(!s.is_free(Point3::new(-1.0, 50.0, 5.0), 0.0));
+    assert!(!s.is_free(Point3::new(50.0, 100.5, 5.0), 0.0));
 }
 
 #[test]
@@ -65,12 +66,12 @@ fn rotated_building_is_respected() {
     w.buildings.push(building(50.0, 50.0, 40.0, 4.0, 20.0, 45.0));
     let s = Scene::build(&w).unwrap();
     // On the diagonal, 10 m out along the slab: inside the rotated box only.
-    assert!(!s.is_free(Vec3::new(57.0, 57.0, 5.0), 0.0));
+    assert!(!s.is_free(Point3::new(57.0, 57.0, 5.0), 0.0));
     // Inside the unrotated footprint (x in 30..70, y in 48..52) but off the diagonal: free.
-    assert!(s.is_free(Vec3::new(65.0, 50.0, 5.0), 0.0));
+    assert!(s.is_free(Point3::new(65.0, 50.0, 5.0), 0.0));
     // Just beyond the slab's side: the side is at 2 m from the diagonal, ball centre at 2.65 m.
-    let n = Vec2::new(-std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2);
-    let p = |d: f64| Vec3::new(50.0 + n.x * d, 50.0 + n.y * d, 5.0);
+    let n = Point2::new(-std::f64::consts::FRAC_1_SQRT_2, std::f64::consts::FRAC_1_SQRT_2);
+    let p = |d: f64| Point3::new(50.0 + n.x * d, 50.0 + n.y * d, 5.0);
     assert!(s.is_free(p(2.65), 0.0));
     assert!(!s.is_free(p(2.5), 0.0));
 }
@@ -79,7 +80,7 @@ fn rotated_building_is_respected() {
 fn tree_trunk_and_canopy_block() {
     let mut w = world();
     w.trees.push(Tree {
-        position: Vec2::new(30.0, 30.0),
+        position: Point2::new(30.0, 30.0),
         trunk_radius_m: 0.4,
         trunk_height_m: 5.0,
         canopy_radius_m: 3.0,
@@ -87,18 +88,18 @@ fn tree_trunk_and_canopy_block() {
     });
     let s = Scene::build(&w).unwrap();
     // Trunk (cylinder, Z-up): beside it at 2 m height.
-    assert!(!s.is_free(Vec3::new(30.9, 30.0, 2.0), 0.0));
-    assert!(s.is_free(Vec3::new(31.1, 30.0, 2.0), 0.0));
-    assert_eq!(s.obstacle_at(Vec3::new(30.0, 30.0, 2.0)), Some(ObstacleKind::Trunk(0)));
+    assert!(!s.is_free(Point3::new(30.9, 30.0, 2.0), 0.0));
+    assert!(s.is_free(Point3::new(31.1, 30.0, 2.0), 0.0));
+    assert_eq!(s.obstacle_at(Point3::new(30.0, 30.0, 2.0)), Some(ObstacleKind::Trunk(0)));
     // Under the canopy rim, low: free; in the canopy: blocked; above the tree: free.
-    assert!(s.is_free(Vec3::new(32.5, 30.0, 2.0), 0.0));
-    assert!(!s.is_free(Vec3::new(32.5, 30.0, 7.0), 0.0));
-    assert_eq!(s.obstacle_at(Vec3::new(32.5, 30.0, 7.0)), Some(ObstacleKind::Canopy(0)));
-    assert!(s.is_free(Vec3::new(30.0, 30.0, 9.7), 0.0));
+    assert!(s.is_free(Point3::new(32.5, 30.0, 2.0), 0.0));
+    assert!(!s.is_free(Point3::new(32.5, 30.0, 7.0), 0.0));
+    assert_eq!(s.obstacle_at(Point3::new(32.5, 30.0, 7.0)), Some(ObstacleKind::Canopy(0)));
+    assert!(s.is_free(Point3::new(30.0, 30.0, 9.7), 0.0));
     // A Y-aligned cylinder would reach y = 30 +- 2.5 at x = 30 near the ground: check it does not.
-    assert!(s.is_free(Vec3::new(30.0, 31.5, 0.7), 0.0));
+    assert!(s.is_free(Point3::new(30.0, 31.5, 0.7), 0.0));
     // A ray through the canopy is blocked.
-    assert!(s.ray_blocked(Vec3::new(20.0, 30.0, 7.0), Vec3::new(40.0, 30.0, 7.0)));
+    assert!(s.ray_blocked(Point3::new(20.0, 30.0, 7.0), Point3::new(40.0, 30.0, 7.0)));
 }
 
 #[test]
@@ -106,12 +107,12 @@ fn no_fly_volume_is_active_only_inside_its_window() {
     let mut w = world();
     w.no_fly.push(zone(
         "timed",
-        NoFlyShape::Box { center: Vec2::new(50.0, 50.0), size: Vec2::new(20.0, 20.0), yaw_deg: 0.0 },
+        NoFlyShape::Box { center: Point2::new(50.0, 50.0), size: Vector2::new(20.0, 20.0), yaw_deg: 0.0 },
         (0.0, 40.0),
         (Some(100.0), Some(200.0)),
     ));
     let s = Scene::build(&w).unwrap();
-    let p = Vec3::new(50.0, 50.0, 10.0);
+    let p = Point3::new(50.0, 50.0, 10.0);
     assert!(s.is_free(p, 99.9), "before the window");
     assert!(!s.is_free(p, 100.0), "at its start");
     assert!(!s.is_free(p, 150.0), "inside");
@@ -120,16 +121,16 @@ fn no_fly_volume_is_active_only_inside_its_window() {
     assert_eq!(s.in_no_fly(p, 150.0), Some(0));
     assert_eq!(s.in_no_fly(p, 50.0), None);
     // Altitude band: above 40 m (plus the ball) it is free even when active.
-    assert!(s.is_free(Vec3::new(50.0, 50.0, 40.7), 150.0));
-    assert!(!s.is_free(Vec3::new(50.0, 50.0, 40.5), 150.0));
+    assert!(s.is_free(Point3::new(50.0, 50.0, 40.7), 150.0));
+    assert!(!s.is_free(Point3::new(50.0, 50.0, 40.5), 150.0));
     // No-fly volumes are not obstacles and do not occlude.
     assert!(!s.intersects_obstacle(p));
-    assert!(!s.ray_blocked(Vec3::new(30.0, 50.0, 10.0), Vec3::new(70.0, 50.0, 10.0)));
+    assert!(!s.ray_blocked(Point3::new(30.0, 50.0, 10.0), Point3::new(70.0, 50.0, 10.0)));
     // The cache key changes with the active set.
     assert_ne!(s.version_at(50.0), s.version_at(150.0));
     assert_eq!(s.version_at(50.0), s.version_at(250.0));
     // Sweeps see the volume only while it is active.
-    let (a, b) = (Vec3::new(30.0, 50.0, 10.0), Vec3::new(70.0, 50.0, 10.0));
+    let (a, b) = (Point3::new(30.0, 50.0, 10.0), Point3::new(70.0, 50.0, 10.0));
     assert!(s.sweep_free(a, b, 50.0));
     assert!(!s.sweep_free(a, b, 150.0));
     // A window overlapping the interval counts.
@@ -140,12 +141,12 @@ fn no_fly_volume_is_active_only_inside_its_window() {
 #[test]
 fn cylinder_no_fly_respected() {
     let mut w = world();
-    w.no_fly.push(zone("disc", NoFlyShape::Cylinder { center: Vec2::new(20.0, 80.0), radius_m: 5.0 }, (0.0, 1000.0), (None, None)));
+    w.no_fly.push(zone("disc", NoFlyShape::Cylinder { center: Point2::new(20.0, 80.0), radius_m: 5.0 }, (0.0, 1000.0), (None, None)));
     let s = Scene::build(&w).unwrap();
-    assert!(!s.is_free(Vec3::new(25.5, 80.0, 10.0), 0.0));
-    assert!(s.is_free(Vec3::new(25.65, 80.0, 10.0), 0.0));
-    assert!(!s.sweep_free(Vec3::new(10.0, 80.0, 10.0), Vec3::new(30.0, 80.0, 10.0), 0.0));
-    assert!(s.sweep_free(Vec3::new(10.0, 86.0, 10.0), Vec3::new(30.0, 86.0, 10.0), 0.0));
+    assert!(!s.is_free(Point3::new(25.5, 80.0, 10.0), 0.0));
+    assert!(s.is_free(Point3::new(25.65, 80.0, 10.0), 0.0));
+    assert!(!s.sweep_free(Point3::new(10.0, 80.0, 10.0), Point3::new(30.0, 80.0, 10.0), 0.0));
+    assert!(s.sweep_free(Point3::new(10.0, 86.0, 10.0), Point3::new(30.0, 86.0, 10.0), 0.0));
 }
 
 #[test]
@@ -153,30 +154,30 @@ fn polygon_prism_is_respected() {
     let mut w = world();
     // An L: the square 20..60 x 20..60 minus its north-east quarter 40..60 x 40..60 (clockwise, to exercise orientation).
     let l = vec![
-        Vec2::new(20.0, 20.0),
-        Vec2::new(20.0, 60.0),
-        Vec2::new(40.0, 60.0),
-        Vec2::new(40.0, 40.0),
-        Vec2::new(60.0, 40.0),
-        Vec2::new(60.0, 20.0),
+        Point2::new(20.0, 20.0),
+        Point2::new(20.0, 60.0),
+        Point2::new(40.0, 60.0),
+        Point2::new(40.0, 40.0),
+        Point2::new(60.0, 40.0),
+        Point2::new(60.0, 20.0),
     ];
     w.no_fly.push(zone("ell", NoFlyShape::Polygon { points: l }, (5.0, 30.0), (None, None)));
     let s = Scene::build(&w).unwrap();
-    assert!(!s.is_free(Vec3::new(30.0, 50.0, 10.0), 0.0), "inside the west arm");
-    assert!(!s.is_free(Vec3::new(50.0, 30.0, 10.0), 0.0), "inside the south arm");
-    assert!(s.is_free(Vec3::new(50.0, 50.0, 10.0), 0.0), "in the notch");
+    assert!(!s.is_free(Point3::new(30.0, 50.0, 10.0), 0.0), "inside the west arm");
+    assert!(!s.is_free(Point3::new(50.0, 30.0, 10.0), 0.0), "inside the south arm");
+    assert!(s.is_free(Point3::new(50.0, 50.0, 10.0), 0.0), "in the notch");
     // Distance to the notch edges counts for the ball.
-    assert!(!s.is_free(Vec3::new(40.5, 50.0, 10.0), 0.0));
-    assert!(s.is_free(Vec3::new(40.65, 50.0, 10.0), 0.0));
+    assert!(!s.is_free(Point3::new(40.5, 50.0, 10.0), 0.0));
+    assert!(s.is_free(Point3::new(40.65, 50.0, 10.0), 0.0));
     // Altitude band 5..30.
-    assert!(s.is_free(Vec3::new(30.0, 50.0, 30.65), 0.0));
-    assert!(s.is_free(Vec3::new(30.0, 50.0, 4.35), 0.0));
-    assert_eq!(s.in_no_fly(Vec3::new(30.0, 30.0, 10.0), 0.0), Some(0));
+    assert!(s.is_free(Point3::new(30.0, 50.0, 30.65), 0.0));
+    assert!(s.is_free(Point3::new(30.0, 50.0, 4.35), 0.0));
+    assert_eq!(s.in_no_fly(Point3::new(30.0, 30.0, 10.0), 0.0), Some(0));
     // Sweeps: across the west arm is blocked; into the notch from the north-east is free.
-    assert!(!s.sweep_free(Vec3::new(10.0, 50.0, 10.0), Vec3::new(50.0, 50.0, 10.0), 0.0));
-    assert!(s.sweep_free(Vec3::new(70.0, 70.0, 10.0), Vec3::new(50.0, 50.0, 10.0), 0.0));
+    assert!(!s.sweep_free(Point3::new(10.0, 50.0, 10.0), Point3::new(50.0, 50.0, 10.0), 0.0));
+    assert!(s.sweep_free(Point3::new(70.0, 70.0, 10.0), Point3::new(50.0, 50.0, 10.0), 0.0));
     // Diagonal through the notch's corner at (40, 40) is blocked.
-    assert!(!s.sweep_free(Vec3::new(50.0, 50.0, 10.0), Vec3::new(30.0, 30.0, 10.0), 0.0));
+    assert!(!s.sweep_free(Point3::new(50.0, 50.0, 10.0), Point3::new(30.0, 30.0, 10.0), 0.0));
 }
 
 #[test]
@@ -184,12 +185,12 @@ fn ray_through_building_is_blocked_and_above_it_is_not() {
     let mut w = world();
     w.buildings.push(building(50.0, 50.0, 10.0, 10.0, 12.0, 0.0));
     let s = Scene::build(&w).unwrap();
-    assert!(s.ray_blocked(Vec3::new(30.0, 50.0, 5.0), Vec3::new(70.0, 50.0, 5.0)));
-    assert!(!s.ray_blocked(Vec3::new(30.0, 50.0, 13.0), Vec3::new(70.0, 50.0, 13.0)));
+    assert!(s.ray_blocked(Point3::new(30.0, 50.0, 5.0), Point3::new(70.0, 50.0, 5.0)));
+    assert!(!s.ray_blocked(Point3::new(30.0, 50.0, 13.0), Point3::new(70.0, 50.0, 13.0)));
     // Ending before the wall: not blocked.
-    assert!(!s.ray_blocked(Vec3::new(30.0, 50.0, 5.0), Vec3::new(44.9, 50.0, 5.0)));
+    assert!(!s.ray_blocked(Point3::new(30.0, 50.0, 5.0), Point3::new(44.9, 50.0, 5.0)));
     // A target on the roof does not hide itself.
-    assert!(!s.ray_blocked(Vec3::new(30.0, 50.0, 20.0), Vec3::new(50.0, 50.0, 12.0)));
+    assert!(!s.ray_blocked(Point3::new(30.0, 50.0, 20.0), Point3::new(50.0, 50.0, 12.0)));
 }
 
 #[test]
@@ -198,14 +199,14 @@ fn sweeps_are_real_shape_casts() {
     w.buildings.push(building(50.0, 50.0, 10.0, 10.0, 12.0, 0.0));
     let s = Scene::build(&w).unwrap();
     // Passing 0.5 m from the south face (y = 45) touches it; 0.7 m does not.
-    assert!(!s.sweep_free(Vec3::new(30.0, 44.5, 5.0), Vec3::new(70.0, 44.5, 5.0), 0.0));
-    assert!(s.sweep_free(Vec3::new(30.0, 44.3, 5.0), Vec3::new(70.0, 44.3, 5.0), 0.0));
+    assert!(!s.sweep_free(Point3::new(30.0, 44.5, 5.0), Point3::new(70.0, 44.5, 5.0), 0.0));
+    assert!(s.sweep_free(Point3::new(30.0, 44.3, 5.0), Point3::new(70.0, 44.3, 5.0), 0.0));
     // Both ends free, the middle crosses the building: blocked (a point test at the ends would miss it).
-    let (a, b) = (Vec3::new(40.0, 40.0, 5.0), Vec3::new(60.0, 60.0, 5.0));
+    let (a, b) = (Point3::new(40.0, 40.0, 5.0), Point3::new(60.0, 60.0, 5.0));
     assert!(s.is_free(a, 0.0) && s.is_free(b, 0.0));
     assert!(!s.sweep_free(a, b, 0.0));
     // Leaving the map is not free.
-    assert!(!s.sweep_free(Vec3::new(10.0, 10.0, 5.0), Vec3::new(-5.0, 10.0, 5.0), 0.0));
+    assert!(!s.sweep_free(Point3::new(10.0, 10.0, 5.0), Point3::new(-5.0, 10.0, 5.0), 0.0));
 }
 
 #[test]
@@ -214,13 +215,13 @@ fn raster_matches_ball_queries() {
     w.buildings.push(building(30.0, 30.0, 12.0, 8.0, 14.0, 30.0));
     w.buildings.push(building(70.0, 60.0, 6.0, 25.0, 9.0, 0.0));
     w.trees.push(Tree {
-        position: Vec2::new(50.0, 80.0),
+        position: Point2::new(50.0, 80.0),
         trunk_radius_m: 0.4,
         trunk_height_m: 6.0,
         canopy_radius_m: 3.0,
         canopy_height_m: 5.0,
     });
-    w.no_fly.push(zone("disc", NoFlyShape::Cylinder { center: Vec2::new(20.0, 75.0), radius_m: 8.0 }, (0.0, 50.0), (None, None)));
+    w.no_fly.push(zone("disc", NoFlyShape::Cylinder { center: Point2::new(20.0, 75.0), radius_m: 8.0 }, (0.0, 50.0), (None, None)));
     let s = Scene::build(&w).unwrap();
     for h in [5.0, 10.0, 13.6, 20.0] {
         let analytic = rasterize(&s, 1.0, h, &s.active_at(0.0), s.drone_radius_m());
@@ -238,7 +239,12 @@ fn bad_geometry_is_an_error_not_a_panic() {
     let e = Scene::build(&w).unwrap_err();
     assert!(e.to_string().contains("buildings[0].height_m"), "{e}");
     let mut w = world();
-    w.no_fly.push(zone("flat", NoFlyShape::Polygon { points: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 1.0)] }, (0.0, 10.0), (None, None)));
+    w.no_fly.push(zone(
+        "flat",
+        NoFlyShape::Polygon { points: vec![Point2::new(0.0, 0.0), Point2::new(1.0, 1.0)] },
+        (0.0, 10.0),
+        (None, None),
+    ));
     assert!(Scene::build(&w).is_err());
 }
 

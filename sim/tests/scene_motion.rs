@@ -2,7 +2,8 @@
 //! no-fly volumes, altitude changes, and flying the paths without a violation.
 
 use proptest::prelude::*;
-use sarbox_planner::{PlannerConfig, Vec2, Vec3};
+use sarbox_planner::geom::Vector2;
+use sarbox_planner::{PlannerConfig, Point2, Point3, Vector3};
 use sarbox_sim::physics::navigator::{FollowStatus, NavError, NavPath, Navigator, NavigatorConfig, PathFollower, UnreachableReason};
 use sarbox_sim::physics::quadrotor::{Quadrotor, QuadrotorLimits};
 use sarbox_sim::physics::scene::Scene;
@@ -13,7 +14,7 @@ fn world() -> World {
         name: "motion-test".into(),
         description: String::new(),
         map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
-        start: Start { position: Vec2::new(5.0, 5.0), heading_deg: 0.0 },
+        start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
         mission: MissionSpec::default(),
         buildings: vec![],
         trees: vec![],
@@ -29,7 +30,7 @@ fn world() -> World {
 }
 
 fn building(cx: f64, cy: f64, w: f64, d: f64, h: f64) -> Building {
-    Building { center: Vec2::new(cx, cy), size: Vec2::new(w, d), height_m: h, yaw_deg: 0.0 }
+    Building { center: Point2::new(cx, cy), size: Vector2::new(w, d), height_m: h, yaw_deg: 0.0 }
 }
 
 fn limits() -> QuadrotorLimits {
@@ -69,12 +70,12 @@ fn fly(s: &Scene, path: &NavPath, t0: f64) -> f64 {
     panic!("did not arrive");
 }
 
-fn check_step(prev: Vec3, q: &Quadrotor, l: &QuadrotorLimits, dt: f64) -> Result<(), TestCaseError> {
+fn check_step(prev: Vector3, q: &Quadrotor, l: &QuadrotorLimits, dt: f64) -> Result<(), TestCaseError> {
     let v = q.velocity();
     let eps = 1e-9;
     prop_assert!(v.x.hypot(v.y) <= l.max_speed_mps + eps, "speed {}", v.x.hypot(v.y));
     prop_assert!(v.z.abs() <= l.max_climb_mps + eps, "climb {}", v.z);
-    let dv = Vec3::new(v.x - prev.x, v.y - prev.y, v.z - prev.z);
+    let dv = v - prev;
     let acc = (dv.x * dv.x + dv.y * dv.y + dv.z * dv.z).sqrt() / dt;
     prop_assert!(acc <= l.max_accel_mps2 + 1e-6, "accel {}", acc);
     if v.x.hypot(v.y) > 1e-3 {
@@ -92,14 +93,14 @@ proptest! {
         dt in 0.01f64..0.2,
     ) {
         let l = limits();
-        let mut q = Quadrotor::new(Vec3::new(50.0, 50.0, 10.0), 0.3, l).unwrap();
+        let mut q = Quadrotor::new(Point3::new(50.0, 50.0, 10.0), 0.3, l).unwrap();
         for (x, y, z, kind, steps) in cmds {
             for _ in 0..steps {
                 let prev = q.velocity();
                 if kind == 0 {
-                    q.step_velocity(Vec3::new(x, y, z), dt);
+                    q.step_velocity(Vector3::new(x, y, z), dt);
                 } else {
-                    q.step_toward(Vec3::new(50.0 + x, 50.0 + y, 10.0 + z), dt);
+                    q.step_toward(Point3::new(50.0 + x, 50.0 + y, 10.0 + z), dt);
                 }
                 check_step(prev, &q, &l, dt)?;
             }
@@ -110,8 +111,8 @@ proptest! {
 #[test]
 fn quadrotor_reaches_a_target_along_the_straight_segment() {
     let l = limits();
-    let a = Vec3::new(10.0, 10.0, 10.0);
-    let b = Vec3::new(60.0, 40.0, 16.0);
+    let a = Point3::new(10.0, 10.0, 10.0);
+    let b = Point3::new(60.0, 40.0, 16.0);
     let mut q = Quadrotor::new(a, 0.0, l).unwrap();
     let dt = 0.05;
     let d = [b.x - a.x, b.y - a.y, b.z - a.z];
@@ -129,11 +130,11 @@ fn quadrotor_reaches_a_target_along_the_straight_segment() {
         assert!(off < 1e-6, "left the segment by {off}");
     }
     assert_eq!(q.position(), b);
-    assert_eq!(q.velocity(), Vec3::default());
+    assert_eq!(q.velocity(), Vector3::zeros());
     // Yaw follows the horizontal direction of travel.
     assert!((q.yaw_rad() - (30.0f64).atan2(50.0)).abs() < 1e-9);
     // Took about the rest-to-rest time the navigator estimates (within a few steps).
-    let dir = Vec3::new(d[0] / len, d[1] / len, d[2] / len);
+    let dir = Vector3::new(d[0] / len, d[1] / len, d[2] / len);
     let est = l.segment_time_s(len, dir);
     let flown = steps as f64 * dt;
     assert!((flown - est).abs() < 0.5, "flown {flown} vs estimated {est}");
@@ -146,7 +147,7 @@ fn navigator_goes_around_a_wall() {
     w.buildings.push(building(50.0, 40.0, 4.0, 80.0, 20.0));
     let s = Scene::build(&w).unwrap();
     let mut nav = navigator();
-    let (a, b) = (Vec3::new(20.0, 20.0, 10.0), Vec3::new(80.0, 20.0, 10.0));
+    let (a, b) = (Point3::new(20.0, 20.0, 10.0), Point3::new(80.0, 20.0, 10.0));
     let path = nav.plan(&s, a, b, 0.0).unwrap();
     assert_eq!(path.points[0], a);
     assert_eq!(*path.points.last().unwrap(), b);
@@ -172,16 +173,16 @@ fn navigator_flies_straight_when_clear_and_handles_altitude_changes() {
     let s = Scene::build(&w).unwrap();
     let mut nav = navigator();
     // Up: climb first at the start, then fly over the building at 20 m.
-    let (a, b) = (Vec3::new(20.0, 50.0, 10.0), Vec3::new(80.0, 50.0, 20.0));
+    let (a, b) = (Point3::new(20.0, 50.0, 10.0), Point3::new(80.0, 50.0, 20.0));
     let p = nav.plan(&s, a, b, 0.0).unwrap();
-    assert_eq!(p.points, vec![a, Vec3::new(20.0, 50.0, 20.0), b]);
+    assert_eq!(p.points, vec![a, Point3::new(20.0, 50.0, 20.0), b]);
     assert_sweep_free(&s, &p);
     fly(&s, &p, 0.0);
     // Down: fly at 20 m, then descend at the end.
     let p = nav.plan(&s, b, a, 0.0).unwrap();
-    assert_eq!(p.points, vec![b, Vec3::new(20.0, 50.0, 20.0), a]);
+    assert_eq!(p.points, vec![b, Point3::new(20.0, 50.0, 20.0), a]);
     // Both low: must go around the building at 10 m.
-    let (c, d) = (Vec3::new(20.0, 50.0, 10.0), Vec3::new(80.0, 50.0, 10.0));
+    let (c, d) = (Point3::new(20.0, 50.0, 10.0), Point3::new(80.0, 50.0, 10.0));
     let p = nav.plan(&s, c, d, 0.0).unwrap();
     assert!(p.points.len() > 2);
     assert_sweep_free(&s, &p);
@@ -199,16 +200,16 @@ fn navigator_says_unreachable_for_an_enclosed_goal() {
     w.buildings.push(building(60.0, 50.0, 2.0, 22.0, 30.0));
     let s = Scene::build(&w).unwrap();
     let mut nav = navigator();
-    let r = nav.plan(&s, Vec3::new(10.0, 10.0, 10.0), Vec3::new(50.0, 50.0, 10.0), 0.0);
+    let r = nav.plan(&s, Point3::new(10.0, 10.0, 10.0), Point3::new(50.0, 50.0, 10.0), 0.0);
     match r {
         Err(NavError::Unreachable { reason, .. }) => assert_eq!(reason, UnreachableReason::NoPath),
         other => panic!("expected Unreachable, got {other:?}"),
     }
     // A goal inside a wall is unreachable too, with its own reason.
-    let r = nav.plan(&s, Vec3::new(10.0, 10.0, 10.0), Vec3::new(50.0, 40.0, 10.0), 0.0);
+    let r = nav.plan(&s, Point3::new(10.0, 10.0, 10.0), Point3::new(50.0, 40.0, 10.0), 0.0);
     assert!(matches!(r, Err(NavError::Unreachable { reason: UnreachableReason::GoalBlocked, .. })), "{r:?}");
     // Above the walls it is reachable.
-    let p = nav.plan(&s, Vec3::new(10.0, 10.0, 35.0), Vec3::new(50.0, 50.0, 35.0), 0.0).unwrap();
+    let p = nav.plan(&s, Point3::new(10.0, 10.0, 35.0), Point3::new(50.0, 50.0, 35.0), 0.0).unwrap();
     assert_sweep_free(&s, &p);
 }
 
@@ -217,7 +218,7 @@ fn navigator_avoids_no_fly_volumes_active_on_the_way() {
     let mut w = world();
     let wall = |name: &str, t0: Option<f64>, t1: Option<f64>| NoFlyZone {
         name: name.into(),
-        shape: NoFlyShape::Box { center: Vec2::new(50.0, 40.0), size: Vec2::new(6.0, 80.0), yaw_deg: 0.0 },
+        shape: NoFlyShape::Box { center: Point2::new(50.0, 40.0), size: Vector2::new(6.0, 80.0), yaw_deg: 0.0 },
         z_min_m: 0.0,
         z_max_m: 100.0,
         no_earlier_than_s: t0,
@@ -227,7 +228,7 @@ fn navigator_avoids_no_fly_volumes_active_on_the_way() {
     w.no_fly.push(wall("later", Some(20.0), None));
     let s = Scene::build(&w).unwrap();
     let mut nav = navigator();
-    let (a, b) = (Vec3::new(20.0, 20.0, 10.0), Vec3::new(80.0, 20.0, 10.0));
+    let (a, b) = (Point3::new(20.0, 20.0, 10.0), Point3::new(80.0, 20.0, 10.0));
     // Long before: the straight line (about 9 s of flight) finishes before the zone opens.
     let p = nav.plan(&s, a, b, 0.0).unwrap();
     assert_eq!(p.points.len(), 2, "{:?}", p.points);
@@ -253,5 +254,5 @@ fn navigator_rejects_bad_config() {
     assert!(matches!(Navigator::new(limits(), cfg), Err(NavError::BadInput { .. })));
     let mut nav = navigator();
     let s = Scene::build(&world()).unwrap();
-    assert!(matches!(nav.plan(&s, Vec3::new(f64::NAN, 1.0, 1.0), Vec3::new(1.0, 1.0, 1.0), 0.0), Err(NavError::BadInput { .. })));
+    assert!(matches!(nav.plan(&s, Point3::new(f64::NAN, 1.0, 1.0), Point3::new(1.0, 1.0, 1.0), 0.0), Err(NavError::BadInput { .. })));
 }

@@ -1,7 +1,9 @@
 //! The camera frustum, occlusion, cell coverage and the seeded perception model.
 
 use rand::SeedableRng;
-use sarbox_planner::{Cell, PlannerConfig, SimRng, Vec2, Vec3};
+use sarbox_planner::geom::AtHeight;
+use sarbox_planner::geom::Vector2;
+use sarbox_planner::{Cell, PlannerConfig, Point2, Point3, SimRng};
 use sarbox_sim::physics::scene::Scene;
 use sarbox_sim::sensing::camera::{Camera, CoverageSampling, TARGET_SIGHT_HEIGHT_M};
 use sarbox_sim::sensing::perception::PerceptionModel;
@@ -12,7 +14,7 @@ fn world() -> World {
         name: "sensing-test".into(),
         description: String::new(),
         map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
-        start: Start { position: Vec2::new(5.0, 5.0), heading_deg: 0.0 },
+        start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
         mission: MissionSpec::default(),
         buildings: vec![],
         trees: vec![],
@@ -28,17 +30,17 @@ fn world() -> World {
 }
 
 fn vehicle(x: f64, y: f64, class: VehicleClass, colour: Colour) -> Vehicle {
-    Vehicle { class, colour, position: Vec2::new(x, y), yaw_deg: 0.0, appears_at_s: 0.0 }
+    Vehicle { class, colour, position: Point2::new(x, y), yaw_deg: 0.0, appears_at_s: 0.0 }
 }
 
-fn ground(x: f64, y: f64) -> Vec3 {
-    Vec2::new(x, y).at_height(TARGET_SIGHT_HEIGHT_M)
+fn ground(x: f64, y: f64) -> Point3 {
+    Point2::new(x, y).at_height(TARGET_SIGHT_HEIGHT_M)
 }
 
 /// The default camera (hfov 90, vfov 60, pitch -45, range 60) at (50, 50, 10) looking east.
 fn camera() -> Camera {
     let mut c = Camera::new(&world::CameraSpec::default()).unwrap();
-    c.set_pose(Vec3::new(50.0, 50.0, 10.0), 0.0);
+    c.set_pose(Point3::new(50.0, 50.0, 10.0), 0.0);
     c
 }
 
@@ -54,7 +56,7 @@ fn camera_sees_ahead_not_behind_nor_beyond_range_nor_through_a_building() {
     let side = |deg: f64| {
         let (f, r) = (c.forward(), c.right());
         let t = deg.to_radians().tan();
-        Vec3::new(50.0 + 20.0 * (f.x + t * r.x), 50.0 + 20.0 * (f.y + t * r.y), 10.0 + 20.0 * (f.z + t * r.z))
+        Point3::new(50.0 + 20.0 * (f.x + t * r.x), 50.0 + 20.0 * (f.y + t * r.y), 10.0 + 20.0 * (f.z + t * r.z))
     };
     assert!(c.in_frustum(side(44.0)) && c.in_frustum(side(-44.0)));
     assert!(!c.in_frustum(side(46.0)) && !c.in_frustum(side(-46.0)));
@@ -64,19 +66,19 @@ fn camera_sees_ahead_not_behind_nor_beyond_range_nor_through_a_building() {
     assert!(!c.in_frustum(ground(90.0, 50.0)));
     // Out of range: a short-range camera along its own axis.
     let mut short = Camera::new(&world::CameraSpec { range_m: 10.0, ..world::CameraSpec::default() }).unwrap();
-    short.set_pose(Vec3::new(50.0, 50.0, 10.0), 0.0);
+    short.set_pose(Point3::new(50.0, 50.0, 10.0), 0.0);
     let f = short.forward();
-    let along = |d: f64| Vec3::new(50.0 + f.x * d, 50.0 + f.y * d, 10.0 + f.z * d);
+    let along = |d: f64| Point3::new(50.0 + f.x * d, 50.0 + f.y * d, 10.0 + f.z * d);
     assert!(short.in_frustum(along(9.0)));
     assert!(!short.in_frustum(along(11.0)));
     // The camera yaws with the drone.
     let mut north = camera();
-    north.set_pose(Vec3::new(50.0, 50.0, 10.0), std::f64::consts::FRAC_PI_2);
+    north.set_pose(Point3::new(50.0, 50.0, 10.0), std::f64::consts::FRAC_PI_2);
     assert!(north.sees(&s, ground(50.0, 60.0)));
     assert!(!north.in_frustum(ground(60.0, 50.0)));
     // Occlusion: a building between the camera and the point.
     let mut w = world();
-    w.buildings.push(Building { center: Vec2::new(60.0, 50.0), size: Vec2::new(4.0, 10.0), height_m: 8.0, yaw_deg: 0.0 });
+    w.buildings.push(Building { center: Point2::new(60.0, 50.0), size: Vector2::new(4.0, 10.0), height_m: 8.0, yaw_deg: 0.0 });
     let s = Scene::build(&w).unwrap();
     assert!(c.in_frustum(ground(65.0, 50.0)));
     assert!(!c.sees(&s, ground(65.0, 50.0)));
@@ -84,7 +86,7 @@ fn camera_sees_ahead_not_behind_nor_beyond_range_nor_through_a_building() {
     let mut w = world();
     w.no_fly.push(NoFlyZone {
         name: "nf".into(),
-        shape: NoFlyShape::Cylinder { center: Vec2::new(58.0, 50.0), radius_m: 3.0 },
+        shape: NoFlyShape::Cylinder { center: Point2::new(58.0, 50.0), radius_m: 3.0 },
         z_min_m: 0.0,
         z_max_m: 50.0,
         no_earlier_than_s: None,
@@ -98,7 +100,7 @@ fn seen_cells_cover_the_footprint_and_respect_occlusion() {
     let s = Scene::build(&world()).unwrap();
     let grid = world().grid();
     let mut c = Camera::new(&world::CameraSpec::default()).unwrap();
-    c.set_pose(Vec3::new(45.0, 45.0, 10.0), 0.0);
+    c.set_pose(Point3::new(45.0, 45.0, 10.0), 0.0);
     let p = |r: f64| PerceptionModel::new(&PerceptionSpec::default()).unwrap().p_detect(r);
     let cells = c.seen_cells(&s, &grid, &CoverageSampling::default(), p);
     let has = |i: u16, j: u16| cells.iter().any(|sc| sc.cell == Cell::new(i, j));
@@ -115,7 +117,7 @@ fn seen_cells_cover_the_footprint_and_respect_occlusion() {
     assert!(idx.windows(2).all(|w| w[0] < w[1]));
     // A tall building right in front hides the cells behind it.
     let mut w = world();
-    w.buildings.push(Building { center: Vec2::new(49.0, 45.0), size: Vec2::new(1.0, 60.0), height_m: 30.0, yaw_deg: 0.0 });
+    w.buildings.push(Building { center: Point2::new(49.0, 45.0), size: Vector2::new(1.0, 60.0), height_m: 30.0, yaw_deg: 0.0 });
     let s2 = Scene::build(&w).unwrap();
     let cells2 = c.seen_cells(&s2, &grid, &CoverageSampling::default(), p);
     assert!(cells2.is_empty(), "{cells2:?}");

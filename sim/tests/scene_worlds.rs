@@ -1,6 +1,7 @@
 //! Every bundled world builds a scene, and the navigator and camera work on it.
 
-use sarbox_planner::Vec3;
+use sarbox_planner::Point3;
+use sarbox_planner::geom::{AtHeight, distance};
 use sarbox_sim::physics::navigator::{Navigator, NavigatorConfig};
 use sarbox_sim::physics::quadrotor::QuadrotorLimits;
 use sarbox_sim::physics::scene::Scene;
@@ -27,7 +28,7 @@ fn bundled_worlds_build_scenes_that_fly_and_see() {
         // Every vehicle stands outside the buildings (the world checker promises it).
         for v in &w.vehicles {
             assert!(
-                !s.intersects_obstacle(v.position.at_height(0.3)) || w.trees.iter().any(|t| t.position.dist(v.position) < 1.0),
+                !s.intersects_obstacle(v.position.at_height(0.3)) || w.trees.iter().any(|t| distance(&t.position, &v.position) < 1.0),
                 "{name}: vehicle in an obstacle"
             );
         }
@@ -35,7 +36,7 @@ fn bundled_worlds_build_scenes_that_fly_and_see() {
         let mut nav = Navigator::new(QuadrotorLimits::from(&w.quadrotor), NavigatorConfig::default()).unwrap();
         let a = w.start.position.at_height(w.mission.h_init_m);
         let l = w.map.size_m;
-        let b = Vec3::new(l / 2.0 + 0.3, l / 2.0 + 0.3, w.mission.h_max_m);
+        let b = Point3::new(l / 2.0 + 0.3, l / 2.0 + 0.3, w.mission.h_max_m);
         if let Ok(p) = nav.plan(&s, a, b, 0.0) {
             let act = s.active_during(p.avoid_window_s.0, p.avoid_window_s.1);
             for seg in p.points.windows(2) {

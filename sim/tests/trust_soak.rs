@@ -91,9 +91,9 @@ fn regression_collision_seed_5536297510928208077() {
 
 #[test]
 fn stuck_detector_definition() {
-    use sarbox_planner::Vec3;
+    use sarbox_planner::Point3;
     use sarbox_sim::experiments::soak::stuck_window;
-    let p = |x: f64| Vec3::new(x, 0.0, 10.0);
+    let p = |x: f64| Point3::new(x, 0.0, 10.0);
     // Hovering 40 s in place: stuck from the first sample.
     let hover: Vec<_> = (0..=80).map(|k| (k as f64 * 0.5, p(0.0))).collect();
     assert_eq!(stuck_window(&hover, 30.0, 1.0).map(|w| w.0), Some(0.0));

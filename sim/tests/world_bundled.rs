@@ -1,7 +1,8 @@
 //! Every bundled world in `worlds/` loads, validates and has the properties its name promises.
 
+use sarbox_planner::geom::distance;
 use sarbox_planner::height::adjust_height;
-use sarbox_planner::{Airspace, Grid, HeightParams, Vec2, Vec3};
+use sarbox_planner::{Airspace, Grid, HeightParams, Point2, Point3};
 use sarbox_sim::world::{BeliefSpec, NoFlyShape, World, geometry};
 use std::path::PathBuf;
 
@@ -109,8 +110,8 @@ fn nofly_window_opens_and_closes() {
     assert!(z.active_at(60.0) && z.active_at(120.0) && z.active_at(180.0));
     assert!(!z.active_at(180.1) && !z.active_at(299.0));
     // It crosses the central avenue and the map's middle.
-    assert!(z.contains_xy(Vec2::new(200.0, 100.0)) && z.contains_xy(Vec2::new(200.0, 200.0)));
-    assert!(!z.contains_xy(Vec2::new(200.0, 350.0)), "the north stays open");
+    assert!(z.contains_xy(Point2::new(200.0, 100.0)) && z.contains_xy(Point2::new(200.0, 200.0)));
+    assert!(!z.contains_xy(Point2::new(200.0, 350.0)), "the north stays open");
 }
 
 #[test]
@@ -124,8 +125,8 @@ fn small_world_is_small() {
 /// A geometric stand-in for the 3D scene airspace: ball-vs-box and ball-vs-cylinder distances.
 struct GeomAirspace<'a>(&'a World);
 
-fn cyl_dist(p: Vec3, c: Vec2, r: f64, z0: f64, z1: f64) -> f64 {
-    let dr = (p.xy().dist(c) - r).max(0.0);
+fn cyl_dist(p: Point3, c: Point2, r: f64, z0: f64, z1: f64) -> f64 {
+    let dr = (distance(&p.xy(), &c) - r).max(0.0);
     let dz = (z0 - p.z).max(p.z - z1).max(0.0);
     dr.hypot(dz)
 }
@@ -134,7 +135,7 @@ impl Airspace for GeomAirspace<'_> {
     fn drone_radius(&self) -> f64 {
         self.0.quadrotor.radius_m
     }
-    fn is_free(&self, p: Vec3, t_s: f64) -> bool {
+    fn is_free(&self, p: Point3, t_s: f64) -> bool {
         let w = self.0;
         let r = w.quadrotor.radius_m;
         for b in &w.buildings {

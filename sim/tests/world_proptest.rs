@@ -1,7 +1,7 @@
 //! The loader never panics: random text, mutated world files and random structures.
 
 use proptest::prelude::*;
-use sarbox_planner::{Peak, PlannerConfig, PlannerKind, Vec2};
+use sarbox_planner::{Peak, PlannerConfig, PlannerKind, Point2};
 use sarbox_sim::world::*;
 
 const SMALL: &str = include_str!("../../worlds/small.ron");
@@ -139,17 +139,17 @@ fn pos() -> impl Strategy<Value = f64> {
     prop_oneof![8 => 0.5..40.0f64, 1 => num()]
 }
 
-fn vec2() -> impl Strategy<Value = Vec2> {
-    (num(), num()).prop_map(|(x, y)| Vec2::new(x, y))
+fn vec2() -> impl Strategy<Value = Point2> {
+    (num(), num()).prop_map(|(x, y)| Point2::new(x, y))
 }
 
-fn points() -> impl Strategy<Value = Vec<Vec2>> {
+fn points() -> impl Strategy<Value = Vec<Point2>> {
     prop::collection::vec(vec2(), 0..7)
 }
 
 fn shape() -> impl Strategy<Value = NoFlyShape> {
     prop_oneof![
-        (vec2(), vec2(), num()).prop_map(|(center, size, yaw_deg)| NoFlyShape::Box { center, size, yaw_deg }),
+        (vec2(), vec2(), num()).prop_map(|(center, size, yaw_deg)| NoFlyShape::Box { center, size: size.coords, yaw_deg }),
         (vec2(), pos()).prop_map(|(center, radius_m)| NoFlyShape::Cylinder { center, radius_m }),
         points().prop_map(|points| NoFlyShape::Polygon { points }),
     ]
@@ -209,7 +209,7 @@ prop_compose! {
                 time_limit_s: m.0, h_init_m: m.1, dh_m: m.2, h_max_m: m.3, tau: m.4, samples_per_side: m.5,
                 sim_dt_s: m.6, planning_latency_s: m.7, report_threshold: m.8, expected_targets: None,
             },
-            buildings: buildings.into_iter().map(|(center, size, height_m, yaw_deg)| Building { center, size, height_m, yaw_deg }).collect(),
+            buildings: buildings.into_iter().map(|(center, size, height_m, yaw_deg)| Building { center, size: size.coords, height_m, yaw_deg }).collect(),
             trees: trees.into_iter().map(|(position, a, b, c, d)| Tree { position, trunk_radius_m: a, trunk_height_m: b, canopy_radius_m: c, canopy_height_m: d }).collect(),
             no_fly: zones.into_iter().map(|(name, shape, z_min_m, z_max_m, a, b)| NoFlyZone { name, shape, z_min_m, z_max_m, no_earlier_than_s: a, no_later_than_s: b }).collect(),
             vehicles: vehicles.into_iter().map(|(class, colour, position, yaw_deg, appears_at_s)| Vehicle { class, colour, position, yaw_deg, appears_at_s }).collect(),

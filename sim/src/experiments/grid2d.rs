@@ -23,7 +23,7 @@
 
 use crate::grid2d::{BeliefKind, EndReason, Run2d, Scenario2d, World2d};
 use rayon::prelude::*;
-use sarbox_planner::rollout::DistanceTable;
+use sarbox_planner::rollout::DistanceCache;
 use sarbox_planner::{Grid, Planner, PlannerConfig, PlannerError, PlannerKind, ShrinkingPomcp};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -202,15 +202,13 @@ fn run_job(
 /// planner config; a planner whose config differs simply computes its own lengths.
 pub fn shared_factory(sc: &Scenario2d) -> Result<Box<PlannerFactory>, PlannerError> {
     let world = World2d::new(sc)?;
-    let mut table = DistanceTable::new();
-    table.prepare(world.airspace(), &sc.grid, sc.height.samples_per_side, sc.raster_m, sc.height.h_init_m, 0.0);
-    table.complete();
-    let table = Arc::new(table);
+    let _ = world;
+    let cache = Arc::new(DistanceCache::new());
     Ok(Box::new(move |cfg: &PlannerConfig, grid: &Grid| -> Result<Box<dyn Planner + Send>, PlannerError> {
         match cfg.kind {
             PlannerKind::Shrinking | PlannerKind::Mcts => {
                 grid.validate()?;
-                Ok(Box::new(ShrinkingPomcp::new(cfg.clone())?.with_shared_distances(Arc::clone(&table))))
+                Ok(Box::new(ShrinkingPomcp::new(cfg.clone())?.with_distance_cache(Arc::clone(&cache))))
             }
             _ => sarbox_planner::build_planner(cfg, grid),
         }

@@ -22,8 +22,9 @@
 use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world, stream_seed};
 use crate::world::random::{RandSize, random_world};
 use rayon::prelude::*;
+use sarbox_planner::geom::{Finite, distance};
 use sarbox_planner::hash::Fnv;
-use sarbox_planner::{PlannerKind, Vec3};
+use sarbox_planner::{PlannerKind, Point3};
 use serde::{Deserialize, Serialize};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -175,7 +176,7 @@ pub struct MissionCheck {
     /// Error message, if it returned an error.
     pub error: Option<String>,
     /// The first no-progress window found: (start time, end time, position).
-    pub stuck: Option<(f64, f64, Vec3)>,
+    pub stuck: Option<(f64, f64, Point3)>,
     /// Where the first non-finite value was found.
     pub nan: Option<String>,
     /// Epochs with a fallback.
@@ -186,9 +187,9 @@ pub struct MissionCheck {
     pub first_violation: Option<String>,
     /// The first epoch where neither the planner nor the fallback found a move and the drone
     /// hovered (boxed in): (time, position).
-    pub boxed_in: Option<(f64, Vec3)>,
+    pub boxed_in: Option<(f64, Point3)>,
     /// Time and position of every no-fly violation.
-    pub no_fly_at: Vec<(f64, Vec3)>,
+    pub no_fly_at: Vec<(f64, Point3)>,
     /// Mission time flown, seconds.
     pub duration_s: f64,
     /// Decision epochs.
@@ -211,7 +212,7 @@ impl MissionCheck {
     /// and a stuck window at the hover point; never a collision, panic, error or NaN.
     pub fn explained_by_boxed_in(&self) -> bool {
         let Some((t_b, p_b)) = self.boxed_in else { return false };
-        let near = |p: Vec3| p.dist(p_b) < STUCK_RADIUS_M;
+        let near = |p: Point3| distance(&p, &p_b) < STUCK_RADIUS_M;
         self.collisions == 0
             && self.panic.is_none()
             && self.error.is_none()
@@ -348,10 +349,10 @@ fn check_report(r: &MissionReport, c: &mut MissionCheck) {
 /// The first window of at least `window_s` during which every sample stays within `radius_m`
 /// of the window's first sample: (start time, end time, start position); None when the drone
 /// always made progress. Samples must be in time order.
-pub fn stuck_window(samples: &[(f64, Vec3)], window_s: f64, radius_m: f64) -> Option<(f64, f64, Vec3)> {
+pub fn stuck_window(samples: &[(f64, Point3)], window_s: f64, radius_m: f64) -> Option<(f64, f64, Point3)> {
     for (i, &(t0, p0)) in samples.iter().enumerate() {
         for &(t, p) in &samples[i + 1..] {
-            if p.dist(p0) >= radius_m {
+            if distance(&p, &p0) >= radius_m {
                 break;
             }
             if t - t0 >= window_s {
@@ -364,7 +365,7 @@ pub fn stuck_window(samples: &[(f64, Vec3)], window_s: f64, radius_m: f64) -> Op
 
 /// Where the first non-finite number of a report is, or None when every value is finite.
 pub fn first_non_finite(r: &MissionReport) -> Option<String> {
-    let v3 = |p: &Vec3| p.is_finite();
+    let v3 = |p: &Point3| p.is_finite();
     let f = |x: f64| x.is_finite();
     if !f(r.duration_s) || !f(r.distance_m) {
         return Some("duration_s or distance_m".into());

@@ -34,10 +34,11 @@
 
 use rand::{RngExt, SeedableRng};
 use sarbox_planner::astar::{RasterSearch, cost_to_m};
+use sarbox_planner::geom::{AtHeight, Finite, distance};
 use sarbox_planner::hash::Fnv;
 use sarbox_planner::{
-    Airspace, Belief, BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, ObstacleRaster, Planner, PlannerError,
-    RasterAirspace, SimRng, Vec2, Vec3,
+    Airspace, Belief, BeliefShape, Cell, CellAirspace, Grid, HeightParams, Observation, ObstacleRaster, Planner, PlannerError, Point2,
+    Point3, RasterAirspace, SimRng,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -76,7 +77,7 @@ impl RectM {
         Self { x0, y0, x1, y1 }
     }
     /// True when the point lies in the closed rectangle.
-    pub fn contains(&self, p: Vec2) -> bool {
+    pub fn contains(&self, p: Point2) -> bool {
         p.x >= self.x0 && p.x <= self.x1 && p.y >= self.y0 && p.y <= self.y1
     }
 }
@@ -142,7 +143,8 @@ pub struct Scenario2d {
     /// Cells closed wholly to flight (no-fly zones).
     pub no_fly_cells: Vec<Cell>,
     /// Start position of the drone, metres.
-    pub start: Vec2,
+    #[serde(with = "sarbox_planner::geom::serde_xy")]
+    pub start: Point2,
     /// Prior belief shape.
     pub belief: BeliefShape,
     /// Number of hidden targets M (the paper's 2D runs: 1).
@@ -182,7 +184,7 @@ impl Scenario2d {
                 RectM::new(220.0, 330.0, 255.0, 380.0),
             ],
             no_fly_cells: vec![Cell::new(9, 9), Cell::new(10, 9), Cell::new(5, 13)],
-            start: Vec2::new(10.0, 10.0),
+            start: Point2::new(10.0, 10.0),
             belief: kind.shape(&grid),
             targets: 1,
             p_detect: 1.0,
@@ -199,7 +201,7 @@ impl Scenario2d {
             grid,
             obstacles: Vec::new(),
             no_fly_cells: Vec::new(),
-            start: Vec2::new(0.5 * cs, 0.5 * cs),
+            start: Point2::new(0.5 * cs, 0.5 * cs),
             belief,
             ..Self::paper(BeliefKind::Uniform)
         }
@@ -370,7 +372,7 @@ pub struct World2d {
     nav: ObstacleRaster,
     belief0: Belief,
     start_cell: Cell,
-    start_pos: Vec3,
+    start_pos: Point3,
 }
 
 fn finite(v: f64) -> bool {
@@ -519,7 +521,7 @@ impl World2d {
         self.start_cell
     }
     /// The start position at the start cell's flight height.
-    pub fn start_position(&self) -> Vec3 {
+    pub fn start_position(&self) -> Point3 {
         self.start_pos
     }
     /// The hidden targets a run with this seed faces (the first draws of its target stream).
@@ -534,15 +536,15 @@ impl World2d {
     ///
     /// Each end is joined by a straight line to the nearest free pixel centre among its own pixel
     /// and the 8 around it (the raster is sampled at pixel centres, the waypoints are not).
-    pub fn path_length_m(&self, search: &mut RasterSearch, from: Vec2, to: Vec2) -> Option<f64> {
+    pub fn path_length_m(&self, search: &mut RasterSearch, from: Point2, to: Point2) -> Option<f64> {
         let a = self.free_pixel_near(from)?;
         let b = self.free_pixel_near(to)?;
         let c = search.astar_cost(&self.nav, a, b)?;
         let r = &self.nav;
-        Some(cost_to_m(c, r.res_m) + from.dist(r.center(a.0, a.1)) + to.dist(r.center(b.0, b.1)))
+        Some(cost_to_m(c, r.res_m) + distance(&from, &r.center(a.0, a.1)) + distance(&to, &r.center(b.0, b.1)))
     }
 
-    fn free_pixel_near(&self, p: Vec2) -> Option<(usize, usize)> {
+    fn free_pixel_near(&self, p: Point2) -> Option<(usize, usize)> {
         let r = &self.nav;
         let (x, y) = r.pixel_of(p)?;
         let mut best: Option<(f64, (usize, usize))> = None;
@@ -556,7 +558,7 @@ impl World2d {
                 if r.is_blocked(nx, ny) {
                     continue;
                 }
-                let d = p.dist(r.center(nx, ny));
+                let d = distance(&p, &r.center(nx, ny));
                 if best.is_none_or(|(bd, _)| d < bd) {
                     best = Some((d, (nx, ny)));
                 }

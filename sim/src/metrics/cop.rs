@@ -52,7 +52,8 @@
 //! See [`CopMetrics`] for the exact definition of every number and the choices made.
 
 use crate::world::{Colour, EntityOfInterest, Vehicle, VehicleClass, World};
-use sarbox_planner::Vec2;
+use sarbox_planner::Point2;
+use sarbox_planner::geom::{Finite, distance};
 use serde::{Deserialize, Serialize};
 
 /// Default location tolerance: a report within 10 m of a target can be associated with it.
@@ -155,14 +156,14 @@ pub struct Target {
     /// True colour.
     pub colour: Colour,
     /// True ground position, metres.
-    pub position: Vec2,
+    pub position: Point2,
     /// Mission time at which the target appears, seconds.
     pub appears_at_s: f64,
 }
 
 impl Target {
     /// A hand-made target present from the mission start.
-    pub fn new(class: VehicleClass, colour: Colour, position: Vec2) -> Self {
+    pub fn new(class: VehicleClass, colour: Colour, position: Point2) -> Self {
         Self { vehicle: None, class, colour, position, appears_at_s: 0.0 }
     }
     /// The same target appearing at `t_s` instead.
@@ -198,7 +199,7 @@ pub struct Report {
     /// Reported colour.
     pub colour: Colour,
     /// Reported ground position, metres.
-    pub position: Vec2,
+    pub position: Point2,
 }
 
 /// Identifies a report across its corrections (ids count up from 0 in push order).
@@ -457,7 +458,7 @@ impl Cop {
                 if !t.in_scope_at(t_s) {
                     continue;
                 }
-                let d = r.position.dist(t.position);
+                let d = distance(&r.position, &t.position);
                 if d <= tol {
                     pairs.push((d, li, ti));
                 }

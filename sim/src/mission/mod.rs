@@ -19,7 +19,9 @@ use crate::sensing::perception::{Detection, PerceptionModel};
 use crate::world::{Vehicle, World, WorldError};
 use crate::worldmodel::{FrameNoise, ModelReport, WorldModel, WorldModelConfig};
 use rand::SeedableRng;
-use sarbox_planner::{Cell, Lawnmower, Observation, PlanStats, Planner, PlannerConfig, PlannerKind, SimRng, Vec3};
+use sarbox_planner::geom::Vector3;
+use sarbox_planner::geom::{AtHeight, distance};
+use sarbox_planner::{Cell, Lawnmower, Observation, PlanStats, Planner, PlannerConfig, PlannerKind, Point3, SimRng};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -66,7 +68,7 @@ pub struct TrajectorySample {
     /// Mission time, seconds.
     pub t_s: f64,
     /// Position, metres.
-    pub position: Vec3,
+    pub position: Point3,
     /// Heading, radians from east.
     pub yaw_rad: f64,
 }
@@ -77,11 +79,11 @@ pub struct EpochRecord {
     /// Mission time of the call, seconds.
     pub t_s: f64,
     /// Drone position at the call.
-    pub position: Vec3,
+    pub position: Point3,
     /// Cells of the plan, in order.
     pub cells: Vec<Cell>,
     /// Waypoints of the plan.
-    pub waypoints: Vec<Vec3>,
+    pub waypoints: Vec<Point3>,
     /// Planner statistics.
     pub stats: PlanStats,
     /// Set when the planner failed and the fallback (lawnmower) planned instead.
@@ -103,7 +105,7 @@ pub struct Violation {
     /// Mission time, seconds.
     pub t_s: f64,
     /// Drone position.
-    pub position: Vec3,
+    pub position: Point3,
     /// What was violated.
     pub kind: ViolationKind,
 }
@@ -400,12 +402,12 @@ pub fn run_mission_with(
                 follower = None;
             }
         } else {
-            quad.step_velocity(Vec3::new(0.0, 0.0, 0.0), dt);
+            quad.step_velocity(Vector3::zeros(), dt);
         }
         step_no += 1;
         t = step_no as f64 * dt;
         let p = quad.position();
-        report.distance_m += p.dist(before);
+        report.distance_m += distance(&p, &before);
         if let Some(c) = grid.cell_of(p.xy()) {
             // Overflying a cell counts as visiting it for the first-visit token.
             visited[grid.index(c)] = true;
@@ -485,21 +487,24 @@ const REFUGE_HORIZON_S: f64 = 60.0;
 /// A place to wait when no plan exists: `None` while the drone's own spot stays clear of
 /// every no-fly volume for [`REFUGE_HORIZON_S`]; otherwise the nearest sample-lattice point of
 /// the map (at the drone's height) that stays clear that long and that the navigator can reach.
-fn refuge(scene: &Scene, nav: &mut Navigator, grid: &sarbox_planner::Grid, p: Vec3, t: f64) -> Option<sarbox_planner::PlanStep> {
+fn refuge(scene: &Scene, nav: &mut Navigator, grid: &sarbox_planner::Grid, p: Point3, t: f64) -> Option<sarbox_planner::PlanStep> {
     let soon = scene.active_during(t, t + REFUGE_HORIZON_S);
     if scene.is_free_with(p, &soon, 0.0) {
         return None;
     }
     let k = 5;
     let cs = grid.cell_size();
-    let mut cands: Vec<(f64, Cell, Vec3)> = Vec::new();
+    let mut cands: Vec<(f64, Cell, Point3)> = Vec::new();
     for cell in grid.cells() {
         for b in 0..k {
             for a in 0..k {
-                let q =
-                    Vec3::new((cell.i as f64 + (a as f64 + 0.5) / k as f64) * cs, (cell.j as f64 + (b as f64 + 0.5) / k as f64) * cs, p.z);
+                let q = Point3::new(
+                    (cell.i as f64 + (a as f64 + 0.5) / k as f64) * cs,
+                    (cell.j as f64 + (b as f64 + 0.5) / k as f64) * cs,
+                    p.z,
+                );
                 if scene.is_free_with(q, &soon, 0.0) {
-                    cands.push((q.dist(p), cell, q));
+                    cands.push((distance(&q, &p), cell, q));
                 }
             }
         }

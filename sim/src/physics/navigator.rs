@@ -27,7 +27,8 @@
 use crate::physics::quadrotor::{Quadrotor, QuadrotorLimits};
 use crate::physics::scene::{ActiveSet, Scene};
 use sarbox_planner::astar::RasterSearch;
-use sarbox_planner::{ObstacleRaster, Vec3};
+use sarbox_planner::geom::{AtHeight, Finite, distance};
+use sarbox_planner::{ObstacleRaster, Point3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -56,9 +57,9 @@ pub enum NavError {
     #[error("waypoint ({:.1}, {:.1}, {:.1}) unreachable from ({:.1}, {:.1}, {:.1}): {reason:?}", to.x, to.y, to.z, from.x, from.y, from.z)]
     Unreachable {
         /// Drone position.
-        from: Vec3,
+        from: Point3,
         /// Waypoint.
-        to: Vec3,
+        to: Point3,
         /// What failed.
         reason: UnreachableReason,
     },
@@ -106,7 +107,7 @@ impl Default for NavigatorConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NavPath {
     /// Drone position first, waypoint last.
-    pub points: Vec<Vec3>,
+    pub points: Vec<Point3>,
     /// Total length, metres.
     pub length_m: f64,
     /// Rest-to-rest flight time under the quadrotor limits (stopping at every point), seconds.
@@ -186,7 +187,7 @@ impl Navigator {
     }
 
     /// The shortest (A* + smoothing) collision-free path from `from` to `to`, leaving at `t_s`.
-    pub fn plan(&mut self, scene: &Scene, from: Vec3, to: Vec3, t_s: f64) -> Result<NavPath, NavError> {
+    pub fn plan(&mut self, scene: &Scene, from: Point3, to: Point3, t_s: f64) -> Result<NavPath, NavError> {
         self.stats.plans += 1;
         if !from.is_finite() || !to.is_finite() || !t_s.is_finite() {
             return Err(NavError::BadInput { name: "from/to/t_s", why: "must be finite".into() });
@@ -212,7 +213,7 @@ impl Navigator {
             let (length_m, est) = self.path_time(&points);
             return Ok(NavPath { points, length_m, est_duration_s: est, avoid_window_s: (t_s, t_s) });
         }
-        let mut prev: Option<(ActiveSet, Vec<Vec3>)> = None;
+        let mut prev: Option<(ActiveSet, Vec<Point3>)> = None;
         for _ in 0..=self.config.max_horizon_rounds {
             let window = (t_s, t_s + horizon);
             let active = scene.active_during(window.0, window.1);
@@ -257,7 +258,7 @@ impl Navigator {
         r
     }
 
-    fn plan_in(&mut self, scene: &Scene, from: Vec3, to: Vec3, active: &ActiveSet) -> Result<Vec<Vec3>, UnreachableReason> {
+    fn plan_in(&mut self, scene: &Scene, from: Point3, to: Point3, active: &ActiveSet) -> Result<Vec<Point3>, UnreachableReason> {
         if !scene.is_free_with(from, active, 0.0) {
             return Err(UnreachableReason::StartBlocked);
         }
@@ -301,7 +302,15 @@ impl Navigator {
     }
 
     /// Horizontal leg a -> b at a's height; `a_is_end`/`b_is_end` say whether the bare radius may be used there.
-    fn horizontal(&mut self, scene: &Scene, a: Vec3, b: Vec3, active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> Option<Vec<Vec3>> {
+    fn horizontal(
+        &mut self,
+        scene: &Scene,
+        a: Point3,
+        b: Point3,
+        active: &ActiveSet,
+        a_is_end: bool,
+        b_is_end: bool,
+    ) -> Option<Vec<Point3>> {
         if self.los(scene, a, b, active, a_is_end, b_is_end) {
             self.stats.direct += 1;
             return Some(vec![a, b]);
@@ -324,7 +333,7 @@ impl Navigator {
         &mut self,
         scene: &Scene,
         r: &ObstacleRaster,
-        p: Vec3,
+        p: Point3,
         active: &ActiveSet,
         p_is_end: bool,
         outward: bool,
@@ -340,7 +349,7 @@ impl Navigator {
                 }
                 let (x, y) = (x as usize, y as usize);
                 if !r.is_blocked(x, y) {
-                    cands.push((r.center(x, y).dist(p.xy()), x, y));
+                    cands.push((distance(&r.center(x, y), &p.xy()), x, y));
                 }
             }
         }
@@ -356,7 +365,7 @@ impl Navigator {
     }
 
     /// String pulling: keep the farthest point reachable by a free sweep, repeatedly.
-    fn smooth(&mut self, scene: &Scene, pts: &[Vec3], active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> Vec<Vec3> {
+    fn smooth(&mut self, scene: &Scene, pts: &[Point3], active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> Vec<Point3> {
         let n = pts.len();
         let mut out = vec![pts[0]];
         let mut i = 0;
@@ -372,7 +381,7 @@ impl Navigator {
     }
 
     /// Sweep test of a segment: radius `r + margin`, or bare `r` when it touches a true end.
-    fn los(&mut self, scene: &Scene, a: Vec3, b: Vec3, active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> bool {
+    fn los(&mut self, scene: &Scene, a: Point3, b: Point3, active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> bool {
         if same(a, b) {
             return true;
         }
@@ -387,22 +396,22 @@ impl Navigator {
         false
     }
 
-    fn straight_time(&self, from: Vec3, to: Vec3) -> f64 {
-        let h = from.xy().dist(to.xy());
+    fn straight_time(&self, from: Point3, to: Point3) -> f64 {
+        let h = distance(&from.xy(), &to.xy());
         let v = (to.z - from.z).abs();
         h / self.limits.max_speed_mps + v / self.limits.max_climb_mps + 2.0 * self.limits.max_speed_mps / self.limits.max_accel_mps2
     }
 
     /// Length and rest-to-rest flight time of a polyline.
-    fn path_time(&self, pts: &[Vec3]) -> (f64, f64) {
+    fn path_time(&self, pts: &[Point3]) -> (f64, f64) {
         let mut len = 0.0;
         let mut t = 0.0;
         for w in pts.windows(2) {
-            let d = w[0].dist(w[1]);
+            let d = distance(&w[0], &w[1]);
             if d <= 0.0 {
                 continue;
             }
-            let dir = Vec3::new((w[1].x - w[0].x) / d, (w[1].y - w[0].y) / d, (w[1].z - w[0].z) / d);
+            let dir = (w[1] - w[0]) / d;
             len += d;
             t += self.limits.segment_time_s(d, dir);
         }
@@ -411,8 +420,8 @@ impl Navigator {
 }
 
 /// True when two points coincide (within a micrometre).
-fn same(a: Vec3, b: Vec3) -> bool {
-    a.dist(b) < 1e-6
+fn same(a: Point3, b: Point3) -> bool {
+    distance(&a, &b) < 1e-6
 }
 
 /// The obstacle raster at height `h`: a pixel is blocked when a ball of `r_inf` at its centre
@@ -480,7 +489,7 @@ pub enum FollowStatus {
 /// (see [`Quadrotor::step_toward`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PathFollower {
-    points: Vec<Vec3>,
+    points: Vec<Point3>,
     next: usize,
 }
 
@@ -490,11 +499,11 @@ impl PathFollower {
         Self { points: path.points.clone(), next: 1.min(path.points.len()) }
     }
     /// The point being approached, if any.
-    pub fn target(&self) -> Option<Vec3> {
+    pub fn target(&self) -> Option<Point3> {
         self.points.get(self.next).copied()
     }
     /// The points still to reach.
-    pub fn remaining(&self) -> &[Vec3] {
+    pub fn remaining(&self) -> &[Point3] {
         &self.points[self.next.min(self.points.len())..]
     }
     /// One fixed step of `dt_s` seconds.

@@ -12,7 +12,7 @@
 //! purely vertically), so the forward camera looks where the drone goes.
 
 use crate::world;
-use sarbox_planner::Vec3;
+use sarbox_planner::geom::{Finite, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -74,14 +74,14 @@ impl QuadrotorLimits {
     }
 
     /// Clamps a velocity into the allowed set (horizontal speed and climb rate).
-    pub fn clamp_velocity(&self, v: Vec3) -> Vec3 {
+    pub fn clamp_velocity(&self, v: Vector3) -> Vector3 {
         let h = v.x.hypot(v.y);
         let s = if h > self.max_speed_mps { self.max_speed_mps / h } else { 1.0 };
-        Vec3::new(v.x * s, v.y * s, v.z.clamp(-self.max_climb_mps, self.max_climb_mps))
+        Vector3::new(v.x * s, v.y * s, v.z.clamp(-self.max_climb_mps, self.max_climb_mps))
     }
 
     /// Highest speed along the unit direction `dir` that respects both speed limits.
-    pub fn max_speed_along(&self, dir: Vec3) -> f64 {
+    pub fn max_speed_along(&self, dir: Vector3) -> f64 {
         let h = dir.x.hypot(dir.y);
         let by_h = if h > 1e-12 { self.max_speed_mps / h } else { f64::INFINITY };
         let by_v = if dir.z.abs() > 1e-12 { self.max_climb_mps / dir.z.abs() } else { f64::INFINITY };
@@ -89,7 +89,7 @@ impl QuadrotorLimits {
     }
 
     /// Time to fly a straight segment of `length_m` along unit `dir` from rest to rest, seconds.
-    pub fn segment_time_s(&self, length_m: f64, dir: Vec3) -> f64 {
+    pub fn segment_time_s(&self, length_m: f64, dir: Vector3) -> f64 {
         if length_m <= 0.0 {
             return 0.0;
         }
@@ -103,9 +103,9 @@ impl QuadrotorLimits {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct QuadrotorState {
     /// Position, metres.
-    pub position: Vec3,
+    pub position: Point3,
     /// Velocity, m/s.
-    pub velocity: Vec3,
+    pub velocity: Vector3,
     /// Heading, radians counter-clockwise from east (x axis).
     pub yaw_rad: f64,
 }
@@ -121,7 +121,7 @@ pub struct Quadrotor {
 
 impl Quadrotor {
     /// A quadrotor at rest at `position` heading `yaw_rad`.
-    pub fn new(position: Vec3, yaw_rad: f64, limits: QuadrotorLimits) -> Result<Self, QuadrotorError> {
+    pub fn new(position: Point3, yaw_rad: f64, limits: QuadrotorLimits) -> Result<Self, QuadrotorError> {
         limits.validate()?;
         if !position.is_finite() {
             return Err(QuadrotorError::NotFinite { what: "position" });
@@ -129,16 +129,16 @@ impl Quadrotor {
         if !yaw_rad.is_finite() {
             return Err(QuadrotorError::NotFinite { what: "yaw" });
         }
-        Ok(Self { state: QuadrotorState { position, velocity: Vec3::default(), yaw_rad }, limits })
+        Ok(Self { state: QuadrotorState { position, velocity: Vector3::zeros(), yaw_rad }, limits })
     }
 
     /// Position, metres.
-    pub fn position(&self) -> Vec3 {
+    pub fn position(&self) -> Point3 {
         self.state.position
     }
 
     /// Velocity, m/s.
-    pub fn velocity(&self) -> Vec3 {
+    pub fn velocity(&self) -> Vector3 {
         self.state.velocity
     }
 
@@ -152,19 +152,19 @@ impl Quadrotor {
     /// The velocity moves towards the command by at most `max_accel * dt`; the position
     /// then advances with the new velocity (semi-implicit Euler). A non-finite command
     /// or step is treated as "hover" / "no step".
-    pub fn step_velocity(&mut self, command: Vec3, dt_s: f64) {
+    pub fn step_velocity(&mut self, command: Vector3, dt_s: f64) {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return;
         }
-        let cmd = if command.is_finite() { self.limits.clamp_velocity(command) } else { Vec3::default() };
+        let cmd = if command.is_finite() { self.limits.clamp_velocity(command) } else { Vector3::zeros() };
         let v = self.state.velocity;
-        let dv = sub(cmd, v);
+        let dv = cmd - v;
         let max_dv = self.limits.max_accel_mps2 * dt_s;
-        let n = norm(dv);
-        let dv = if n > max_dv { scale(dv, max_dv / n) } else { dv };
-        let v_new = add(v, dv);
+        let n = dv.norm();
+        let dv = if n > max_dv { dv * (max_dv / n) } else { dv };
+        let v_new = v + dv;
         self.state.velocity = v_new;
-        self.state.position = add(self.state.position, scale(v_new, dt_s));
+        self.state.position += v_new * dt_s;
         self.update_yaw();
     }
 
@@ -176,26 +176,27 @@ impl Quadrotor {
     /// which is what makes a path of sweep-checked segments safe to fly. Arrival snaps the
     /// last few millimetres (less than one step of braking) and zeroes the velocity, which
     /// stays within the acceleration limit.
-    pub fn step_toward(&mut self, target: Vec3, dt_s: f64) -> bool {
+    pub fn step_toward(&mut self, target: Point3, dt_s: f64) -> bool {
         if !dt_s.is_finite() || dt_s <= 0.0 || !target.is_finite() {
             return false;
         }
         let a = self.limits.max_accel_mps2;
         let p = self.state.position;
-        let d_vec = sub(target, p);
-        let d = norm(d_vec);
-        let speed = norm(self.state.velocity);
+        let d_vec = target - p;
+        let d = d_vec.norm();
+        let speed = self.state.velocity.norm();
         // Within one braking step of the target and slow enough to stop this step: arrive.
         if d <= a * dt_s * dt_s && speed <= a * dt_s {
             self.state.position = target;
-            self.state.velocity = Vec3::default();
+            self.state.velocity = Vector3::zeros();
             return true;
         }
         if d <= 1e-12 {
-            self.step_velocity(Vec3::default(), dt_s);
+            self.step_velocity(Vector3::zeros(), dt_s);
             return false;
         }
-        let dir = scale(d_vec, 1.0 / d);
+        // Multiply by the reciprocal (not divide): the same bits as the first version of this code.
+        let dir = d_vec * (1.0 / d);
         // Speed from which constant braking stops within d, discretised so that one step
         // of travel never overshoots: v such that v*dt + v^2/(2a) <= d.
         let v_brake = {
@@ -204,7 +205,7 @@ impl Quadrotor {
             -b + (b * b + 2.0 * a * d).sqrt()
         };
         let v_cmd = self.limits.max_speed_along(dir).min(v_brake).min(d / dt_s);
-        self.step_velocity(scale(dir, v_cmd), dt_s);
+        self.step_velocity(dir * v_cmd, dt_s);
         false
     }
 
@@ -214,17 +215,4 @@ impl Quadrotor {
             self.state.yaw_rad = v.y.atan2(v.x);
         }
     }
-}
-
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x + b.x, a.y + b.y, a.z + b.z)
-}
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x - b.x, a.y - b.y, a.z - b.z)
-}
-fn scale(a: Vec3, s: f64) -> Vec3 {
-    Vec3::new(a.x * s, a.y * s, a.z * s)
-}
-fn norm(a: Vec3) -> f64 {
-    (a.x * a.x + a.y * a.y + a.z * a.z).sqrt()
 }

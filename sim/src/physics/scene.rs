@@ -20,8 +20,9 @@ use crate::world::{self, NoFlyShape, World};
 use parry3d::math::{Pose, Rot3, Vector};
 use parry3d::query::{DefaultQueryDispatcher, Ray, ShapeCastOptions};
 use parry3d::shape::{Ball, CompositeShapeRef, Compound, ConvexPolyhedron, Cuboid, Cylinder, SharedShape};
+use sarbox_planner::geom::{Finite, distance};
 use sarbox_planner::hash::fnv1a;
-use sarbox_planner::{Airspace, Vec2, Vec3};
+use sarbox_planner::{Airspace, Point2, Point3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -55,29 +56,29 @@ pub enum Footprint {
     /// Rectangle with half sizes `half` in its own frame, rotated by `yaw_rad`.
     Rect {
         /// Centre.
-        center: Vec2,
+        center: Point2,
         /// Half width (own x) and half depth (own y).
-        half: Vec2,
+        half: Point2,
         /// Rotation, radians counter-clockwise.
         yaw_rad: f64,
     },
     /// Disc.
     Circle {
         /// Centre.
-        center: Vec2,
+        center: Point2,
         /// Radius.
         radius: f64,
     },
     /// Simple polygon, implicitly closed.
     Polygon {
         /// Vertices in order.
-        points: Vec<Vec2>,
+        points: Vec<Point2>,
     },
 }
 
 impl Footprint {
     /// Distance from `p` to the footprint (0 inside or on it).
-    pub fn distance(&self, p: Vec2) -> f64 {
+    pub fn distance(&self, p: Point2) -> f64 {
         match self {
             Footprint::Rect { center, half, yaw_rad } => {
                 let (s, c) = yaw_rad.sin_cos();
@@ -87,7 +88,7 @@ impl Footprint {
                 let ly = (-s * dx + c * dy).abs() - half.y;
                 lx.max(0.0).hypot(ly.max(0.0))
             }
-            Footprint::Circle { center, radius } => (p.dist(*center) - radius).max(0.0),
+            Footprint::Circle { center, radius } => (distance(&p, &*center) - radius).max(0.0),
             Footprint::Polygon { points } => {
                 if world::geometry::point_in_polygon(p, points) {
                     return 0.0;
@@ -103,23 +104,23 @@ impl Footprint {
     }
 
     /// Axis-aligned bounds (min, max) of the footprint.
-    pub fn bounds(&self) -> (Vec2, Vec2) {
+    pub fn bounds(&self) -> (Point2, Point2) {
         match self {
             Footprint::Rect { center, half, yaw_rad } => {
                 let (s, c) = yaw_rad.sin_cos();
                 let ex = (c * half.x).abs() + (s * half.y).abs();
                 let ey = (s * half.x).abs() + (c * half.y).abs();
-                (Vec2::new(center.x - ex, center.y - ey), Vec2::new(center.x + ex, center.y + ey))
+                (Point2::new(center.x - ex, center.y - ey), Point2::new(center.x + ex, center.y + ey))
             }
             Footprint::Circle { center, radius } => {
-                (Vec2::new(center.x - radius, center.y - radius), Vec2::new(center.x + radius, center.y + radius))
+                (Point2::new(center.x - radius, center.y - radius), Point2::new(center.x + radius, center.y + radius))
             }
             Footprint::Polygon { points } => {
-                let mut lo = Vec2::new(f64::INFINITY, f64::INFINITY);
-                let mut hi = Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
+                let mut lo = Point2::new(f64::INFINITY, f64::INFINITY);
+                let mut hi = Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY);
                 for q in points {
-                    lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
-                    hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
+                    lo = Point2::new(lo.x.min(q.x), lo.y.min(q.y));
+                    hi = Point2::new(hi.x.max(q.x), hi.y.max(q.y));
                 }
                 (lo, hi)
             }
@@ -140,7 +141,7 @@ pub struct Prism {
 
 impl Prism {
     /// Euclidean distance from `p` to the solid prism (0 inside).
-    pub fn distance(&self, p: Vec3) -> f64 {
+    pub fn distance(&self, p: Point3) -> f64 {
         let dz = (self.z_min - p.z).max(p.z - self.z_max).max(0.0);
         self.footprint.distance(p.xy()).hypot(dz)
     }
@@ -258,7 +259,7 @@ impl Scene {
                 prism: Prism {
                     footprint: Footprint::Rect {
                         center: b.center,
-                        half: Vec2::new(b.size.x / 2.0, b.size.y / 2.0),
+                        half: Point2::new(b.size.x / 2.0, b.size.y / 2.0),
                         yaw_rad: b.yaw_deg.to_radians(),
                     },
                     z_min: 0.0,
@@ -342,7 +343,7 @@ impl Scene {
     }
 
     /// True when the horizontal position lies on the map `[0, L]²`.
-    pub fn on_map(&self, p: Vec2) -> bool {
+    pub fn on_map(&self, p: Point2) -> bool {
         p.x >= 0.0 && p.y >= 0.0 && p.x <= self.map_size_m && p.y <= self.map_size_m
     }
 
@@ -362,12 +363,12 @@ impl Scene {
     }
 
     /// True when a drone ball at `p` is on the map and touches no obstacle and no volume active at `t_s`.
-    pub fn is_free(&self, p: Vec3, t_s: f64) -> bool {
+    pub fn is_free(&self, p: Point3, t_s: f64) -> bool {
         self.is_free_with(p, &self.active_at(t_s), 0.0)
     }
 
     /// [`Scene::is_free`] against a given active set, with the ball grown by `margin_m`.
-    pub fn is_free_with(&self, p: Vec3, active: &ActiveSet, margin_m: f64) -> bool {
+    pub fn is_free_with(&self, p: Point3, active: &ActiveSet, margin_m: f64) -> bool {
         if !p.is_finite() || !self.on_map(p.xy()) {
             return false;
         }
@@ -376,15 +377,16 @@ impl Scene {
     }
 
     /// True when a drone ball at `p` intersects an obstacle (the invariant check, see [`INVARIANT_TOLERANCE_M`]).
-    pub fn intersects_obstacle(&self, p: Vec3) -> bool {
+    pub fn intersects_obstacle(&self, p: Point3) -> bool {
         self.obstacle_at(p).is_some()
     }
 
     /// The obstacle a drone ball at `p` (less [`INVARIANT_TOLERANCE_M`]) intersects, if any.
-    pub fn obstacle_at(&self, p: Vec3) -> Option<ObstacleKind> {
+    pub fn obstacle_at(&self, p: Point3) -> Option<ObstacleKind> {
         let c = self.compound.as_ref()?;
         let ball = Ball::new((self.drone_radius_m - INVARIANT_TOLERANCE_M).max(1e-4) as f32);
-        let (part, _) = CompositeShapeRef(c).intersects_shape(&DefaultQueryDispatcher, &Pose::from_translation(v3(p)), &ball)?;
+        let (part, _) =
+            CompositeShapeRef(c).intersects_shape(&DefaultQueryDispatcher, &Pose::from_translation(to_parry::point(p)), &ball)?;
         self.obstacles.get(part as usize).map(|o| o.kind)
     }
 
@@ -392,7 +394,7 @@ impl Scene {
     ///
     /// The navigator keeps the whole drone ball out of active volumes; the invariant asks
     /// only that the centre never enters one, so the drone radius is the safety margin.
-    pub fn in_no_fly(&self, p: Vec3, t_s: f64) -> Option<usize> {
+    pub fn in_no_fly(&self, p: Point3, t_s: f64) -> Option<usize> {
         self.no_fly.iter().position(|v| v.active_at(t_s) && v.prism.distance(p) <= 0.0)
     }
 
@@ -400,20 +402,20 @@ impl Scene {
     ///
     /// The last [`RAY_END_TOLERANCE_M`] before `to` is not tested, so a target lying on a
     /// surface does not hide itself.
-    pub fn ray_blocked(&self, from: Vec3, to: Vec3) -> bool {
+    pub fn ray_blocked(&self, from: Point3, to: Point3) -> bool {
         let Some(c) = self.compound.as_ref() else { return false };
-        let d = sub(to, from);
-        let len = norm(d);
+        let d = to - from;
+        let len = d.norm();
         if len <= RAY_END_TOLERANCE_M {
             return false;
         }
-        let ray = Ray::new(v3(from), v3(d));
+        let ray = Ray::new(to_parry::point(from), to_parry::vector(d));
         let max_toi = ((len - RAY_END_TOLERANCE_M) / len) as f32;
         CompositeShapeRef(c).cast_local_ray(&ray, max_toi, true).is_some()
     }
 
     /// True when the drone ball swept from `a` to `b` touches no obstacle and no volume active at `t_s`.
-    pub fn sweep_free(&self, a: Vec3, b: Vec3, t_s: f64) -> bool {
+    pub fn sweep_free(&self, a: Point3, b: Point3, t_s: f64) -> bool {
         self.sweep_free_with(a, b, &self.active_at(t_s), 0.0)
     }
 
@@ -422,18 +424,18 @@ impl Scene {
     /// Obstacles and volumes are tested with parry shape casts of the ball along the
     /// segment (exact up to f32 precision); both ends must be on the map (the map is
     /// convex, so the whole segment then is).
-    pub fn sweep_free_with(&self, a: Vec3, b: Vec3, active: &ActiveSet, margin_m: f64) -> bool {
+    pub fn sweep_free_with(&self, a: Point3, b: Point3, active: &ActiveSet, margin_m: f64) -> bool {
         if !a.is_finite() || !b.is_finite() || !self.on_map(a.xy()) || !self.on_map(b.xy()) {
             return false;
         }
         let r = self.drone_radius_m + margin_m;
-        let d = sub(b, a);
-        if norm(d) < 1e-6 {
+        let d = b - a;
+        if d.norm() < 1e-6 {
             return self.is_free_with(a, active, margin_m);
         }
         let ball = Ball::new(r.max(1e-4) as f32);
-        let start = Pose::from_translation(v3(a));
-        let vel = v3(d);
+        let start = Pose::from_translation(to_parry::point(a));
+        let vel = to_parry::vector(d);
         let opts = ShapeCastOptions { max_time_of_impact: 1.0, compute_impact_geometry_on_penetration: false, ..Default::default() };
         if let Some(c) = self.compound.as_ref()
             && CompositeShapeRef(c).cast_shape(&DefaultQueryDispatcher, &start, vel, &ball, opts).is_some()
@@ -445,12 +447,12 @@ impl Scene {
         // exact intersection tests at samples `s` apart: a point of the swept capsule lies within
         // r of the axis and within s/2 of a sample along it, so balls of sqrt(r² + (s/2)²) at the
         // samples cover the whole capsule.
-        let len = norm(d);
+        let len = d.norm();
         let s = (0.5 * r).clamp(0.05, 0.25);
         let n = (len / s).ceil() as usize;
         for k in 0..=n {
             let t = k as f64 / n as f64;
-            if self.ball_hits_obstacle(add(a, scale(d, t)), (r * r + 0.25 * s * s).sqrt()) {
+            if self.ball_hits_obstacle(a + d * t, (r * r + 0.25 * s * s).sqrt()) {
                 return false;
             }
         }
@@ -469,17 +471,17 @@ impl Scene {
     }
 
     /// Distance from `p` to the nearest obstacle prism, metres (infinity without obstacles).
-    pub fn obstacle_distance(&self, p: Vec3) -> f64 {
+    pub fn obstacle_distance(&self, p: Point3) -> f64 {
         self.obstacles.iter().map(|o| o.prism.distance(p)).fold(f64::INFINITY, f64::min)
     }
 
-    fn ball_hits_obstacle(&self, p: Vec3, r: f64) -> bool {
+    fn ball_hits_obstacle(&self, p: Point3, r: f64) -> bool {
         let Some(c) = self.compound.as_ref() else { return false };
         let ball = Ball::new(r.max(1e-4) as f32);
-        CompositeShapeRef(c).intersects_shape(&DefaultQueryDispatcher, &Pose::from_translation(v3(p)), &ball).is_some()
+        CompositeShapeRef(c).intersects_shape(&DefaultQueryDispatcher, &Pose::from_translation(to_parry::point(p)), &ball).is_some()
     }
 
-    fn ball_hits_no_fly(&self, p: Vec3, r: f64, active: &ActiveSet) -> bool {
+    fn ball_hits_no_fly(&self, p: Point3, r: f64, active: &ActiveSet) -> bool {
         self.no_fly.iter().enumerate().any(|(i, v)| active.contains(i) && v.prism.distance(p) < r.max(1e-9))
     }
 }
@@ -488,7 +490,7 @@ impl Airspace for Scene {
     fn drone_radius(&self) -> f64 {
         self.drone_radius_m
     }
-    fn is_free(&self, p: Vec3, t_s: f64) -> bool {
+    fn is_free(&self, p: Point3, t_s: f64) -> bool {
         Scene::is_free(self, p, t_s)
     }
     fn version_at(&self, t_s: f64) -> u64 {
@@ -515,7 +517,7 @@ fn no_fly_volume(i: usize, z: &world::NoFlyZone) -> Result<NoFlyVolume, SceneErr
             check_pos(&format!("{what}.shape.size.x"), size.x)?;
             check_pos(&format!("{what}.shape.size.y"), size.y)?;
             check_finite(&format!("{what}.shape.yaw_deg"), *yaw_deg)?;
-            Footprint::Rect { center: *center, half: Vec2::new(size.x / 2.0, size.y / 2.0), yaw_rad: yaw_deg.to_radians() }
+            Footprint::Rect { center: *center, half: Point2::new(size.x / 2.0, size.y / 2.0), yaw_rad: yaw_deg.to_radians() }
         }
         NoFlyShape::Cylinder { center, radius_m } => {
             check_point(&what, *center)?;
@@ -569,7 +571,7 @@ fn obstacle_shape(p: &Prism) -> (Pose, SharedShape) {
 }
 
 /// A simple polygon prism as convex triangular prisms (ear clipping).
-fn polygon_prism_parts(points: &[Vec2], z0: f64, z1: f64) -> Vec<(Pose, SharedShape)> {
+fn polygon_prism_parts(points: &[Point2], z0: f64, z1: f64) -> Vec<(Pose, SharedShape)> {
     let mut out = Vec::new();
     for [a, b, c] in triangulate(points) {
         let mut pts = Vec::with_capacity(6);
@@ -585,12 +587,12 @@ fn polygon_prism_parts(points: &[Vec2], z0: f64, z1: f64) -> Vec<(Pose, SharedSh
 }
 
 /// Ear-clipping triangulation of a simple polygon (either orientation).
-fn triangulate(points: &[Vec2]) -> Vec<[Vec2; 3]> {
+fn triangulate(points: &[Point2]) -> Vec<[Point2; 3]> {
     let mut idx: Vec<usize> = (0..points.len()).collect();
     if world::geometry::signed_area(points) < 0.0 {
         idx.reverse();
     }
-    let cross = |o: Vec2, a: Vec2, b: Vec2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    let cross = |o: Point2, a: Point2, b: Point2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
     let mut tris = Vec::new();
     while idx.len() > 3 {
         let n = idx.len();
@@ -636,7 +638,7 @@ fn triangulate(points: &[Vec2]) -> Vec<[Vec2; 3]> {
 }
 
 /// Cheap reject: can a ball of radius `r` on segment `a -> b` come near the prism's bounds?
-fn segment_near_prism_band(a: Vec3, b: Vec3, p: &Prism, r: f64) -> bool {
+fn segment_near_prism_band(a: Point3, b: Point3, p: &Prism, r: f64) -> bool {
     let (lo, hi) = p.footprint.bounds();
     let (zlo, zhi) = (a.z.min(b.z) - r, a.z.max(b.z) + r);
     let (xlo, xhi) = (a.x.min(b.x) - r, a.x.max(b.x) + r);
@@ -644,7 +646,7 @@ fn segment_near_prism_band(a: Vec3, b: Vec3, p: &Prism, r: f64) -> bool {
     zhi >= p.z_min && zlo <= p.z_max && xhi >= lo.x && xlo <= hi.x && yhi >= lo.y && ylo <= hi.y
 }
 
-fn dist_point_segment(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+fn dist_point_segment(p: Point2, a: Point2, b: Point2) -> f64 {
     let (dx, dy) = (b.x - a.x, b.y - a.y);
     let l2 = dx * dx + dy * dy;
     let t = if l2 > 0.0 { (((p.x - a.x) * dx + (p.y - a.y) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
@@ -677,23 +679,22 @@ fn check_pos(what: &str, v: f64) -> Result<(), SceneError> {
         Err(SceneError::BadGeometry { what: what.to_string(), why: format!("is {v}; must be positive") })
     }
 }
-fn check_point(what: &str, p: Vec2) -> Result<(), SceneError> {
+fn check_point(what: &str, p: Point2) -> Result<(), SceneError> {
     if p.is_finite() { Ok(()) } else { Err(SceneError::BadGeometry { what: what.to_string(), why: "position must be finite".into() }) }
 }
 
-/// f64 point to parry's f32 vector.
-pub(crate) fn v3(p: Vec3) -> Vector {
-    Vector::new(p.x as f32, p.y as f32, p.z as f32)
-}
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x - b.x, a.y - b.y, a.z - b.z)
-}
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x + b.x, a.y + b.y, a.z + b.z)
-}
-fn scale(a: Vec3, k: f64) -> Vec3 {
-    Vec3::new(a.x * k, a.y * k, a.z * k)
-}
-fn norm(a: Vec3) -> f64 {
-    (a.x * a.x + a.y * a.y + a.z * a.z).sqrt()
+/// The physics boundary: sarbox's f64 nalgebra points and vectors become parry's f32 glam
+/// vectors here and nowhere else.
+pub(crate) mod to_parry {
+    use parry3d::math::Vector;
+    use sarbox_planner::geom::{Point3, Vector3};
+
+    /// A point as parry's f32 vector (a translation).
+    pub fn point(p: Point3) -> Vector {
+        Vector::new(p.x as f32, p.y as f32, p.z as f32)
+    }
+    /// A displacement as parry's f32 vector.
+    pub fn vector(v: Vector3) -> Vector {
+        Vector::new(v.x as f32, v.y as f32, v.z as f32)
+    }
 }

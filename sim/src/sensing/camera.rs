@@ -15,7 +15,7 @@
 
 use crate::physics::scene::Scene;
 use crate::world;
-use sarbox_planner::{Cell, Grid, Vec2, Vec3};
+use sarbox_planner::{Cell, Grid, Point2, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -71,13 +71,13 @@ pub struct Camera {
     pitch_rad: f64,
     range_m: f64,
     frame_rate_hz: f64,
-    position: Vec3,
+    position: Point3,
     yaw_rad: f64,
-    forward: Vec3,
-    right: Vec3,
-    up: Vec3,
+    forward: Vector3,
+    right: Vector3,
+    up: Vector3,
     // Inward normals of the left, right, top and bottom planes (all through the apex).
-    planes: [Vec3; 4],
+    planes: [Vector3; 4],
 }
 
 impl Camera {
@@ -105,44 +105,39 @@ impl Camera {
             pitch_rad: spec.pitch_deg.to_radians(),
             range_m: spec.range_m,
             frame_rate_hz: spec.frame_rate_hz,
-            position: Vec3::default(),
+            position: Point3::origin(),
             yaw_rad: 0.0,
-            forward: Vec3::new(1.0, 0.0, 0.0),
-            right: Vec3::new(0.0, -1.0, 0.0),
-            up: Vec3::new(0.0, 0.0, 1.0),
-            planes: [Vec3::default(); 4],
+            forward: Vector3::x(),
+            right: -Vector3::y(),
+            up: Vector3::z(),
+            planes: [Vector3::zeros(); 4],
         };
-        c.set_pose(Vec3::default(), 0.0);
+        c.set_pose(Point3::origin(), 0.0);
         Ok(c)
     }
 
     /// Moves the camera with the drone: position and yaw (radians CCW from east).
-    pub fn set_pose(&mut self, position: Vec3, yaw_rad: f64) {
+    pub fn set_pose(&mut self, position: Point3, yaw_rad: f64) {
         self.position = position;
         self.yaw_rad = yaw_rad;
         let (sy, cy) = yaw_rad.sin_cos();
         let (sp, cp) = self.pitch_rad.sin_cos();
         // Pitch is positive up (the world file's -45 looks down).
-        let f = Vec3::new(cp * cy, cp * sy, sp);
-        let r = Vec3::new(sy, -cy, 0.0);
-        let u = cross(r, f);
+        let f = Vector3::new(cp * cy, cp * sy, sp);
+        let r = Vector3::new(sy, -cy, 0.0);
+        let u = r.cross(&f);
         let (sh, ch) = self.half_hfov_rad.sin_cos();
         let (sv, cv) = self.half_vfov_rad.sin_cos();
         // A point d is inside the left/right planes when |d.r| <= tan(h) d.f, i.e.
         // d.(f sin h - r cos h) >= 0 and d.(f sin h + r cos h) >= 0; same for up/down.
-        self.planes = [
-            sub(scale(f, sh), scale(r, ch)),
-            add(scale(f, sh), scale(r, ch)),
-            sub(scale(f, sv), scale(u, cv)),
-            add(scale(f, sv), scale(u, cv)),
-        ];
+        self.planes = [f * sh - r * ch, f * sh + r * ch, f * sv - u * cv, f * sv + u * cv];
         self.forward = f;
         self.right = r;
         self.up = u;
     }
 
     /// Camera position, metres.
-    pub fn position(&self) -> Vec3 {
+    pub fn position(&self) -> Point3 {
         self.position
     }
     /// Camera yaw, radians CCW from east.
@@ -150,27 +145,27 @@ impl Camera {
         self.yaw_rad
     }
     /// Unit optical axis.
-    pub fn forward(&self) -> Vec3 {
+    pub fn forward(&self) -> Vector3 {
         self.forward
     }
     /// Unit image-right axis (horizontal).
-    pub fn right(&self) -> Vec3 {
+    pub fn right(&self) -> Vector3 {
         self.right
     }
     /// Unit image-up axis.
-    pub fn up(&self) -> Vec3 {
+    pub fn up(&self) -> Vector3 {
         self.up
     }
 
     /// Direction (not normalised) of the ray through normalised image coordinates
     /// `(u, v)` in `[-1, 1]²` (u right, v up; the corners are the frustum edges).
-    pub fn image_ray(&self, u: f64, v: f64) -> Vec3 {
+    pub fn image_ray(&self, u: f64, v: f64) -> Vector3 {
         let (th, tv) = (self.half_hfov_rad.tan(), self.half_vfov_rad.tan());
-        add(self.forward, add(scale(self.right, u * th), scale(self.up, v * tv)))
+        self.forward + (self.right * (u * th) + self.up * (v * tv))
     }
 
     /// Where the ray through image point `(u, v)` meets the horizontal plane at `z_m`, if in range.
-    pub fn image_to_plane(&self, u: f64, v: f64, z_m: f64) -> Option<Vec3> {
+    pub fn image_to_plane(&self, u: f64, v: f64, z_m: f64) -> Option<Point3> {
         let d = self.image_ray(u, v);
         if d.z >= -1e-12 {
             return None;
@@ -179,7 +174,7 @@ impl Camera {
         if t <= 0.0 {
             return None;
         }
-        let q = add(self.position, scale(d, t));
+        let q = self.position + d * t;
         (self.range_to(q) <= self.range_m).then_some(q)
     }
 
@@ -193,22 +188,21 @@ impl Camera {
     }
 
     /// Slant distance from the camera to `p`, metres.
-    pub fn range_to(&self, p: Vec3) -> f64 {
-        norm(sub(p, self.position))
+    pub fn range_to(&self, p: Point3) -> f64 {
+        (p - self.position).norm()
     }
 
     /// True when `p` is inside the frustum (side planes, in front, within range); ignores occlusion.
-    pub fn in_frustum(&self, p: Vec3) -> bool {
-        let d = sub(p, self.position);
-        let r2 = dot(d, d);
-        if r2 > self.range_m * self.range_m || dot(d, self.forward) <= 0.0 {
+    pub fn in_frustum(&self, p: Point3) -> bool {
+        let d = p - self.position;
+        if d.norm_squared() > self.range_m * self.range_m || d.dot(&self.forward) <= 0.0 {
             return false;
         }
-        self.planes.iter().all(|n| dot(d, *n) >= 0.0)
+        self.planes.iter().all(|n| d.dot(n) >= 0.0)
     }
 
     /// True when `p` is in the frustum and an unblocked ray reaches it.
-    pub fn sees(&self, scene: &Scene, p: Vec3) -> bool {
+    pub fn sees(&self, scene: &Scene, p: Point3) -> bool {
         self.in_frustum(p) && !scene.ray_blocked(self.position, p)
     }
 
@@ -217,10 +211,10 @@ impl Camera {
     /// The frustum within range lies in the ball of radius `range_m` around the camera, so
     /// the square around that ball's horizontal disc bounds it (the frustum test then
     /// rejects the samples outside the real footprint at a few ns each).
-    pub fn ground_bounds(&self) -> (Vec2, Vec2) {
+    pub fn ground_bounds(&self) -> (Point2, Point2) {
         let r = self.range_m;
         let p = self.position;
-        (Vec2::new(p.x - r, p.y - r), Vec2::new(p.x + r, p.y + r))
+        (Point2::new(p.x - r, p.y - r), Point2::new(p.x + r, p.y + r))
     }
 
     /// The planning cells whose ground this frame sees, in row-major cell order.
@@ -246,8 +240,11 @@ impl Camera {
                 let mut p_sum = 0.0;
                 for b in 0..s {
                     for a in 0..s {
-                        let q =
-                            Vec3::new(ox + (a as f64 + 0.5) / s as f64 * cs, oy + (b as f64 + 0.5) / s as f64 * cs, TARGET_SIGHT_HEIGHT_M);
+                        let q = Point3::new(
+                            ox + (a as f64 + 0.5) / s as f64 * cs,
+                            oy + (b as f64 + 0.5) / s as f64 * cs,
+                            TARGET_SIGHT_HEIGHT_M,
+                        );
                         if self.sees(scene, q) {
                             seen += 1;
                             p_sum += p_of_range(self.range_to(q)).clamp(0.0, 1.0);
@@ -265,23 +262,4 @@ impl Camera {
         }
         out
     }
-}
-
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x + b.x, a.y + b.y, a.z + b.z)
-}
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x - b.x, a.y - b.y, a.z - b.z)
-}
-fn scale(a: Vec3, s: f64) -> Vec3 {
-    Vec3::new(a.x * s, a.y * s, a.z * s)
-}
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a.x * b.x + a.y * b.y + a.z * b.z
-}
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x)
-}
-fn norm(a: Vec3) -> f64 {
-    dot(a, a).sqrt()
 }

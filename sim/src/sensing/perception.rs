@@ -22,7 +22,8 @@ use crate::sensing::camera::{Camera, TARGET_SIGHT_HEIGHT_M};
 use crate::world::{self, Colour, PerceptionParams, Vehicle, VehicleClass};
 use rand::RngExt;
 use rand_distr::{Distribution, Normal, Poisson};
-use sarbox_planner::{SimRng, Vec2, Vec3};
+use sarbox_planner::geom::AtHeight;
+use sarbox_planner::{Point2, Point3, SimRng};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -52,7 +53,7 @@ pub struct Detection {
     /// Reported colour (may be confused).
     pub colour: Colour,
     /// Reported ground position, metres.
-    pub position_estimate: Vec2,
+    pub position_estimate: Point2,
     /// Index into `World::vehicles` of the vehicle detected; None for a false positive.
     pub true_vehicle: Option<usize>,
     /// Slant range from the camera to the detected point, metres.
@@ -134,7 +135,7 @@ impl PerceptionModel {
             out.push(Detection {
                 class,
                 colour,
-                position_estimate: Vec2::new(v.position.x + nx, v.position.y + ny),
+                position_estimate: Point2::new(v.position.x + nx, v.position.y + ny),
                 true_vehicle: Some(k),
                 range_m,
                 time_s: t_s,
@@ -174,7 +175,7 @@ fn confuse<T: Copy + PartialEq>(truth: T, all: &[T], p: f64, rng: &mut SimRng) -
 /// A ground point the camera sees, drawn uniformly over the image (as a detector's false
 /// alarms are), or None after [`FALSE_POSITIVE_TRIES`] draws that hit sky, off-map ground,
 /// ground beyond range or an occluder.
-fn random_seen_ground_point(camera: &Camera, scene: &Scene, rng: &mut SimRng) -> Option<Vec3> {
+fn random_seen_ground_point(camera: &Camera, scene: &Scene, rng: &mut SimRng) -> Option<Point3> {
     for _ in 0..FALSE_POSITIVE_TRIES {
         let (u, v) = (rng.random_range(-1.0..=1.0), rng.random_range(-1.0..=1.0));
         let Some(q) = camera.image_to_plane(u, v, TARGET_SIGHT_HEIGHT_M) else { continue };

@@ -2,11 +2,11 @@
 //! point-in-polygon, simple-polygon tests and polygon coverage of grid cells.
 
 use super::schema::RegionOfInterest;
-use sarbox_planner::{Grid, Vec2};
+use sarbox_planner::{Grid, Point2, Vector2};
 
 /// True when `p` lies inside the rectangle of `size` centred at `c`, rotated by `yaw_deg`,
 /// grown by `margin_m` on every side (boundary counts as inside).
-pub fn in_rotated_rect(p: Vec2, c: Vec2, size: Vec2, yaw_deg: f64, margin_m: f64) -> bool {
+pub fn in_rotated_rect(p: Point2, c: Point2, size: Vector2, yaw_deg: f64, margin_m: f64) -> bool {
     let (s, co) = yaw_deg.to_radians().sin_cos();
     let dx = p.x - c.x;
     let dy = p.y - c.y;
@@ -17,7 +17,7 @@ pub fn in_rotated_rect(p: Vec2, c: Vec2, size: Vec2, yaw_deg: f64, margin_m: f64
 }
 
 /// Distance from `p` to the rotated rectangle (0 inside).
-pub fn dist_to_rotated_rect(p: Vec2, c: Vec2, size: Vec2, yaw_deg: f64) -> f64 {
+pub fn dist_to_rotated_rect(p: Point2, c: Point2, size: Vector2, yaw_deg: f64) -> f64 {
     let (s, co) = yaw_deg.to_radians().sin_cos();
     let dx = p.x - c.x;
     let dy = p.y - c.y;
@@ -27,16 +27,16 @@ pub fn dist_to_rotated_rect(p: Vec2, c: Vec2, size: Vec2, yaw_deg: f64) -> f64 {
 }
 
 /// The four corners of a rotated rectangle, counter-clockwise.
-pub fn rect_corners(c: Vec2, size: Vec2, yaw_deg: f64) -> [Vec2; 4] {
+pub fn rect_corners(c: Point2, size: Vector2, yaw_deg: f64) -> [Point2; 4] {
     let (s, co) = yaw_deg.to_radians().sin_cos();
     let hx = size.x / 2.0;
     let hy = size.y / 2.0;
-    let at = |lx: f64, ly: f64| Vec2::new(c.x + co * lx - s * ly, c.y + s * lx + co * ly);
+    let at = |lx: f64, ly: f64| Point2::new(c.x + co * lx - s * ly, c.y + s * lx + co * ly);
     [at(-hx, -hy), at(hx, -hy), at(hx, hy), at(-hx, hy)]
 }
 
 /// Even-odd point-in-polygon test (the polygon is implicitly closed).
-pub fn point_in_polygon(p: Vec2, poly: &[Vec2]) -> bool {
+pub fn point_in_polygon(p: Point2, poly: &[Point2]) -> bool {
     let n = poly.len();
     if n < 3 {
         return false;
@@ -58,7 +58,7 @@ pub fn point_in_polygon(p: Vec2, poly: &[Vec2]) -> bool {
 }
 
 /// Signed area of a polygon (positive when counter-clockwise), square metres.
-pub fn signed_area(poly: &[Vec2]) -> f64 {
+pub fn signed_area(poly: &[Point2]) -> f64 {
     let n = poly.len();
     if n < 3 {
         return 0.0;
@@ -72,16 +72,16 @@ pub fn signed_area(poly: &[Vec2]) -> f64 {
     a / 2.0
 }
 
-fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+fn orient(a: Point2, b: Point2, c: Point2) -> f64 {
     (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)
 }
 
-fn on_segment(a: Vec2, b: Vec2, p: Vec2) -> bool {
+fn on_segment(a: Point2, b: Point2, p: Point2) -> bool {
     p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
 }
 
 /// True when the closed segments ab and cd share at least one point.
-pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+pub fn segments_intersect(a: Point2, b: Point2, c: Point2, d: Point2) -> bool {
     let o1 = orient(a, b, c);
     let o2 = orient(a, b, d);
     let o3 = orient(c, d, a);
@@ -98,7 +98,7 @@ pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
 /// Why a polygon is not simple, or None when it is: fewer than 3 points, repeated
 /// consecutive points, zero area, or two edges that touch or cross (other than neighbours
 /// at their shared vertex).
-pub fn polygon_problem(poly: &[Vec2]) -> Option<String> {
+pub fn polygon_problem(poly: &[Point2]) -> Option<String> {
     let n = poly.len();
     if n < 3 {
         return Some(format!("has {n} point(s); a polygon needs at least 3"));
@@ -181,7 +181,7 @@ pub fn polygon_weights(grid: &Grid, regions: &[RegionOfInterest]) -> Vec<f64> {
                 let mut inside = 0usize;
                 for b in 0..k {
                     for a in 0..k {
-                        let p = Vec2::new((i as f64 + (a as f64 + 0.5) / k as f64) * cs, (j as f64 + (b as f64 + 0.5) / k as f64) * cs);
+                        let p = Point2::new((i as f64 + (a as f64 + 0.5) / k as f64) * cs, (j as f64 + (b as f64 + 0.5) / k as f64) * cs);
                         if point_in_polygon(p, &r.points) {
                             inside += 1;
                         }

@@ -15,7 +15,7 @@ pub use error::{Issue, WorldError};
 pub use schema::*;
 pub use validate::limits;
 
-use sarbox_planner::{Belief, BeliefShape, Grid, HeightParams, PlannerConfig, Vec2};
+use sarbox_planner::{Belief, BeliefShape, Grid, HeightParams, PlannerConfig, Point2};
 use std::path::Path;
 
 /// The RON dialect of every sarbox file (worlds, run configs, experiment specs): optional
@@ -155,7 +155,7 @@ impl World {
     }
 
     /// The index of the first building whose footprint contains `p` (grown by `margin_m`).
-    pub fn building_at(&self, p: Vec2, margin_m: f64) -> Option<usize> {
+    pub fn building_at(&self, p: Point2, margin_m: f64) -> Option<usize> {
         self.buildings.iter().position(|b| geometry::in_rotated_rect(p, b.center, b.size, b.yaw_deg, margin_m))
     }
 

@@ -13,7 +13,8 @@ use crate::world::geometry::{dist_to_rotated_rect, in_rotated_rect, polygon_prob
 use crate::world::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sarbox_planner::{Peak, PlannerConfig, PlannerKind, PomcpConfig, RolloutKind, Vec2};
+use sarbox_planner::geom::{Vector2, distance};
+use sarbox_planner::{Peak, PlannerConfig, PlannerKind, Point2, PomcpConfig, RolloutKind};
 
 /// Smallest distance between a vehicle and any building footprint, metres.
 pub const VEHICLE_CLEARANCE_M: f64 = 3.0;
@@ -95,8 +96,8 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
         max_climb_mps: g.f(2.0, 4.0),
         radius_m: g.f(0.3, 0.8),
     };
-    let start = Vec2::new(g.f(0.1 * l, 0.9 * l), g.f(0.1 * l, 0.9 * l));
-    let near_start = |p: Vec2, r: f64| p.dist(start) < r + quadrotor.radius_m + START_CLEARANCE_M;
+    let start = Point2::new(g.f(0.1 * l, 0.9 * l), g.f(0.1 * l, 0.9 * l));
+    let near_start = |p: Point2, r: f64| distance(&p, &start) < r + quadrotor.radius_m + START_CLEARANCE_M;
 
     // Buildings: random sizes, heights 4-25 m, yaw; none near the start.
     let mut buildings = Vec::new();
@@ -105,9 +106,9 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
         if buildings.len() >= nb {
             break;
         }
-        let size = Vec2::new(g.f(4.0, 0.15 * l), g.f(4.0, 0.15 * l));
+        let size = Vector2::new(g.f(4.0, 0.15 * l), g.f(4.0, 0.15 * l));
         let b = Building {
-            center: Vec2::new(g.f(0.0, l), g.f(0.0, l)),
+            center: Point2::new(g.f(0.0, l), g.f(0.0, l)),
             size,
             height_m: g.f(4.0, 25.0),
             yaw_deg: if g.chance(0.5) { 0.0 } else { g.f(-90.0, 90.0) },
@@ -125,7 +126,7 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
             break;
         }
         let t = Tree {
-            position: Vec2::new(g.f(0.0, l), g.f(0.0, l)),
+            position: Point2::new(g.f(0.0, l), g.f(0.0, l)),
             trunk_radius_m: g.f(0.2, 0.6),
             trunk_height_m: g.f(2.0, 8.0),
             canopy_radius_m: if g.chance(0.1) { 0.0 } else { g.f(1.0, 5.0) },
@@ -147,7 +148,7 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
         let ring = (0..16).map(|i| {
             let a = i as f64 * std::f64::consts::TAU / 16.0;
             let r = quadrotor.radius_m + START_CLEARANCE_M;
-            Vec2::new(start.x + r * a.cos(), start.y + r * a.sin())
+            Point2::new(start.x + r * a.cos(), start.y + r * a.sin())
         });
         if z.contains_xy(start) || ring.clone().any(|p| z.contains_xy(p)) {
             continue;
@@ -258,29 +259,31 @@ impl Gen {
     }
 
     /// A simple star-shaped polygon: sorted angles, random radii (never self-intersecting).
-    fn star_polygon(&mut self, c: Vec2, r_max: f64) -> Vec<Vec2> {
+    fn star_polygon(&mut self, c: Point2, r_max: f64) -> Vec<Point2> {
         let m = self.rng.random_range(3..=8usize);
         let mut angles: Vec<f64> = (0..m).map(|i| (i as f64 + self.f(0.1, 0.9)) * std::f64::consts::TAU / m as f64).collect();
         angles.sort_by(f64::total_cmp);
-        let pts: Vec<Vec2> = angles
+        let pts: Vec<Point2> = angles
             .iter()
             .map(|a| {
                 let r = self.f(0.4 * r_max, r_max);
-                Vec2::new(c.x + r * a.cos(), c.y + r * a.sin())
+                Point2::new(c.x + r * a.cos(), c.y + r * a.sin())
             })
             .collect();
         if polygon_problem(&pts).is_none() {
             pts
         } else {
             // A star polygon this coarse cannot degenerate, but stay valid whatever happens.
-            vec![Vec2::new(c.x - r_max, c.y - r_max), Vec2::new(c.x + r_max, c.y - r_max), Vec2::new(c.x, c.y + r_max)]
+            vec![Point2::new(c.x - r_max, c.y - r_max), Point2::new(c.x + r_max, c.y - r_max), Point2::new(c.x, c.y + r_max)]
         }
     }
 
     fn no_fly_zone(&mut self, k: usize, l: f64, time_limit_s: f64) -> NoFlyZone {
-        let c = Vec2::new(self.f(0.0, l), self.f(0.0, l));
+        let c = Point2::new(self.f(0.0, l), self.f(0.0, l));
         let shape = match self.rng.random_range(0..3u8) {
-            0 => NoFlyShape::Box { center: c, size: Vec2::new(self.f(5.0, 0.3 * l), self.f(5.0, 0.3 * l)), yaw_deg: self.f(-90.0, 90.0) },
+            0 => {
+                NoFlyShape::Box { center: c, size: Vector2::new(self.f(5.0, 0.3 * l), self.f(5.0, 0.3 * l)), yaw_deg: self.f(-90.0, 90.0) }
+            }
             1 => NoFlyShape::Cylinder { center: c, radius_m: self.f(3.0, 0.15 * l) },
             _ => {
                 let r = self.f(5.0, 0.2 * l);
@@ -309,22 +312,22 @@ impl Gen {
         NoFlyZone { name: format!("zone-{k}"), shape, z_min_m, z_max_m, no_earlier_than_s: a, no_later_than_s: b }
     }
 
-    fn vehicle_position(&mut self, l: f64, buildings: &[Building], start: Vec2) -> Vec2 {
-        let clear = |p: Vec2| {
+    fn vehicle_position(&mut self, l: f64, buildings: &[Building], start: Point2) -> Point2 {
+        let clear = |p: Point2| {
             buildings.iter().all(|b| {
                 !in_rotated_rect(p, b.center, b.size, b.yaw_deg, 0.0)
                     && dist_to_rotated_rect(p, b.center, b.size, b.yaw_deg) >= VEHICLE_CLEARANCE_M
             })
         };
         for _ in 0..100 {
-            let p = Vec2::new(self.f(0.0, l), self.f(0.0, l));
+            let p = Point2::new(self.f(0.0, l), self.f(0.0, l));
             if clear(p) {
                 return p;
             }
         }
         // The start's neighbourhood is kept free of buildings: park beside it.
         let a = self.f(0.0, std::f64::consts::TAU);
-        Vec2::new(start.x + 2.0 * a.cos(), start.y + 2.0 * a.sin())
+        Point2::new(start.x + 2.0 * a.cos(), start.y + 2.0 * a.sin())
     }
 
     fn belief(&mut self, l: f64, n: u16) -> BeliefSpec {
@@ -335,7 +338,7 @@ impl Gen {
                 BeliefSpec::Peaks(
                     (0..m)
                         .map(|_| Peak {
-                            center: Vec2::new(self.f(0.1 * l, 0.9 * l), self.f(0.1 * l, 0.9 * l)),
+                            center: Point2::new(self.f(0.1 * l, 0.9 * l), self.f(0.1 * l, 0.9 * l)),
                             sigma_m: self.f(0.08 * l, 0.3 * l),
                             weight: self.f(0.2, 1.0),
                         })
@@ -347,7 +350,7 @@ impl Gen {
                 BeliefSpec::Polygons(
                     (0..m)
                         .map(|_| {
-                            let c = Vec2::new(self.f(0.2 * l, 0.8 * l), self.f(0.2 * l, 0.8 * l));
+                            let c = Point2::new(self.f(0.2 * l, 0.8 * l), self.f(0.2 * l, 0.8 * l));
                             let r = self.f(0.1 * l, 0.3 * l);
                             RegionOfInterest { points: self.star_polygon(c, r), weight: self.f(0.2, 2.0) }
                         })

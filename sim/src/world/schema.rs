@@ -2,10 +2,11 @@
 //!
 //! Every struct denies unknown fields; optional sections and fields have the
 //! defaults listed in `docs/world-format.md`. Units are metres, seconds and
-//! degrees (x east, y north, z up). 2D points are [`Vec2`] written in struct
+//! degrees (x east, y north, z up). 2D points are [`Point2`] written in struct
 //! form, `(x: 10, y: 20)`, the same form the planner's [`Peak`] uses.
 
-use sarbox_planner::{Peak, PlannerConfig, Vec2};
+use sarbox_planner::geom::{Point2, Vector2, distance};
+use sarbox_planner::{Peak, PlannerConfig};
 use serde::{Deserialize, Serialize};
 
 fn f64_0() -> f64 {
@@ -112,7 +113,8 @@ pub struct GeoOrigin {
 #[serde(deny_unknown_fields)]
 pub struct Start {
     /// Take-off point, metres.
-    pub position: Vec2,
+    #[serde(with = "sarbox_planner::geom::serde_xy")]
+    pub position: Point2,
     /// Initial heading, degrees counter-clockwise from east (x axis).
     #[serde(default = "f64_0")]
     pub heading_deg: f64,
@@ -166,9 +168,11 @@ impl Default for MissionSpec {
 #[serde(deny_unknown_fields)]
 pub struct Building {
     /// Footprint centre, metres.
-    pub center: Vec2,
+    #[serde(with = "sarbox_planner::geom::serde_xy")]
+    pub center: Point2,
     /// Footprint size before rotation: x = width along the building's own x axis, y = depth, metres.
-    pub size: Vec2,
+    #[serde(with = "sarbox_planner::geom::serde_xy")]
+    pub size: Vector2,
     /// Roof height above ground, metres.
     pub height_m: f64,
     /// Rotation of the footprint, degrees counter-clockwise.
@@ -181,7 +185,8 @@ pub struct Building {
 #[serde(deny_unknown_fields)]
 pub struct Tree {
     /// Trunk axis position, metres.
-    pub position: Vec2,
+    #[serde(with = "sarbox_planner::geom::serde_xy")]
+    pub position: Point2,
     /// Trunk radius, metres.
     #[serde(default = "trunk_radius")]
     pub trunk_radius_m: f64,
@@ -224,11 +229,11 @@ impl NoFlyZone {
         self.no_earlier_than_s.is_none_or(|a| t_s >= a) && self.no_later_than_s.is_none_or(|b| t_s <= b)
     }
     /// True when the horizontal point `p` lies inside the zone's footprint (boundary included).
-    pub fn contains_xy(&self, p: Vec2) -> bool {
+    pub fn contains_xy(&self, p: Point2) -> bool {
         use super::geometry::{in_rotated_rect, point_in_polygon};
         match &self.shape {
             NoFlyShape::Box { center, size, yaw_deg } => in_rotated_rect(p, *center, *size, *yaw_deg, 0.0),
-            NoFlyShape::Cylinder { center, radius_m } => p.dist(*center) <= *radius_m,
+            NoFlyShape::Cylinder { center, radius_m } => distance(&p, &*center) <= *radius_m,
             NoFlyShape::Polygon { points } => point_in_polygon(p, points),
         }
     }
@@ -245,9 +250,11 @@ pub enum NoFlyShape {
     /// A rotated rectangle.
     Box {
         /// Centre, metres.
-        center: Vec2,
+        #[serde(with = "sarbox_planner::geom::serde_xy")]
+        center: Point2,
         /// Size before rotation (x width, y depth), metres.
-        size: Vec2,
+        #[serde(with = "sarbox_planner::geom::serde_xy")]
+        size: Vector2,
         /// Rotation, degrees counter-clockwise.
         #[serde(default = "f64_0")]
         yaw_deg: f64,
@@ -255,14 +262,16 @@ pub enum NoFlyShape {
     /// A vertical cylinder.
     Cylinder {
         /// Axis position, metres.
-        center: Vec2,
+        #[serde(with = "sarbox_planner::geom::serde_xy")]
+        center: Point2,
         /// Radius, metres.
         radius_m: f64,
     },
     /// A simple polygon (implicitly closed, at least 3 points, no self-intersection).
     Polygon {
         /// Vertices in order, metres.
-        points: Vec<Vec2>,
+        #[serde(with = "sarbox_planner::geom::serde_xy::vec")]
+        points: Vec<Point2>,
     },
 }
 
@@ -320,7 +329,8 @@ pub struct Vehicle {
     /// Paint colour.
     pub colour: Colour,
     /// Position of the vehicle's centre, metres.
-    pub position: Vec2,
+    #[serde(with = "sarbox_planner::geom::serde_xy")]
+    pub position: Point2,
     /// Heading, degrees counter-clockwise from east.
     #[serde(default = "f64_0")]
     pub yaw_deg: f64,
@@ -351,7 +361,8 @@ impl EntityOfInterest {
 #[serde(deny_unknown_fields)]
 pub struct RegionOfInterest {
     /// Vertices in order, metres (implicitly closed, at least 3, simple).
-    pub points: Vec<Vec2>,
+    #[serde(with = "sarbox_planner::geom::serde_xy::vec")]
+    pub points: Vec<Point2>,
     /// Relative weight per square metre covered.
     #[serde(default = "f64_1")]
     pub weight: f64,

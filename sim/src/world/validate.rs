@@ -6,7 +6,8 @@
 use super::error::Issue;
 use super::geometry::{dist_to_rotated_rect, in_rotated_rect, polygon_problem};
 use super::schema::*;
-use sarbox_planner::{HeightParams, PlannerConfig, PlannerError, PomcpConfig, RolloutKind, Vec2};
+use sarbox_planner::geom::{Finite, distance};
+use sarbox_planner::{HeightParams, PlannerConfig, PlannerError, Point2, PomcpConfig, RolloutKind};
 
 /// Size limits a world must respect (they protect memory and run time).
 pub mod limits {
@@ -74,7 +75,7 @@ impl V {
         self.err(path, format!("is {v}; must be in [{lo}, {hi}]"));
         false
     }
-    fn point(&mut self, path: &str, p: Vec2) -> bool {
+    fn point(&mut self, path: &str, p: Point2) -> bool {
         let a = self.finite(format!("{path}.x"), p.x);
         let b = self.finite(format!("{path}.y"), p.y);
         a && b
@@ -129,7 +130,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
         v.within("map.origin.lat_deg", o.lat_deg, -90.0, 90.0);
         v.within("map.origin.lon_deg", o.lon_deg, -180.0, 180.0);
     }
-    let inside_map = |p: Vec2| p.x >= 0.0 && p.y >= 0.0 && p.x <= size && p.y <= size;
+    let inside_map = |p: Point2| p.x >= 0.0 && p.y >= 0.0 && p.x <= size && p.y <= size;
 
     mission(&mut v, w);
     let counts_ok = [
@@ -224,7 +225,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
         }
         if t_ok {
             for (k, t) in w.trees.iter().enumerate() {
-                if t.position.is_finite() && t.trunk_radius_m.is_finite() && start.dist(t.position) <= t.trunk_radius_m + r {
+                if t.position.is_finite() && t.trunk_radius_m.is_finite() && distance(&start, &t.position) <= t.trunk_radius_m + r {
                     v.err("start.position", format!("is inside the trunk of trees[{k}]"));
                 }
             }
@@ -289,7 +290,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
 }
 
 /// How far a point must move to leave a building footprint (approximately).
-fn escape_distance(p: Vec2, b: &Building) -> f64 {
+fn escape_distance(p: Point2, b: &Building) -> f64 {
     let (s, c) = b.yaw_deg.to_radians().sin_cos();
     let dx = p.x - b.center.x;
     let dy = p.y - b.center.y;
@@ -298,7 +299,7 @@ fn escape_distance(p: Vec2, b: &Building) -> f64 {
     (b.size.x / 2.0 - lx).min(b.size.y / 2.0 - ly).max(0.0) + dist_to_rotated_rect(p, b.center, b.size, b.yaw_deg)
 }
 
-fn polygon(v: &mut V, path: &str, points: &[Vec2]) {
+fn polygon(v: &mut V, path: &str, points: &[Point2]) {
     if !v.count(path, points.len(), MAX_POLYGON_POINTS) {
         return;
     }
