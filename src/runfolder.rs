@@ -16,7 +16,7 @@
 //! | `path.png/.svg`, `belief.png/.svg`, `success.png/.svg` | figures ([`crate::plot`]) |
 //! | `path.plan`, `path.geojson` | exports ([`crate::export`]), when the world has a geographic origin |
 
-use sarbox_sim::metrics::cop::{Cop, CopError, CopMetrics, Report, ReportId};
+use sarbox_sim::metrics::cop::CopMetrics;
 use sarbox_sim::mission::{EndReason, MissionOptions, MissionReport};
 use sarbox_sim::sensing::camera::CoverageSampling;
 use sarbox_sim::world::{World, WorldError};
@@ -236,23 +236,6 @@ pub fn summary_text(report: &MissionReport) -> String {
     s
 }
 
-/// The COP metrics of a run: its reports fed in time order into a [`Cop`] of the world's
-/// targets (a repeated track id is a correction of that track's report).
-pub fn cop_metrics(world: &World, report: &MissionReport) -> Result<CopMetrics, CopError> {
-    let mut cop = Cop::for_world(world)?;
-    let mut ids: std::collections::BTreeMap<usize, ReportId> = Default::default();
-    for r in &report.reports {
-        let rep = Report { time_s: r.time_s, class: r.class, colour: r.colour, position: r.position };
-        match ids.get(&r.track) {
-            Some(id) => cop.update(*id, rep)?,
-            None => {
-                ids.insert(r.track, cop.report(rep)?);
-            }
-        }
-    }
-    Ok(cop.metrics())
-}
-
 /// The COP lines of the run summary.
 pub fn cop_text(m: &CopMetrics) -> String {
     let f = |x: Option<f64>, unit: &str| x.map_or("n/a".to_string(), |v| format!("{v:.3}{unit}"));
@@ -286,7 +269,7 @@ pub fn epochs_csv(report: &MissionReport) -> String {
         let (wx, wy, wz) = e.waypoints.first().map_or((String::new(), String::new(), String::new()), |w| {
             (format!("{:.3}", w.x), format!("{:.3}", w.y), format!("{:.3}", w.z))
         });
-        let fb = e.fallback.clone().unwrap_or_default().replace('"', "'");
+        let fb = e.fallback.as_ref().map(|f| f.to_string()).unwrap_or_default().replace('"', "'");
         let _ = writeln!(
             s,
             "{k},{:.3},{:.3},{:.3},{:.3},{},{},{wx},{wy},{wz},{},{},{},{:.6},{},\"{fb}\"",
@@ -413,15 +396,10 @@ pub fn write_results(w: &RunFolderWriter, config: &RunConfig, report: &MissionRe
         serde_json::to_string_pretty(report).map_err(|e| RunFolderError::Serialize { what: "mission report", message: e.to_string() })?;
     w.write("report.json", json.as_bytes())?;
     let mut summary = summary_text(report);
-    match cop_metrics(&config.world, report) {
-        Ok(m) => {
-            summary.push_str(&cop_text(&m));
-            let json =
-                serde_json::to_string_pretty(&m).map_err(|e| RunFolderError::Serialize { what: "COP metrics", message: e.to_string() })?;
-            w.write("cop.json", json.as_bytes())?;
-        }
-        Err(e) => summary.push_str(&format!("COP:         not computed: {e}\n")),
-    }
+    summary.push_str(&cop_text(&report.cop));
+    let json =
+        serde_json::to_string_pretty(&report.cop).map_err(|e| RunFolderError::Serialize { what: "COP metrics", message: e.to_string() })?;
+    w.write("cop.json", json.as_bytes())?;
     w.write("summary.txt", summary.as_bytes())?;
     w.write("trajectory.csv", trajectory_csv(report).as_bytes())?;
     w.write("epochs.csv", epochs_csv(report).as_bytes())?;

@@ -11,12 +11,11 @@
 //! ```
 //!
 //! Hashes are FNV-1a over f64 bits in a fixed order (`Run2d::fingerprint` for 2D,
-//! `sarbox_sim::experiments::soak::report_fingerprint` for 3D); wall-clock fields (`timing`,
+//! `MissionReport::fingerprint` for 3D); wall-clock fields (`timing`,
 //! `PlanStats::time_s`, `Run2d::planner_time_s`) are excluded. See docs/determinism.md.
 
 use rayon::prelude::*;
 use sarbox_planner::{PlannerConfig, PlannerKind, build_planner};
-use sarbox_sim::experiments::soak::report_fingerprint;
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d, run_2d};
 use sarbox_sim::mission::{MissionOptions, run_world};
 use sarbox_sim::world::World;
@@ -56,7 +55,7 @@ impl Case {
                     _ => random_world(RANDOM_WORLD_SEED, RandSize::Small),
                 };
                 let r = run_world(&w, Some(*kind), &MissionOptions { seed: *seed, ..MissionOptions::default() }).expect("3d run");
-                report_fingerprint(&r)
+                r.fingerprint()
             }
         }
     }

@@ -1,9 +1,10 @@
 //! Errors of the planner crate.
 
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// Everything that can go wrong when configuring or calling a planner.
-#[derive(Debug, Clone, PartialEq, Error)]
+#[derive(Debug, Clone, PartialEq, Error, Serialize, Deserialize)]
 pub enum PlannerError {
     /// A parameter is outside its allowed range; `name` is the parameter, `why` what to change.
     #[error("invalid parameter `{name}`: {why}")]

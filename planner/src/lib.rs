@@ -32,4 +32,5 @@ pub use grid::{Cell, Grid, Move};
 pub use height::{CellAirspace, CellSlot, HeightParams};
 pub use planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
 pub use pomcp::{Pomcp, PomcpConfig, Pomdp, SearchStats, Step};
-pub use shrinking::{ShrinkingPomcp, build_planner};
+pub use rollout::DistanceCache;
+pub use shrinking::{ShrinkingPomcp, build_planner, build_planner_sharing};

@@ -27,10 +27,20 @@ use std::time::Instant;
 
 /// Builds the planner a config names, checking the config first.
 pub fn build_planner(cfg: &PlannerConfig, grid: &Grid) -> Result<Box<dyn Planner + Send>, PlannerError> {
+    build_planner_sharing(cfg, grid, &Arc::default())
+}
+
+/// [`build_planner`], with the POMCP planners' shortest-path fields kept in `cache`, so that
+/// every planner flying the same world computes each field once (results are unchanged).
+pub fn build_planner_sharing(
+    cfg: &PlannerConfig,
+    grid: &Grid,
+    cache: &Arc<DistanceCache>,
+) -> Result<Box<dyn Planner + Send>, PlannerError> {
     cfg.validate()?;
     grid.validate()?;
     Ok(match cfg.kind {
-        PlannerKind::Shrinking | PlannerKind::Mcts => Box::new(ShrinkingPomcp::new(cfg.clone())?),
+        PlannerKind::Shrinking | PlannerKind::Mcts => Box::new(ShrinkingPomcp::new(cfg.clone())?.with_distance_cache(Arc::clone(cache))),
         PlannerKind::Lawnmower => Box::new(Lawnmower::new(cfg.clone())),
         PlannerKind::Greedy => Box::new(Greedy::new(cfg.clone())),
     })

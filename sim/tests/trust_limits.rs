@@ -3,7 +3,7 @@
 
 use sarbox_planner::{Observation, Plan, Planner, PlannerError, PlannerKind, SimRng, build_planner};
 use sarbox_sim::grid2d::{BeliefKind, EndReason, Scenario2d, run_2d};
-use sarbox_sim::mission::{MissionOptions, run_mission, run_world};
+use sarbox_sim::mission::{Fallback, FallbackAction, MissionOptions, PlanFailure, run_mission, run_world};
 use sarbox_sim::world::World;
 
 const SMALL: &str = include_str!("../../worlds/small.ron");
@@ -85,10 +85,18 @@ fn failing_planner_falls_back_and_is_recorded() {
         assert!(failed.len() >= 2, "{kind:?}: {} fallbacks in {} epochs", failed.len(), r.epochs.len());
         for (k, e) in r.epochs.iter().enumerate() {
             let call = k + 1;
-            let why = e.fallback.as_deref();
+            let why = e.fallback.as_ref();
             match call % 3 {
-                0 => assert!(why.is_some_and(|s| s.contains("injected failure")), "{kind:?} epoch {call}: {why:?}"),
-                1 if call > 1 => assert_eq!(why, Some("empty plan"), "{kind:?} epoch {call}"),
+                0 => assert!(
+                    why.is_some_and(|f| matches!(&f.reason, PlanFailure::Planner(e) if e.to_string().contains("injected failure"))
+                        && f.action == FallbackAction::Lawnmower),
+                    "{kind:?} epoch {call}: {why:?}"
+                ),
+                1 if call > 1 => assert_eq!(
+                    why,
+                    Some(&Fallback { reason: PlanFailure::EmptyPlan, action: FallbackAction::Lawnmower }),
+                    "{kind:?} epoch {call}"
+                ),
                 _ => assert_eq!(why, None, "{kind:?} epoch {call}"),
             }
             // The fallback (lawnmower) planned something to fly.
@@ -115,7 +123,8 @@ fn always_failing_planner_flies_the_lawnmower() {
     let w = small();
     let r = run_mission(&w, &mut Broken, &MissionOptions { seed: 1, ..MissionOptions::default() }).unwrap();
     assert!(r.epochs.len() > 3);
-    assert!(r.epochs.iter().all(|e| e.fallback.as_deref().is_some_and(|s| s.contains("always fails"))));
+    let broken = PlanFailure::Planner(PlannerError::param("broken", "always fails"));
+    assert!(r.epochs.iter().all(|e| e.fallback.as_ref().is_some_and(|f| f.reason == broken)));
     assert!(r.distance_m > 50.0, "the fallback flew {} m", r.distance_m);
     assert!(r.violations.is_empty());
 }

@@ -38,7 +38,6 @@ use crate::mission::{EndReason, MissionError, MissionOptions, MissionReport, run
 use crate::sensing::camera::CoverageSampling;
 use crate::world::World;
 use rayon::prelude::*;
-use sarbox_planner::hash::Fnv;
 use sarbox_planner::{PlannerConfig, PlannerKind};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -311,8 +310,7 @@ pub fn fly(spec: &Compare3dSpec, job: &Job3d) -> Result<MissionReport, Compare3d
         seed: job.seed,
         source: Box::new(source),
     };
-    let mut planner = sarbox_planner::build_planner(&cfg, &world.grid())
-        .map_err(|e| mission_err(MissionError::Setup { component: "planner", why: e.to_string() }))?;
+    let mut planner = sarbox_planner::build_planner(&cfg, &world.grid()).map_err(|e| mission_err(MissionError::Planner(e)))?;
     run_mission(world, planner.as_mut(), &spec.mission_options(job.seed)).map_err(mission_err)
 }
 
@@ -378,32 +376,6 @@ pub struct Run3d {
     pub curves: Option<RunCurves>,
 }
 
-/// Hash of the deterministic content of a mission report (trajectory, epochs' cells, reports).
-pub fn fingerprint(r: &MissionReport) -> u64 {
-    let mut h = Fnv::new();
-    for s in &r.trajectory {
-        for v in [s.t_s, s.position.x, s.position.y, s.position.z, s.yaw_rad] {
-            h.u64(v.to_bits());
-        }
-    }
-    for e in &r.epochs {
-        h.u64(e.t_s.to_bits());
-        for c in &e.cells {
-            h.u64(u64::from(c.i));
-            h.u64(u64::from(c.j));
-        }
-    }
-    for m in &r.reports {
-        for v in [m.time_s, m.position.x, m.position.y] {
-            h.u64(v.to_bits());
-        }
-        h.u64(m.track as u64);
-    }
-    h.u64(r.duration_s.to_bits());
-    h.u64(r.violations.len() as u64);
-    h.finish()
-}
-
 impl Run3d {
     /// The record of a flown job.
     pub fn from_report(job: &Job3d, world: &str, r: &MissionReport, keep_curves: bool) -> Self {
@@ -431,7 +403,7 @@ impl Run3d {
             unreachable: r.unreachable.len(),
             violations: r.violations.len(),
             planner_time_s: r.planner_time_s(),
-            fingerprint: fingerprint(r),
+            fingerprint: r.fingerprint(),
             curves: keep_curves.then(|| RunCurves { success: r.success_curve.clone(), completeness: c.completeness_series.clone() }),
         }
     }

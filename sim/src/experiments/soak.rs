@@ -23,7 +23,6 @@ use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world, st
 use crate::world::random::{RandSize, random_world};
 use rayon::prelude::*;
 use sarbox_planner::geom::{Finite, distance};
-use sarbox_planner::hash::Fnv;
 use sarbox_planner::{PlannerKind, Point3};
 use serde::{Deserialize, Serialize};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -335,7 +334,7 @@ fn check_report(r: &MissionReport, c: &mut MissionCheck) {
         if let Some(why) = &e.fallback {
             c.fallbacks += 1;
             if c.first_fallback.is_none() {
-                c.first_fallback = Some((e.t_s, why.clone()));
+                c.first_fallback = Some((e.t_s, why.to_string()));
             }
             if c.boxed_in.is_none() && e.cells.is_empty() {
                 c.boxed_in = Some((e.t_s, e.position));
@@ -401,83 +400,4 @@ pub fn first_non_finite(r: &MissionReport) -> Option<String> {
         return Some("cop.completeness_series".into());
     }
     None
-}
-
-/// A 64-bit FNV-1a hash of everything deterministic in a mission report.
-///
-/// Fixed order: world, planner, seed, end, duration, distance, expected targets, trajectory
-/// (t, x, y, z, yaw as f64 bits), epochs (t, position, cells, waypoints, iterations, tree
-/// nodes, depth, no-fly cells, fallback), detections, reports, belief snapshots, success
-/// curve, unreachable cells, violations, COP metrics (their `Debug` text, which prints every
-/// f64 exactly). Excluded: `timing` and `PlanStats::time_s` (wall-clock measurements).
-pub fn report_fingerprint(r: &MissionReport) -> u64 {
-    let mut h = Fnv::new();
-    h.str(&r.world);
-    h.str(&r.planner);
-    h.u64(r.seed);
-    h.str(&format!("{:?}", r.end));
-    h.f64(r.duration_s);
-    h.f64(r.distance_m);
-    h.u64(r.expected_targets as u64);
-    h.u64(r.trajectory.len() as u64);
-    for s in &r.trajectory {
-        h.f64(s.t_s);
-        h.point(s.position);
-        h.f64(s.yaw_rad);
-    }
-    h.u64(r.epochs.len() as u64);
-    for e in &r.epochs {
-        h.f64(e.t_s);
-        h.point(e.position);
-        h.u64(e.cells.len() as u64);
-        for c in &e.cells {
-            h.cell(*c);
-        }
-        for w in &e.waypoints {
-            h.point(*w);
-        }
-        h.u64(e.stats.iterations as u64);
-        h.u64(e.stats.tree_nodes as u64);
-        h.u64(e.stats.max_depth as u64);
-        h.u64(e.stats.no_fly_cells as u64);
-        h.str(e.fallback.as_deref().unwrap_or("-"));
-    }
-    h.u64(r.detections.len() as u64);
-    for d in &r.detections {
-        h.str(&format!("{:?}{:?}{:?}", d.class, d.colour, d.true_vehicle));
-        h.f64(d.position_estimate.x);
-        h.f64(d.position_estimate.y);
-        h.f64(d.range_m);
-        h.f64(d.time_s);
-    }
-    h.u64(r.reports.len() as u64);
-    for m in &r.reports {
-        h.u64(m.track as u64);
-        h.f64(m.time_s);
-        h.str(&format!("{:?}{:?}", m.class, m.colour));
-        h.f64(m.position.x);
-        h.f64(m.position.y);
-        h.f64(m.confidence);
-    }
-    for (t, b) in &r.belief_snapshots {
-        h.f64(*t);
-        for x in b {
-            h.f64(*x);
-        }
-    }
-    for (t, p) in &r.success_curve {
-        h.f64(*t);
-        h.f64(*p);
-    }
-    for (t, c) in &r.unreachable {
-        h.f64(*t);
-        h.cell(*c);
-    }
-    for v in &r.violations {
-        h.f64(v.t_s);
-        h.point(v.position);
-        h.str(&format!("{:?}", v.kind));
-    }
-    h.str(&format!("{:?}", r.cop));
-    h.finish()
 }

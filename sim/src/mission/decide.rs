@@ -1,0 +1,62 @@
+//! Decide: one decision epoch's planner call with its fallbacks, and where a boxed-in drone waits.
+
+use super::error::PlanFailure;
+use crate::physics::navigator::Navigator;
+use crate::physics::scene::Scene;
+use sarbox_planner::geom::distance;
+use sarbox_planner::{Cell, Grid, Lawnmower, Observation, Plan, PlanStep, Planner, Point3, SimRng};
+
+/// What a decision epoch produced.
+pub(super) enum EpochOutcome {
+    /// A plan to fly: the planner's own (`fallback` None) or the lawnmower's after `fallback`.
+    Planned { plan: Plan, fallback: Option<PlanFailure> },
+    /// Neither the planner nor the lawnmower could plan (the planner's failure).
+    Failed { reason: PlanFailure },
+}
+
+/// Asks the planner; if it fails or returns nothing, the lawnmower plans instead (same random
+/// stream, so the fallback is as reproducible as the planner).
+pub(super) fn decide_epoch(planner: &mut dyn Planner, fallback: &mut Lawnmower, obs: &Observation<'_>, rng: &mut SimRng) -> EpochOutcome {
+    let reason = match planner.plan(obs, rng) {
+        Ok(p) if !p.steps.is_empty() => return EpochOutcome::Planned { plan: p, fallback: None },
+        Ok(_) => PlanFailure::EmptyPlan,
+        Err(e) => PlanFailure::Planner(e),
+    };
+    match fallback.plan(obs, rng) {
+        Ok(p) if !p.steps.is_empty() => EpochOutcome::Planned { plan: p, fallback: Some(reason) },
+        _ => EpochOutcome::Failed { reason },
+    }
+}
+
+/// Seconds ahead a hovering drone looks for no-fly volumes about to open over it.
+pub const REFUGE_HORIZON_S: f64 = 60.0;
+
+/// A place to wait when no plan exists: `None` while the drone's own spot stays clear of
+/// every no-fly volume for [`REFUGE_HORIZON_S`]; otherwise the nearest sample-lattice point of
+/// the map (at the drone's height) that stays clear that long and that the navigator can reach.
+pub(super) fn refuge(scene: &Scene, nav: &mut Navigator, grid: &Grid, p: Point3, t: f64) -> Option<PlanStep> {
+    let soon = scene.active_during(t, t + REFUGE_HORIZON_S);
+    if scene.is_free_with(p, &soon, 0.0) {
+        return None;
+    }
+    let k = 5;
+    let cs = grid.cell_size();
+    let mut cands: Vec<(f64, Cell, Point3)> = Vec::new();
+    for cell in grid.cells() {
+        for b in 0..k {
+            for a in 0..k {
+                let q = Point3::new(
+                    (cell.i as f64 + (a as f64 + 0.5) / k as f64) * cs,
+                    (cell.j as f64 + (b as f64 + 0.5) / k as f64) * cs,
+                    p.z,
+                );
+                if scene.is_free_with(q, &soon, 0.0) {
+                    cands.push((distance(&q, &p), cell, q));
+                }
+            }
+        }
+    }
+    cands.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // A handful of the nearest: the navigator escapes a zone that is free now but opens soon.
+    cands.into_iter().take(12).find(|c| nav.plan(scene, p, c.2, t).is_ok()).map(|(_, cell, q)| PlanStep { cell, waypoint: q })
+}

@@ -1,0 +1,247 @@
+//! The record of one mission: [`MissionReport`], built by the [`ReportRecorder`] sink.
+
+use super::Mission;
+use super::events::{EndReason, EpochRecord, Frame, MissionSink, TrajectorySample, Violation};
+use super::setup::MissionOptions;
+use crate::metrics::cop::CopMetrics;
+use crate::sensing::perception::Detection;
+use crate::worldmodel::ModelReport;
+use sarbox_planner::Cell;
+use sarbox_planner::hash::Fnv;
+use serde::{Deserialize, Serialize};
+
+/// Wall-clock split of a run (measurements; never part of deterministic results).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TimingSplit {
+    /// Camera coverage and ray casts, seconds.
+    pub camera_s: f64,
+    /// Perception model, seconds.
+    pub perception_s: f64,
+    /// World model (belief update and tracks), seconds.
+    pub belief_s: f64,
+    /// Navigator path planning, seconds.
+    pub navigator_s: f64,
+    /// Planner calls, seconds.
+    pub planner_s: f64,
+    /// Everything, seconds.
+    pub total_s: f64,
+}
+
+/// Everything one mission produced: a plain serialisable value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionReport {
+    /// World name.
+    pub world: String,
+    /// Planner name.
+    pub planner: String,
+    /// Master seed.
+    pub seed: u64,
+    /// Why it ended.
+    pub end: EndReason,
+    /// Mission time at the end, seconds.
+    pub duration_s: f64,
+    /// Distance flown, metres.
+    pub distance_m: f64,
+    /// Targets the mission looks for.
+    pub expected_targets: usize,
+    /// Trajectory samples.
+    pub trajectory: Vec<TrajectorySample>,
+    /// Decision epochs.
+    pub epochs: Vec<EpochRecord>,
+    /// Every detection of interest-like or other vehicles.
+    pub detections: Vec<Detection>,
+    /// COP reports in time order (a repeated track id is a correction).
+    pub reports: Vec<ModelReport>,
+    /// Belief snapshots: (time, occupancy per cell).
+    pub belief_snapshots: Vec<(f64, Vec<f64>)>,
+    /// Probability of success over time, sampled each second: (time, PoS).
+    pub success_curve: Vec<(f64, f64)>,
+    /// Cells the navigator found unreachable: (time, cell).
+    pub unreachable: Vec<(f64, Cell)>,
+    /// Invariant violations (empty in a correct run).
+    pub violations: Vec<Violation>,
+    /// COP completeness, accuracy, latency and the rest, scored against the ground truth.
+    pub cop: CopMetrics,
+    /// Wall-clock split (measurement only).
+    pub timing: TimingSplit,
+}
+
+impl MissionReport {
+    /// Planner CPU time over all epochs, seconds (measurement).
+    pub fn planner_time_s(&self) -> f64 {
+        self.epochs.iter().map(|e| e.stats.time_s).sum()
+    }
+
+    /// A 64-bit FNV-1a hash of everything deterministic in a mission report.
+    ///
+    /// Fixed order: world, planner, seed, end, duration, distance, expected targets, trajectory
+    /// (t, x, y, z, yaw as f64 bits), epochs (t, position, cells, waypoints, iterations, tree
+    /// nodes, depth, no-fly cells, fallback), detections, reports, belief snapshots, success
+    /// curve, unreachable cells, violations, COP metrics (their `Debug` text, which prints every
+    /// f64 exactly). Excluded: `timing` and `PlanStats::time_s` (wall-clock measurements).
+    pub fn fingerprint(&self) -> u64 {
+        let r = self;
+        let mut h = Fnv::new();
+        h.str(&r.world);
+        h.str(&r.planner);
+        h.u64(r.seed);
+        h.str(&format!("{:?}", r.end));
+        h.f64(r.duration_s);
+        h.f64(r.distance_m);
+        h.u64(r.expected_targets as u64);
+        h.u64(r.trajectory.len() as u64);
+        for s in &r.trajectory {
+            h.f64(s.t_s);
+            h.point(s.position);
+            h.f64(s.yaw_rad);
+        }
+        h.u64(r.epochs.len() as u64);
+        for e in &r.epochs {
+            h.f64(e.t_s);
+            h.point(e.position);
+            h.u64(e.cells.len() as u64);
+            for c in &e.cells {
+                h.cell(*c);
+            }
+            for w in &e.waypoints {
+                h.point(*w);
+            }
+            h.u64(e.stats.iterations as u64);
+            h.u64(e.stats.tree_nodes as u64);
+            h.u64(e.stats.max_depth as u64);
+            h.u64(e.stats.no_fly_cells as u64);
+            h.str(&e.fallback.as_ref().map_or_else(|| "-".to_string(), |f| f.to_string()));
+        }
+        h.u64(r.detections.len() as u64);
+        for d in &r.detections {
+            h.str(&format!("{:?}{:?}{:?}", d.class, d.colour, d.true_vehicle));
+            h.f64(d.position_estimate.x);
+            h.f64(d.position_estimate.y);
+            h.f64(d.range_m);
+            h.f64(d.time_s);
+        }
+        h.u64(r.reports.len() as u64);
+        for m in &r.reports {
+            h.u64(m.track as u64);
+            h.f64(m.time_s);
+            h.str(&format!("{:?}{:?}", m.class, m.colour));
+            h.f64(m.position.x);
+            h.f64(m.position.y);
+            h.f64(m.confidence);
+        }
+        for (t, b) in &r.belief_snapshots {
+            h.f64(*t);
+            for x in b {
+                h.f64(*x);
+            }
+        }
+        for (t, p) in &r.success_curve {
+            h.f64(*t);
+            h.f64(*p);
+        }
+        for (t, c) in &r.unreachable {
+            h.f64(*t);
+            h.cell(*c);
+        }
+        for v in &r.violations {
+            h.f64(v.t_s);
+            h.point(v.position);
+            h.str(&format!("{:?}", v.kind));
+        }
+        h.str(&format!("{:?}", r.cop));
+        h.finish()
+    }
+}
+
+/// The sink that builds a [`MissionReport`]: trajectory samples every `trajectory_every_s`,
+/// `belief_snapshots` belief maps spread over the time limit, the probability of success
+/// each second, and every epoch, detection, report, unreachable cell and violation.
+#[derive(Debug)]
+pub struct ReportRecorder {
+    report: MissionReport,
+    trajectory_every_s: f64,
+    next_trajectory: f64,
+    snapshot_every_s: f64,
+    next_snapshot: f64,
+}
+
+impl ReportRecorder {
+    /// A recorder for `mission`, which has not flown yet.
+    pub fn new(mission: &Mission<'_>, opts: &MissionOptions) -> Self {
+        let limit = mission.setup().world().mission.time_limit_s;
+        let snapshot_every_s = if opts.belief_snapshots > 2 { limit / (opts.belief_snapshots - 1) as f64 } else { f64::INFINITY };
+        let report = MissionReport {
+            world: mission.setup().world().name.clone(),
+            planner: mission.planner_name().to_string(),
+            seed: opts.seed,
+            end: EndReason::TimeLimit,
+            duration_s: 0.0,
+            distance_m: 0.0,
+            expected_targets: mission.expected_targets(),
+            trajectory: Vec::new(),
+            epochs: Vec::new(),
+            detections: Vec::new(),
+            reports: Vec::new(),
+            belief_snapshots: vec![(0.0, mission.belief().values().to_vec())],
+            success_curve: vec![(0.0, 0.0)],
+            unreachable: Vec::new(),
+            violations: Vec::new(),
+            cop: mission.cop_metrics(),
+            timing: TimingSplit::default(),
+        };
+        Self {
+            report,
+            trajectory_every_s: opts.trajectory_every_s,
+            next_trajectory: 0.0,
+            snapshot_every_s,
+            next_snapshot: snapshot_every_s,
+        }
+    }
+
+    /// The report (complete once the mission has ended).
+    pub fn finish(self) -> MissionReport {
+        self.report
+    }
+}
+
+impl MissionSink for ReportRecorder {
+    fn epoch(&mut self, e: &EpochRecord) {
+        self.report.epochs.push(e.clone());
+    }
+    fn unreachable(&mut self, t_s: f64, cell: Cell) {
+        self.report.unreachable.push((t_s, cell));
+    }
+    fn frame(&mut self, f: &Frame<'_>) {
+        self.report.detections.extend_from_slice(f.detections);
+    }
+    fn reports(&mut self, r: &[ModelReport]) {
+        self.report.reports.extend_from_slice(r);
+    }
+    fn violation(&mut self, v: &Violation) {
+        self.report.violations.push(v.clone());
+    }
+    fn step(&mut self, m: &Mission<'_>) {
+        let t = m.time_s();
+        if t + 1e-9 >= self.next_trajectory {
+            self.report.trajectory.push(TrajectorySample { t_s: t, position: m.position(), yaw_rad: m.yaw_rad() });
+            self.next_trajectory += self.trajectory_every_s;
+        }
+        if t + 1e-9 >= self.next_snapshot {
+            self.report.belief_snapshots.push((t, m.belief().values().to_vec()));
+            self.next_snapshot += self.snapshot_every_s;
+        }
+    }
+    fn second(&mut self, m: &Mission<'_>) {
+        self.report.success_curve.push((m.time_s(), m.probability_of_success()));
+    }
+    fn end(&mut self, m: &Mission<'_>, end: EndReason) {
+        let r = &mut self.report;
+        r.end = end;
+        r.duration_s = m.time_s();
+        r.distance_m = m.distance_m();
+        r.belief_snapshots.push((m.time_s(), m.belief().values().to_vec()));
+        r.success_curve.push((m.time_s(), m.probability_of_success()));
+        r.cop = m.cop_metrics();
+        r.timing = m.timing();
+    }
+}

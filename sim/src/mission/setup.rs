@@ -1,0 +1,178 @@
+//! Everything a mission needs that depends on the world only, built once and shared by every
+//! seed and planner that flies it.
+
+use super::error::MissionError;
+use super::flight::Mission;
+use super::report::{MissionReport, ReportRecorder};
+use super::{EndReason, MissionSink};
+use crate::metrics::cop::Cop;
+use crate::physics::navigator::NavigatorConfig;
+use crate::physics::quadrotor::QuadrotorLimits;
+use crate::physics::scene::Scene;
+use crate::sensing::camera::{Camera, CoverageSampling};
+use crate::sensing::perception::PerceptionModel;
+use crate::world::World;
+use crate::worldmodel::{FrameNoise, WorldModelConfig};
+use sarbox_planner::geom::AtHeight;
+use sarbox_planner::{Belief, DistanceCache, Grid, Planner, PlannerConfig, PlannerKind, Point3, build_planner_sharing};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Options of one mission run that are not part of the world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionOptions {
+    /// Master seed of the run.
+    pub seed: u64,
+    /// Trajectory sample period, seconds.
+    pub trajectory_every_s: f64,
+    /// Number of belief snapshots kept (start and end included).
+    pub belief_snapshots: usize,
+    /// Camera ground-coverage sampling.
+    pub coverage: CoverageSampling,
+}
+
+impl Default for MissionOptions {
+    fn default() -> Self {
+        Self { seed: 0, trajectory_every_s: 0.5, belief_snapshots: 4, coverage: CoverageSampling::default() }
+    }
+}
+
+/// What a planner call costs in mission time: the drone hovers (camera on) while it thinks.
+///
+/// Today one flat charge per call (the world's `mission.planning_latency_s`); the
+/// planning-cost clock of the real-time evaluation adds charges computed from the plan.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum PlanningCost {
+    /// The same charge for every call, seconds (0 = free).
+    Flat(f64),
+}
+
+impl PlanningCost {
+    /// Mission seconds the drone hovers after a planner call.
+    pub fn charge_s(&self) -> f64 {
+        match *self {
+            PlanningCost::Flat(s) => s,
+        }
+    }
+}
+
+/// A world prepared for flying: validated once, with its collision scene, grid, prior belief,
+/// sensors, COP ground truth and the planners' shortest-path cache.
+///
+/// ```no_run
+/// use sarbox_sim::mission::{MissionOptions, MissionSetup};
+/// use sarbox_sim::world::World;
+/// let world = World::load("worlds/small.ron")?;
+/// let setup = MissionSetup::new(&world)?;
+/// for seed in 0..3 {
+///     let mut planner = setup.planner(None)?;
+///     let report = setup.fly(planner.as_mut(), &MissionOptions { seed, ..Default::default() }, &mut ())?;
+///     println!("seed {seed}: completeness {:?}", report.cop.completeness);
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug)]
+pub struct MissionSetup {
+    pub(super) world: World,
+    pub(super) scene: Scene,
+    pub(super) grid: Grid,
+    pub(super) prior: Belief,
+    pub(super) world_model: WorldModelConfig,
+    pub(super) limits: QuadrotorLimits,
+    pub(super) start: Point3,
+    pub(super) camera: Camera,
+    pub(super) perception: PerceptionModel,
+    pub(super) noise: FrameNoise,
+    pub(super) cop: Cop,
+    pub(super) expected_targets: usize,
+    pub(super) navigator: NavigatorConfig,
+    pub(super) planning_cost: PlanningCost,
+    pub(super) fallback: PlannerConfig,
+    distances: Arc<DistanceCache>,
+}
+
+impl MissionSetup {
+    /// Validates the world and builds everything a mission of it needs; errors name the component.
+    pub fn new(world: &World) -> Result<Self, MissionError> {
+        world.validate()?;
+        let scene = Scene::build(world)?;
+        let camera = Camera::new(&world.camera)?;
+        let perception = PerceptionModel::new(&world.perception)?;
+        let noise = {
+            let p = perception.params();
+            FrameNoise {
+                false_positives_per_frame: p.false_positives_per_frame,
+                class_confusion: p.class_confusion,
+                colour_confusion: p.colour_confusion,
+            }
+        };
+        let limits = QuadrotorLimits::from(&world.quadrotor);
+        limits.validate()?;
+        Ok(Self {
+            grid: world.grid(),
+            prior: world.belief_prior()?,
+            world_model: WorldModelConfig { report_threshold: world.mission.report_threshold, ..WorldModelConfig::default() },
+            limits,
+            start: world.start.position.at_height(world.mission.h_init_m),
+            camera,
+            perception,
+            noise,
+            cop: Cop::for_world(world)?,
+            expected_targets: world.targets().count(),
+            navigator: NavigatorConfig::default(),
+            planning_cost: PlanningCost::Flat(world.mission.planning_latency_s.unwrap_or(0.0)),
+            fallback: PlannerConfig { kind: PlannerKind::Lawnmower, height: world.height_params(), ..world.planner_config() },
+            distances: Arc::new(DistanceCache::new()),
+            scene,
+            world: world.clone(),
+        })
+    }
+
+    /// The world (validated).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The collision scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The planning grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The prior belief every mission starts from.
+    pub fn prior(&self) -> &Belief {
+        &self.prior
+    }
+
+    /// The world's own planner (or `kind` instead), sharing this world's shortest-path cache.
+    pub fn planner(&self, kind: Option<PlannerKind>) -> Result<Box<dyn Planner + Send>, MissionError> {
+        let mut cfg = self.world.planner_config();
+        if let Some(k) = kind {
+            cfg.kind = k;
+        }
+        self.planner_with(&cfg)
+    }
+
+    /// A planner of any configuration, sharing this world's shortest-path cache (the cache keys
+    /// on the raster and lattice, so a config with other values simply gets its own tables).
+    pub fn planner_with(&self, cfg: &PlannerConfig) -> Result<Box<dyn Planner + Send>, MissionError> {
+        Ok(build_planner_sharing(cfg, &self.grid, &self.distances)?)
+    }
+
+    /// A mission of this world flown by `planner`, ready to [`step`](Mission::step).
+    pub fn start<'a>(&'a self, planner: &'a mut dyn Planner, opts: &MissionOptions) -> Result<Mission<'a>, MissionError> {
+        Mission::new(self, planner, opts)
+    }
+
+    /// Flies a whole mission; `sink` sees every event as well. Returns the mission's report.
+    pub fn fly(&self, planner: &mut dyn Planner, opts: &MissionOptions, sink: &mut dyn MissionSink) -> Result<MissionReport, MissionError> {
+        let mut mission = self.start(planner, opts)?;
+        let mut recorder = ReportRecorder::new(&mission, opts);
+        let _: EndReason = mission.run(&mut (&mut recorder, sink));
+        Ok(recorder.finish())
+    }
+}
