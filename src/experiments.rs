@@ -1,95 +1,60 @@
-//! Experiment folders of the 2D sweep and comparison: run with progress counting, write
-//! the tables, records and figures atomically, and merge shard folders into one result.
-//!
-//! Folder layout (`sarbox sweep --out DIR`, `sarbox compare --out DIR`, `sarbox merge`):
+//! Experiment folders (`sarbox sweep`, `sarbox compare [--sim 3d]`, `sarbox merge`): one
+//! layout for every experiment, written atomically, read back and merged.
 //!
 //! | file | content |
 //! |---|---|
-//! | `experiment.ron` | [`Manifest`]: sarbox version and the exact spec (shard included) |
-//! | `records.json`, `records.csv` | every run of this folder ([`RunRecord`]), in job order |
-//! | `table.md`, `table.csv` | the summary table (`paired.csv` too for a comparison) |
-//! | `sweep.png/.svg` or `compare.png/.svg` | the sweep heatmap / comparison box plots |
+//! | `experiment.ron` | [`Manifest`]: sarbox version and the exact spec (worlds resolved, shard included); `--spec` of it repeats the experiment |
+//! | `records.jsonl` | every run of this folder, one JSON record per line, in job order (3D records carry their curves) |
+//! | `records.csv` | the same records flat |
+//! | `summary.md` | the tables printed on stdout |
+//! | `summary.csv`, `paired.csv` | per (group, arm) summaries; paired differences against the baseline |
+//! | `curves.csv` | 3D only, with `--curves`: every run's probability of success and completeness over time |
+//! | figures | `sweep` (2D sweep heatmap), `compare` (2D box plots), `cop`, `cop_by_world`, `success` (3D) |
 //!
-//! A shard folder holds only its shard's records and the table of those; `merge` checks that
-//! every folder has the same spec apart from the shard, joins the records and rebuilds the
-//! tables with the library's `from_records`, exactly as one unsharded run would.
+//! A shard folder holds only its shard's records and the tables of those; `merge` checks
+//! that every folder has the same spec apart from the shard and the same sarbox version,
+//! joins the records (a job present twice must match) and rebuilds the tables, exactly as
+//! one unsharded run would.
 
 use crate::runfolder::{RunFolderError, RunFolderWriter};
-use sarbox_planner::{Grid, Plan, Planner, PlannerConfig, PlannerError, SimRng};
-use sarbox_sim::experiments::grid2d::{self, CompareSpec, CompareTable, RunRecord, SweepSpec, SweepTable};
+use sarbox_planner::PlannerKind;
+use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride};
+use sarbox_sim::experiments::{ExperimentError, ExperimentSpec, Outcome, Record, Results};
+use sarbox_sim::sensing::camera::CoverageSampling;
+use sarbox_sim::world::{World, WorldError, ron_options, ron_pretty};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use thiserror::Error;
 
-/// Errors of running, reading or merging experiments.
+/// Errors of running, reading, writing or merging experiment folders.
 #[derive(Debug, Error)]
-pub enum ExperimentError {
-    /// The spec or the harness rejected a parameter.
-    #[error(transparent)]
-    Planner(#[from] PlannerError),
+pub enum FolderError {
     /// Reading or writing the folder failed.
     #[error(transparent)]
     Folder(#[from] RunFolderError),
-    /// A folder's file does not parse.
+    /// A file does not parse.
     #[error("{path}: {message}")]
     Parse {
-        /// The file.
+        /// The file (with line:column when known).
         path: String,
         /// What the parser said.
         message: String,
     },
-    /// Folders given to merge do not belong together.
-    #[error("cannot merge: {0}")]
-    Mismatch(String),
-}
-
-/// Which experiment a folder holds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum ExperimentSpec {
-    /// The hyperparameter sweep.
-    Sweep(SweepSpec),
-    /// The planner comparison.
-    Compare(CompareSpec),
-}
-
-impl ExperimentSpec {
-    /// The shard of this spec.
-    pub fn shard(&self) -> Option<(usize, usize)> {
-        match self {
-            ExperimentSpec::Sweep(s) => s.shard,
-            ExperimentSpec::Compare(s) => s.shard,
-        }
-    }
-    /// The same spec with a different shard.
-    pub fn with_shard(&self, shard: Option<(usize, usize)>) -> Self {
-        match self {
-            ExperimentSpec::Sweep(s) => ExperimentSpec::Sweep(SweepSpec { shard, ..s.clone() }),
-            ExperimentSpec::Compare(s) => ExperimentSpec::Compare(CompareSpec { shard, ..s.clone() }),
-        }
-    }
-    /// Number of jobs this spec runs (its shard only).
-    pub fn job_count(&self) -> usize {
-        match self {
-            ExperimentSpec::Sweep(s) => s.jobs().len(),
-            ExperimentSpec::Compare(s) => s.jobs().len(),
-        }
-    }
-    /// Number of jobs of the whole, unsharded experiment.
-    pub fn total_jobs(&self) -> usize {
-        match self {
-            ExperimentSpec::Sweep(s) => s.all_jobs().len(),
-            ExperimentSpec::Compare(s) => s.all_jobs().len(),
-        }
-    }
-    /// `"sweep"` or `"compare"`.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            ExperimentSpec::Sweep(_) => "sweep",
-            ExperimentSpec::Compare(_) => "compare",
-        }
-    }
+    /// The engine refused the spec, a job, or the merge.
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    /// A world argument is neither a file nor a bundled world.
+    #[error("no world file or bundled world named `{name}` (bundled: {bundled}; `sarbox worlds` lists them)")]
+    UnknownWorld {
+        /// The argument.
+        name: String,
+        /// The bundled world names.
+        bundled: String,
+    },
+    /// A world file does not load.
+    #[error(transparent)]
+    World(#[from] WorldError),
 }
 
 /// `experiment.ron`: what was run, by which sarbox.
@@ -102,126 +67,201 @@ pub struct Manifest {
     pub spec: ExperimentSpec,
 }
 
-/// The result of an experiment.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Outcome {
-    /// A sweep table.
-    Sweep(SweepTable),
-    /// A comparison table.
-    Compare(CompareTable),
+/// The hand-written form of a 3D comparison spec (`sarbox compare --sim 3d --spec FILE.ron`):
+/// like [`Compare3dSpec`] but with worlds given by bundled name or file path.
+///
+/// ```ron
+/// (
+///     worlds: ["one_peak", "worlds/three_peaks.ron"],
+///     planners: [Shrinking, Lawnmower],
+///     seeds: 10,
+///     overrides: [(planner: Some(Shrinking), iterations: Some(500))],
+/// )
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpecFile3d {
+    /// Bundled world names or world files; the label of each is the world's `name`.
+    pub worlds: Vec<String>,
+    /// Planners (default all four).
+    #[serde(default = "all_planners")]
+    pub planners: Vec<PlannerKind>,
+    /// Reference of the paired comparisons (default Lawnmower).
+    #[serde(default = "lawnmower")]
+    pub baseline: PlannerKind,
+    /// Seeds per (world, planner) (default 10).
+    #[serde(default = "default_seeds")]
+    pub seeds: u32,
+    /// Seed of seed number 0.
+    #[serde(default)]
+    pub seed_base: u64,
+    /// Run only this shard.
+    #[serde(default)]
+    pub shard: Option<sarbox_sim::experiments::Shard>,
+    /// Planner hyperparameter overrides.
+    #[serde(default)]
+    pub overrides: Vec<PlannerOverride>,
+    /// Camera coverage sampling.
+    #[serde(default)]
+    pub coverage: CoverageSampling,
 }
 
-impl Outcome {
-    /// The Markdown summary table.
-    pub fn markdown(&self) -> String {
-        match self {
-            Outcome::Sweep(t) => t.to_markdown(),
-            Outcome::Compare(t) => t.to_markdown(),
+fn all_planners() -> Vec<PlannerKind> {
+    PlannerKind::ALL.to_vec()
+}
+fn lawnmower() -> PlannerKind {
+    PlannerKind::Lawnmower
+}
+fn default_seeds() -> u32 {
+    DEFAULT_SEEDS
+}
+
+/// Seeds per (world, planner) of `sarbox compare --sim 3d` without `--seeds`.
+pub const DEFAULT_SEEDS: u32 = 10;
+
+/// The bundled worlds `sarbox compare --sim 3d` flies without `--worlds`.
+pub const DEFAULT_WORLDS: [&str; 4] = ["one_peak", "three_peaks", "uniform", "neighborhood"];
+
+/// Loads worlds by bundled name or path; each labelled with its `name` (made unique with `#2`, `#3`...).
+pub fn load_worlds(args: &[String]) -> Result<Vec<(String, World)>, FolderError> {
+    let mut out: Vec<(String, World)> = Vec::new();
+    for a in args {
+        let path = crate::bundled::resolve_world(a);
+        if !path.exists() {
+            let names: Vec<String> = crate::bundled::list().unwrap_or_default().into_iter().map(|w| w.name).collect();
+            return Err(FolderError::UnknownWorld { name: a.clone(), bundled: names.join(", ") });
         }
+        let w = World::load(&path)?;
+        let mut label = if w.name.is_empty() { a.clone() } else { w.name.clone() };
+        let base = label.clone();
+        let mut k = 2;
+        while out.iter().any(|(l, _)| *l == label) {
+            label = format!("{base}#{k}");
+            k += 1;
+        }
+        out.push((label, w));
     }
-    /// Every run record.
-    pub fn records(&self) -> &[RunRecord] {
-        match self {
-            Outcome::Sweep(t) => &t.records,
-            Outcome::Compare(t) => &t.records,
-        }
-    }
-    /// The outcome with every planner-time measurement zeroed (deterministic part).
-    pub fn without_timing(&self) -> Self {
-        match self {
-            Outcome::Sweep(t) => Outcome::Sweep(t.without_timing()),
-            Outcome::Compare(t) => Outcome::Compare(t.without_timing()),
-        }
+    Ok(out)
+}
+
+impl SpecFile3d {
+    /// The full spec (worlds loaded).
+    pub fn resolve(&self) -> Result<Compare3dSpec, FolderError> {
+        let mut s = Compare3dSpec::new(load_worlds(&self.worlds)?, self.seeds);
+        s.planners = self.planners.clone();
+        s.baseline = self.baseline;
+        s.seed_base = self.seed_base;
+        s.shard = self.shard;
+        s.overrides = self.overrides.clone();
+        s.coverage = self.coverage;
+        Ok(s)
     }
 }
 
-/// A planner that counts itself finished when dropped (the harness drops a job's planner
-/// when the job's run ends), so progress can be shown without a harness callback.
-struct Counted {
-    inner: Box<dyn Planner + Send>,
-    done: Arc<AtomicUsize>,
+fn ron_err(path: &Path, e: &ron::error::SpannedError) -> FolderError {
+    FolderError::Parse { path: format!("{}:{}:{}", path.display(), e.span.start.line, e.span.start.col), message: e.code.to_string() }
 }
 
-impl Planner for Counted {
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
-    fn plan(&mut self, obs: &sarbox_planner::Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError> {
-        self.inner.plan(obs, rng)
-    }
+fn read(path: &Path) -> Result<String, FolderError> {
+    std::fs::read_to_string(path).map_err(|source| RunFolderError::Io { path: path.display().to_string(), source }.into())
 }
 
-impl Drop for Counted {
-    fn drop(&mut self) {
-        self.done.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-/// Runs the experiment on the current rayon pool; `done` counts finished jobs as they end.
-pub fn run(spec: &ExperimentSpec, done: Arc<AtomicUsize>) -> Result<Outcome, ExperimentError> {
-    let scenario = match spec {
-        ExperimentSpec::Sweep(s) => {
-            s.validate()?;
-            &s.scenario
-        }
-        ExperimentSpec::Compare(s) => {
-            s.validate()?;
-            &s.scenario
-        }
+/// Reads a spec file for an experiment of type `T` (a `SweepSpec`, `Compare2dSpec`, ...), or
+/// the `experiment.ron` of an earlier folder (repeats it; `pick` takes the spec out of it).
+pub fn read_spec<T: DeserializeOwned>(path: &Path, pick: fn(ExperimentSpec) -> Option<T>) -> Result<T, FolderError> {
+    let text = read(path)?;
+    let first = match ron_options().from_str::<T>(&text) {
+        Ok(s) => return Ok(s),
+        Err(e) => e,
     };
-    let inner = grid2d::shared_factory(scenario)?;
-    let factory = move |cfg: &PlannerConfig, grid: &Grid| -> Result<Box<dyn Planner + Send>, PlannerError> {
-        Ok(Box::new(Counted { inner: inner(cfg, grid)?, done: Arc::clone(&done) }))
-    };
-    Ok(match spec {
-        ExperimentSpec::Sweep(s) => Outcome::Sweep(grid2d::sweep_with(s, &factory)?),
-        ExperimentSpec::Compare(s) => Outcome::Compare(grid2d::compare_with(s, &factory)?),
-    })
+    if let Ok(m) = ron_options().from_str::<Manifest>(&text) {
+        let kind = m.spec.kind();
+        return pick(m.spec).ok_or_else(|| FolderError::Parse {
+            path: path.display().to_string(),
+            message: format!("this experiment folder holds a {kind} experiment"),
+        });
+    }
+    Err(ron_err(path, &first))
 }
 
-/// Rebuilds the outcome of `spec` from records (one folder's or several shards').
-pub fn from_records(spec: &ExperimentSpec, records: Vec<RunRecord>) -> Outcome {
-    match spec {
-        ExperimentSpec::Sweep(s) => Outcome::Sweep(SweepTable::from_records(s, records)),
-        ExperimentSpec::Compare(s) => Outcome::Compare(CompareTable::from_records(s, records)),
+/// Reads a 3D spec file: a [`SpecFile3d`] (worlds by name), a full [`Compare3dSpec`], or the
+/// `experiment.ron` of an earlier 3D folder.
+pub fn read_spec_3d(path: &Path) -> Result<Compare3dSpec, FolderError> {
+    let text = read(path)?;
+    match ron_options().from_str::<SpecFile3d>(&text) {
+        Ok(s) => s.resolve().map_err(|e| FolderError::Parse { path: path.display().to_string(), message: e.to_string() }),
+        Err(e) => read_spec(path, |s| match s {
+            ExperimentSpec::Compare3d(c) => Some(c),
+            _ => None,
+        })
+        .map_err(|other| if matches!(other, FolderError::Parse { .. }) { ron_err(path, &e) } else { other }),
     }
 }
 
-fn ser<T: Serialize>(what: &'static str, v: &T) -> Result<String, ExperimentError> {
-    serde_json::to_string_pretty(v).map_err(|e| RunFolderError::Serialize { what, message: e.to_string() }.into())
+/// Options of [`write_folder`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WriteOptions {
+    /// Also write `curves.csv` (3D).
+    pub curves_csv: bool,
+    /// Skip the figures.
+    pub no_figures: bool,
+}
+
+fn jsonl<R: Serialize>(records: &[R]) -> Result<String, FolderError> {
+    let mut s = String::new();
+    for r in records {
+        s.push_str(&serde_json::to_string(r).map_err(|e| RunFolderError::Serialize { what: "records", message: e.to_string() })?);
+        s.push('\n');
+    }
+    Ok(s)
+}
+
+fn from_jsonl<R: DeserializeOwned>(path: &Path, text: &str) -> Result<Vec<R>, FolderError> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(k, l)| {
+            serde_json::from_str(l)
+                .map_err(|e| FolderError::Parse { path: format!("{}:{}", path.display(), k + 1), message: e.to_string() })
+        })
+        .collect()
 }
 
 /// Writes an experiment folder atomically; returns the folder and the figure files.
-pub fn write_folder(dir: &Path, spec: &ExperimentSpec, outcome: &Outcome) -> Result<(PathBuf, Vec<PathBuf>), ExperimentError> {
+/// A figure that cannot be drawn is reported as a warning on stderr, not an error.
+pub fn write_folder(dir: &Path, outcome: &Outcome, opts: WriteOptions) -> Result<(PathBuf, Vec<PathBuf>), FolderError> {
     let w = RunFolderWriter::create_with_marker(dir, "experiment.ron")?;
-    let manifest = Manifest { sarbox_version: crate::VERSION.to_string(), spec: spec.clone() };
-    let ron = ron::ser::to_string_pretty(&manifest, ron::ser::PrettyConfig::new().struct_names(false).depth_limit(4))
+    let spec = outcome.spec();
+    let manifest = Manifest { sarbox_version: outcome.version().to_string(), spec };
+    let ron = ron::ser::to_string_pretty(&manifest, ron_pretty(6))
         .map_err(|e| RunFolderError::Serialize { what: "experiment spec", message: e.to_string() })?;
     w.write(
         "experiment.ron",
-        format!("// sarbox {} experiment; `sarbox merge` joins shard folders of the same spec.\n{ron}\n", spec.kind()).as_bytes(),
+        format!(
+            "// sarbox {} experiment; `--spec <this file>` repeats it, `sarbox merge` joins shard folders of the same spec.\n{ron}\n",
+            manifest.spec.kind()
+        )
+        .as_bytes(),
     )?;
-    w.write("records.json", ser("records", &outcome.records())?.as_bytes())?;
-    w.write("records.csv", grid2d::records_csv(outcome.records()).as_bytes())?;
-    w.write("table.md", outcome.markdown().as_bytes())?;
+    let records = match outcome {
+        Outcome::Sweep(r) => jsonl(&r.records)?,
+        Outcome::Compare2d(r) => jsonl(&r.records)?,
+        Outcome::Compare3d(r) => jsonl(&r.records)?,
+    };
+    w.write("records.jsonl", records.as_bytes())?;
+    w.write("records.csv", outcome.records_csv().as_bytes())?;
+    w.write("summary.md", outcome.markdown().as_bytes())?;
+    let table = outcome.table();
+    w.write("summary.csv", table.summary_csv().as_bytes())?;
+    w.write("paired.csv", table.paired_csv().as_bytes())?;
+    if let (Outcome::Compare3d(r), true) = (outcome, opts.curves_csv) {
+        w.write("curves.csv", sarbox_sim::experiments::mission3d::curves_csv(&r.records).as_bytes())?;
+    }
     let mut figs = Vec::new();
-    match outcome {
-        Outcome::Sweep(t) => {
-            w.write("table.csv", t.to_csv().as_bytes())?;
-            w.write("table.json", ser("sweep table", t)?.as_bytes())?;
-            if !t.rows.is_empty() {
-                figs.extend(crate::plot::sweep_figure(&w.dir().join("sweep"), t).map_err(|e| ExperimentError::Mismatch(e.to_string()))?);
-            }
-        }
-        Outcome::Compare(t) => {
-            w.write("table.csv", t.to_csv().as_bytes())?;
-            w.write("paired.csv", t.paired_csv().as_bytes())?;
-            w.write("table.json", ser("comparison table", t)?.as_bytes())?;
-            if !t.records.is_empty() {
-                figs.extend(
-                    crate::plot::compare_figure(&w.dir().join("compare"), t).map_err(|e| ExperimentError::Mismatch(e.to_string()))?,
-                );
-            }
+    if !opts.no_figures && !outcome.is_empty() {
+        match crate::plot::experiment_figures(w.dir(), outcome) {
+            Ok(f) => figs = f,
+            Err(e) => eprintln!("warning: figures not drawn: {e}"),
         }
     }
     let tmp = w.dir().to_path_buf();
@@ -230,63 +270,42 @@ pub fn write_folder(dir: &Path, spec: &ExperimentSpec, outcome: &Outcome) -> Res
     Ok((out, figs))
 }
 
-/// Reads `experiment.ron` and `records.json` of a folder.
-pub fn load_folder(dir: &Path) -> Result<(Manifest, Vec<RunRecord>), ExperimentError> {
-    let read = |name: &str| {
-        let p = dir.join(name);
-        std::fs::read_to_string(&p).map_err(|source| RunFolderError::Io { path: p.display().to_string(), source }).map(|t| (p, t))
-    };
-    let (mp, mt) = read("experiment.ron")?;
-    let manifest: Manifest = ron::from_str(&mt).map_err(|e| ExperimentError::Parse {
-        path: format!("{}:{}:{}", mp.display(), e.span.start.line, e.span.start.col),
-        message: e.code.to_string(),
-    })?;
-    let (rp, rt) = read("records.json")?;
-    let records: Vec<RunRecord> =
-        serde_json::from_str(&rt).map_err(|e| ExperimentError::Parse { path: rp.display().to_string(), message: e.to_string() })?;
-    Ok((manifest, records))
+/// True when `dir` holds an experiment folder.
+pub fn is_experiment_folder(dir: &Path) -> bool {
+    dir.join("experiment.ron").is_file() && dir.join("records.jsonl").is_file()
+}
+
+/// Reads an experiment folder: `experiment.ron` and `records.jsonl`.
+pub fn load_folder(dir: &Path) -> Result<Outcome, FolderError> {
+    let mp = dir.join("experiment.ron");
+    let manifest: Manifest = ron_options().from_str(&read(&mp)?).map_err(|e| ron_err(&mp, &e))?;
+    let rp = dir.join("records.jsonl");
+    let text = read(&rp)?;
+    fn results<S, R: Record>(m: &Manifest, spec: S, records: Vec<R>) -> Results<S, R> {
+        let mut r = Results::new(spec, records);
+        r.version = m.sarbox_version.clone();
+        r
+    }
+    Ok(match manifest.spec.clone() {
+        ExperimentSpec::Sweep(s) => Outcome::Sweep(results(&manifest, s, from_jsonl(&rp, &text)?)),
+        ExperimentSpec::Compare2d(s) => Outcome::Compare2d(results(&manifest, s, from_jsonl(&rp, &text)?)),
+        ExperimentSpec::Compare3d(s) => Outcome::Compare3d(results(&manifest, s, from_jsonl(&rp, &text)?)),
+    })
 }
 
 /// Report of a merge.
 #[derive(Clone, Debug)]
 pub struct Merged {
-    /// The joined spec (no shard).
-    pub spec: ExperimentSpec,
-    /// The rebuilt tables.
+    /// The joined outcome (spec without shard).
     pub outcome: Outcome,
     /// Jobs of the whole experiment that no folder had.
     pub missing_jobs: usize,
 }
 
-/// Joins the records of several folders of the same spec (shards) into one outcome.
-pub fn merge(dirs: &[PathBuf]) -> Result<Merged, ExperimentError> {
-    let mut spec: Option<ExperimentSpec> = None;
-    let mut records = Vec::new();
-    for d in dirs {
-        let (m, r) = load_folder(d)?;
-        let s = m.spec.with_shard(None);
-        match &spec {
-            None => spec = Some(s),
-            Some(prev) if *prev != s => {
-                return Err(ExperimentError::Mismatch(format!("{} has a different spec than {}", d.display(), dirs[0].display())));
-            }
-            _ => {}
-        }
-        records.extend(r);
-    }
-    let spec = spec.ok_or_else(|| ExperimentError::Mismatch("no folders given".into()))?;
-    let outcome = from_records(&spec, records);
-    let missing_jobs = spec.total_jobs().saturating_sub(outcome.records().len());
-    Ok(Merged { spec, outcome, missing_jobs })
-}
-
-/// Parses `K/N` (0-based shard K of N).
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (k, n) = s.split_once('/').ok_or_else(|| format!("`{s}`: expected K/N, e.g. 0/3"))?;
-    let k: usize = k.trim().parse().map_err(|_| format!("`{s}`: K is not a number"))?;
-    let n: usize = n.trim().parse().map_err(|_| format!("`{s}`: N is not a number"))?;
-    if n == 0 || k >= n {
-        return Err(format!("`{s}`: needs N >= 1 and 0 <= K < N (shards are numbered from 0)"));
-    }
-    Ok((k, n))
+/// Joins the folders of shards of one experiment.
+pub fn merge(dirs: &[PathBuf]) -> Result<Merged, FolderError> {
+    let parts = dirs.iter().map(|d| load_folder(d)).collect::<Result<Vec<_>, _>>()?;
+    let outcome = Outcome::merge(parts)?;
+    let missing_jobs = outcome.spec().total_jobs().saturating_sub(outcome.len());
+    Ok(Merged { outcome, missing_jobs })
 }

@@ -8,14 +8,12 @@
 //! - [`plot`]: the figures (path plot, belief maps, probability of success, sweep heatmap,
 //!   planner comparison), headless, with the font kept in `assets/fonts/`;
 //! - [`export`]: the flown or planned path as a QGroundControl `.plan` mission and as GeoJSON;
-//! - [`experiments`]: the 2D sweep and comparison folders, shards and merging;
-//! - [`experiments3d`]: the 3D closed-loop comparison folders (COP metrics), shards and merging.
+//! - [`experiments`]: experiment folders (2D sweep, 2D and 3D comparisons): write, read, merge shards.
 
 #![warn(missing_docs)]
 
 pub mod bundled;
 pub mod experiments;
-pub mod experiments3d;
 pub mod export;
 pub mod plot;
 pub mod runfolder;

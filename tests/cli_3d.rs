@@ -1,8 +1,9 @@
 //! `sarbox compare --sim 3d`, `sarbox merge` of 3D shards and `sarbox plot` of a 3D folder:
 //! files, figures, shards that merge into the unsharded result, and the errors.
 
-use sarbox::experiments3d;
-use sarbox_sim::experiments::mission3d::Compare3dResult;
+use sarbox::experiments::load_folder;
+use sarbox_sim::experiments::mission3d::{Compare3dSpec, Run3dRecord};
+use sarbox_sim::experiments::{Outcome, Results};
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -16,8 +17,11 @@ fn ok(out: &Output) {
 
 const CMP3: [&str; 10] = ["compare", "--sim", "3d", "--worlds", "small", "--seeds", "2", "--planners", "shrinking,lawnmower", "--jobs"];
 
-fn result_json(dir: &Path) -> Compare3dResult {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap()
+fn result_json(dir: &Path) -> Results<Compare3dSpec, Run3dRecord> {
+    match load_folder(dir).unwrap() {
+        Outcome::Compare3d(r) => r,
+        other => panic!("not a 3D folder: {:?}", other.spec().kind()),
+    }
 }
 
 #[test]
@@ -29,13 +33,12 @@ fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
     ok(&out);
     let md = String::from_utf8_lossy(&out.stdout);
     assert!(md.contains("### small") && md.contains("| shrinking | 2 |") && md.contains("| lawnmower | 2 |"), "{md}");
-    assert!(md.contains("Paired on the same seeds (planner − lawnmower)"), "{md}");
+    assert!(md.contains("Paired on the same seeds (Planner − lawnmower)"), "{md}");
     let dir = tmp.path().join("c3d");
     for f in [
         "experiment.ron",
-        "result.json",
-        "curves.json",
-        "runs.csv",
+        "records.jsonl",
+        "records.csv",
         "summary.csv",
         "paired.csv",
         "summary.md",
@@ -50,16 +53,15 @@ fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
     // One world: no per-world figure (cop.png is that world).
     assert!(!dir.join("cop_by_world.png").exists());
     let r = result_json(&dir);
-    assert_eq!(r.runs.len(), 4);
-    assert!(r.runs.iter().all(|x| x.curves.is_none()), "result.json keeps the curves out (they are in curves.json)");
-    let full = experiments3d::load_folder(&dir).unwrap();
-    assert!(full.runs.iter().all(|x| x.curves.is_some()), "load_folder joins curves.json back");
-    assert_eq!(std::fs::read_to_string(dir.join("runs.csv")).unwrap().lines().count(), 5);
+    assert_eq!(r.records.len(), 4);
+    assert!(r.records.iter().all(|x| x.curves.is_some()), "the records keep their curves for the success figure");
+    assert_eq!(std::fs::read_to_string(dir.join("records.jsonl")).unwrap().lines().count(), 4, "one record per line");
+    assert_eq!(std::fs::read_to_string(dir.join("records.csv")).unwrap().lines().count(), 5);
     assert!(std::fs::read_to_string(dir.join("curves.csv")).unwrap().lines().count() > 4 * 100);
     let ron = std::fs::read_to_string(dir.join("experiment.ron")).unwrap();
-    assert!(ron.contains("sim: \"3d\"") && ron.contains("sarbox_version"), "{ron}");
+    assert!(ron.contains("Compare3d(") && ron.contains("sarbox_version"), "{ron}");
 
-    // plot DIR redraws the 3D figures from result.json + curves.json.
+    // plot DIR redraws the 3D figures from the records.
     for f in ["cop.png", "cop.svg", "success.png", "success.svg"] {
         std::fs::remove_file(dir.join(f)).unwrap();
     }
@@ -76,7 +78,8 @@ fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
     let out =
         sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "c3d/experiment.ron", "--jobs", "1", "--no-figures", "--out", "again"]);
     ok(&out);
-    assert_eq!(result_json(&tmp.path().join("again")).without_timing(), r.without_timing());
+    let strip = |r: &Results<Compare3dSpec, Run3dRecord>| Outcome::Compare3d(r.clone()).without_timing();
+    assert_eq!(strip(&result_json(&tmp.path().join("again"))), strip(&r));
     assert!(!tmp.path().join("again/cop.png").exists());
 }
 
@@ -92,20 +95,21 @@ fn two_3d_shards_merge_into_the_unsharded_run() {
         let dir = format!("s{k}");
         a.extend(["1", "--shard", &shard, "--out", &dir]);
         ok(&sarbox(tmp.path(), &a));
-        assert_eq!(result_json(&tmp.path().join(&dir)).runs.len(), 2);
+        assert_eq!(result_json(&tmp.path().join(&dir)).records.len(), 2);
     }
     let out = sarbox(tmp.path(), &["merge", "s0", "s1", "--out", "merged"]);
     ok(&out);
     assert!(!String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
     assert!(String::from_utf8_lossy(&out.stdout).contains("### small"));
-    let a = result_json(&tmp.path().join("whole"));
-    let b = result_json(&tmp.path().join("merged"));
-    assert_eq!(a.runs.len(), 4);
-    assert_eq!(a.without_timing(), b.without_timing());
-    let ca = experiments3d::load_folder(&tmp.path().join("whole")).unwrap();
-    let cb = experiments3d::load_folder(&tmp.path().join("merged")).unwrap();
-    assert_eq!(ca.without_timing(), cb.without_timing(), "the curves merge too");
-    for f in ["cop.png", "success.png", "runs.csv", "summary.csv", "paired.csv"] {
+    let a = load_folder(&tmp.path().join("whole")).unwrap();
+    let b = load_folder(&tmp.path().join("merged")).unwrap();
+    assert_eq!(a.len(), 4);
+    assert_eq!(a.without_timing(), b.without_timing(), "records (curves included) merge into the unsharded ones");
+    // The merged folder's tables are those of its records (planner CPU times are measurements).
+    let md = std::fs::read_to_string(tmp.path().join("merged/summary.md")).unwrap();
+    assert_eq!(md, b.markdown());
+    assert_eq!(a.without_timing().table(), b.without_timing().table());
+    for f in ["cop.png", "success.png", "records.csv", "summary.csv", "paired.csv"] {
         assert!(tmp.path().join("merged").join(f).is_file(), "{f}");
     }
     // One shard alone: merged, with a warning about the missing jobs.
@@ -127,7 +131,11 @@ fn two_3d_shards_merge_into_the_unsharded_run() {
     ok(&out);
     let out = sarbox(tmp.path(), &["merge", "s0", "two_d", "--out", "bad"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not a 3D comparison folder"));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("part 1 comes from a different spec"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
@@ -167,7 +175,7 @@ fn spec_file_with_world_names() {
     ok(&out);
     let r = result_json(&tmp.path().join("sp"));
     assert_eq!(r.spec.seeds, 2);
-    assert_eq!(r.runs.len(), 4);
+    assert_eq!(r.records.len(), 4);
     assert_eq!(r.spec.overrides.len(), 1);
     std::fs::write(tmp.path().join("bad.ron"), "(worlds: [\"small\"], seedz: 1)\n").unwrap();
     let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "bad.ron", "--out", "sp2"]);

@@ -1,7 +1,8 @@
 //! `sarbox sweep`, `sarbox compare` and `sarbox merge` on the 2D simulator: tables, figures,
 //! and shards that merge into exactly the unsharded result.
 
-use sarbox_sim::experiments::grid2d::{CompareTable, SweepTable};
+use sarbox::experiments::load_folder;
+use sarbox_sim::experiments::Outcome;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -11,10 +12,6 @@ fn sarbox(cwd: &Path, args: &[&str]) -> Output {
 
 fn ok(out: &Output) {
     assert_eq!(out.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&out.stderr));
-}
-
-fn table<T: serde::de::DeserializeOwned>(dir: &Path) -> T {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("table.json")).unwrap()).unwrap()
 }
 
 const CMP: [&str; 9] =
@@ -28,8 +25,8 @@ fn three_compare_shards_merge_into_the_unsharded_run() {
     let out = sarbox(tmp.path(), &whole);
     ok(&out);
     let md = String::from_utf8_lossy(&out.stdout);
-    assert!(md.contains("| shrinking |") && md.contains("Paired differences"), "{md}");
-    for f in ["experiment.ron", "records.json", "records.csv", "table.md", "table.csv", "paired.csv", "compare.png", "compare.svg"] {
+    assert!(md.contains("| shrinking |") && md.contains("Paired on the same seeds (Planner − lawnmower)"), "{md}");
+    for f in ["experiment.ron", "records.jsonl", "records.csv", "summary.md", "summary.csv", "paired.csv", "compare.png", "compare.svg"] {
         assert!(tmp.path().join("whole").join(f).is_file(), "{f}");
     }
     for k in 0..3 {
@@ -42,9 +39,9 @@ fn three_compare_shards_merge_into_the_unsharded_run() {
     let out = sarbox(tmp.path(), &["merge", "s0", "s1", "s2", "--out", "merged"]);
     ok(&out);
     assert!(String::from_utf8_lossy(&out.stderr).is_empty() || !String::from_utf8_lossy(&out.stderr).contains("missing"));
-    let a: CompareTable = table(&tmp.path().join("whole"));
-    let b: CompareTable = table(&tmp.path().join("merged"));
-    assert_eq!(a.records.len(), 9);
+    let a = load_folder(&tmp.path().join("whole")).unwrap();
+    let b = load_folder(&tmp.path().join("merged")).unwrap();
+    assert_eq!(a.len(), 9);
     assert_eq!(a.without_timing(), b.without_timing());
     assert!(tmp.path().join("merged/compare.png").is_file());
 
@@ -87,9 +84,9 @@ fn sweep_writes_table_and_heatmap_and_redraws() {
     let md = String::from_utf8_lossy(&out.stdout);
     assert!(md.contains("| DF | RA |"), "{md}");
     let dir = tmp.path().join("sw");
-    let t: SweepTable = table(&dir);
-    assert_eq!(t.rows.len(), 8);
-    assert_eq!(t.records.len(), 16);
+    let Outcome::Sweep(r) = load_folder(&dir).unwrap() else { panic!("not a sweep folder") };
+    assert_eq!(r.records.len(), 16);
+    assert_eq!(r.spec.table(&r.records).table.rows.len(), 8 + 4, "8 cells x beliefs, plus 4 pooled over the two beliefs");
     std::fs::remove_file(dir.join("sweep.png")).unwrap();
     ok(&sarbox(tmp.path(), &["plot", "sw"]));
     assert!(dir.join("sweep.png").is_file() && dir.join("sweep.svg").is_file());

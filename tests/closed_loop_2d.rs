@@ -14,61 +14,60 @@
 //! `PlannerConfig::of(kind)`'s default. One target, epoch limit 100 (runs that hit it count 100).
 
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiments::grid2d::{CompareSpec, CompareTable, compare};
+use sarbox_sim::experiments::grid2d::{Compare2dSpec, Run2dRecord, run};
+use sarbox_sim::experiments::table::Comparison;
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d, World2d};
 
 const SEEDS: u32 = 20;
 
-fn table() -> CompareTable {
-    let spec = CompareSpec {
+/// The comparison with Shrinking as the baseline: every paired row is `other − shrinking`.
+fn table() -> (Comparison, Vec<Run2dRecord>) {
+    let spec = Compare2dSpec {
         scenario: Scenario2d::paper(BeliefKind::OnePeak),
         beliefs: vec![BeliefKind::OnePeak, BeliefKind::ThreePeaks],
         planners: PlannerKind::ALL.to_vec(),
         seeds: SEEDS,
         seed_base: 2024,
-        ..CompareSpec::default()
+        baseline: PlannerKind::Shrinking,
+        ..Compare2dSpec::default()
     };
     assert_eq!(spec.base.pomcp.iterations, 3000);
     assert_eq!(spec.config(PlannerKind::Shrinking, BeliefKind::OnePeak).alpha, 10.0);
     assert_eq!(spec.config(PlannerKind::Mcts, BeliefKind::ThreePeaks).pomcp.discount, 0.995);
-    compare(&spec).expect("valid comparison spec")
+    let records = run(&spec, &|_| {}).expect("valid comparison spec");
+    (spec.table(&records), records)
 }
 
 #[test]
 fn shrinking_needs_fewer_epochs_and_no_planner_enters_a_no_fly_cell() {
-    let t = table();
-    println!("{}", t.to_markdown());
+    let (t, records) = table();
+    println!("{}", t.to_markdown("Planner"));
 
     // Safety: every step of every planner entered an adjacent, legal cell.
-    assert_eq!(t.records.len(), 2 * 4 * SEEDS as usize);
-    for r in &t.records {
+    assert_eq!(records.len(), 2 * 4 * SEEDS as usize);
+    for r in &records {
         assert_eq!(r.violations, 0, "{} on {:?} seed {}: entered an illegal cell", r.planner.name(), r.belief, r.seed);
         assert!(!r.planner_stuck, "{} on {:?} seed {} failed or returned an empty plan", r.planner.name(), r.belief, r.seed);
     }
 
     for b in [BeliefKind::OnePeak, BeliefKind::ThreePeaks] {
-        let shrinking = t.row(PlannerKind::Shrinking, b).unwrap();
-        assert_eq!(shrinking.epochs.n, SEEDS as usize);
+        let epochs = |p: PlannerKind| t.summary(t.row(b.label(), p.name()).unwrap(), "epochs").unwrap();
+        let shrinking = epochs(PlannerKind::Shrinking);
+        assert_eq!(shrinking.n, SEEDS as usize);
         for other in [PlannerKind::Mcts, PlannerKind::Lawnmower] {
-            let o = t.row(other, b).unwrap();
+            let o = epochs(other);
+            assert!(shrinking.mean < o.mean, "{:?}: Shrinking {:.1} epochs vs {} {:.1}", b, shrinking.mean, other.name(), o.mean);
+            let p = t.paired_row(b.label(), other.name()).unwrap();
+            assert_eq!(p.baseline, "shrinking");
+            let d = p.metrics.iter().find(|(m, _)| m == "epochs").unwrap().1;
+            assert_eq!(d.n, SEEDS as usize);
             assert!(
-                shrinking.epochs.mean < o.epochs.mean,
-                "{:?}: Shrinking {:.1} epochs vs {} {:.1}",
-                b,
-                shrinking.epochs.mean,
-                other.name(),
-                o.epochs.mean
-            );
-            let d = t.paired_row(other, b).unwrap();
-            assert_eq!(d.epochs.n, SEEDS as usize);
-            assert!(
-                d.epochs.mean > 0.0 && d.epochs.excludes_zero(),
-                "{:?}: paired {} - Shrinking epochs {:.1} [{:.1}, {:.1}] does not show Shrinking ahead",
+                d.mean_diff.is_some_and(|m| m > 0.0) && d.excludes_zero(),
+                "{:?}: paired {} − Shrinking epochs {:?} [{:?}] does not show Shrinking ahead",
                 b,
                 other.name(),
-                d.epochs.mean,
-                d.epochs.ci_lo,
-                d.epochs.ci_hi
+                d.mean_diff,
+                d.ci95
             );
         }
     }

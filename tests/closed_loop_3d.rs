@@ -33,7 +33,9 @@
 
 use rayon::prelude::*;
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiments::mission3d::{Compare3dResult, Compare3dSpec, PlannerOverride, Run3d, compare3d, fly};
+use sarbox_sim::experiments::Results;
+use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride, Run3dRecord, run};
+use sarbox_sim::experiments::{Record, Spec};
 use sarbox_sim::world::{BeliefSpec, World};
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -65,37 +67,53 @@ fn spec() -> Compare3dSpec {
 }
 
 /// The comparison, flown once and shared by the tests of this binary.
-fn result() -> &'static Compare3dResult {
-    static R: OnceLock<Compare3dResult> = OnceLock::new();
-    R.get_or_init(|| compare3d(&spec()).expect("valid comparison spec"))
+fn result() -> &'static Results<Compare3dSpec, Run3dRecord> {
+    static R: OnceLock<Results<Compare3dSpec, Run3dRecord>> = OnceLock::new();
+    R.get_or_init(|| {
+        let spec = spec();
+        let records = run(&spec, &|_| {}).expect("valid comparison spec");
+        Results::new(spec, records)
+    })
 }
 
 #[test]
 fn shrinking_is_as_complete_and_reports_sooner_than_lawnmower() {
     let res = result();
-    println!("{}", res.to_markdown());
-    assert_eq!(res.runs.len(), WORLDS.len() * 2 * SEEDS as usize);
+    let table = res.spec.table(&res.records);
+    println!("{}", table.to_markdown("Planner"));
+    assert_eq!(res.records.len(), WORLDS.len() * 2 * SEEDS as usize);
     for w in WORLDS {
-        let p = res.paired_row(w, PlannerKind::Shrinking).expect("paired row");
-        assert_eq!(p.pairs, SEEDS as usize, "{w}: every seed paired");
-        let (c_lo, c_hi) = p.completeness.ci95.expect("completeness CI");
+        let p = table.paired_row(w, "shrinking").expect("paired row");
+        assert_eq!((p.pairs, p.baseline.as_str()), (SEEDS as usize, "lawnmower"), "{w}: every seed paired with the lawnmower");
+        let d = |m: &str| p.metrics.iter().find(|(n, _)| n == m).map(|(_, d)| *d).expect("metric");
+        let completeness = d("completeness");
+        // No interval (every pair equal) means no difference at all: that passes "not lower".
+        if let Some(ci) = completeness.ci95 {
+            assert!(
+                ci.hi >= 0.0,
+                "{w}: Shrinking's completeness is significantly lower than Lawnmower's: diff {:?}, CI [{:.3}, {:.3}]",
+                completeness.mean_diff,
+                ci.lo,
+                ci.hi
+            );
+        } else {
+            assert!(completeness.mean_diff.is_some_and(|m| m >= 0.0), "{w}: completeness {completeness:?}");
+        }
+        let latency = d("latency_mean_s");
+        let ci = latency.ci95.expect("latency CI");
         assert!(
-            c_hi >= 0.0,
-            "{w}: Shrinking's completeness is significantly lower than Lawnmower's: diff {:?}, CI [{c_lo:.3}, {c_hi:.3}]",
-            p.completeness.mean_diff
-        );
-        let (l_lo, l_hi) = p.latency_mean_s.ci95.expect("latency CI");
-        assert!(
-            l_hi < 0.0,
-            "{w}: Shrinking's latency is not significantly lower than Lawnmower's: diff {:?} s, CI [{l_lo:.1}, {l_hi:.1}]",
-            p.latency_mean_s.mean_diff
+            ci.hi < 0.0,
+            "{w}: Shrinking's latency is not significantly lower than Lawnmower's: diff {:?} s, CI [{:.1}, {:.1}]",
+            latency.mean_diff,
+            ci.lo,
+            ci.hi
         );
     }
 }
 
 #[test]
 fn every_run_keeps_the_no_collision_and_no_fly_invariants() {
-    for r in &result().runs {
+    for r in &result().records {
         assert_eq!(r.violations, 0, "{} {} seed {}: {} invariant violations", r.world, r.planner.name(), r.seed, r.violations);
         assert!(r.targets > 0 && r.completeness.is_some() && r.latency_mean_s.is_some(), "{} has targets to score", r.world);
     }
@@ -106,18 +124,19 @@ fn the_same_seed_gives_the_same_run_twice() {
     let res = result();
     let spec = spec();
     // Re-fly the first and the last seed of every (world, planner) and compare the whole record.
-    let jobs: Vec<_> = spec.all_jobs().into_iter().filter(|j| j.seed_index == 0 || j.seed_index == SEEDS - 1).collect();
+    let prepared = spec.prepare().expect("valid spec");
+    let jobs: Vec<_> = spec.job_list().into_iter().enumerate().filter(|(_, j)| j.seed_index == 0 || j.seed_index == SEEDS - 1).collect();
     assert_eq!(jobs.len(), WORLDS.len() * 2 * 2);
-    let again: Vec<Run3d> = jobs
+    let again: Vec<Run3dRecord> = jobs
         .par_iter()
-        .map(|j| {
-            let report = fly(&spec, j).expect("mission");
-            Run3d { planner_time_s: 0.0, ..Run3d::from_report(j, &spec.worlds[j.world].0, &report, false) }
+        .map(|(i, j)| {
+            let report = prepared.fly(*i, j).expect("mission");
+            Run3dRecord::from_report(*i, j, &spec.worlds[j.world].0, &report, false).without_timing()
         })
         .collect();
-    for (j, again) in jobs.iter().zip(again) {
-        let first = Run3d { planner_time_s: 0.0, ..res.runs[j.index].clone() };
-        assert_eq!(again, first, "job {} ({} {} seed {}) differs between two flights", j.index, first.world, first.planner.name(), j.seed);
+    for ((i, j), again) in jobs.iter().zip(again) {
+        let first = res.records[*i].without_timing();
+        assert_eq!(again, first, "job {i} ({} {} seed {}) differs between two flights", first.world, first.planner.name(), j.seed);
     }
 }
 
@@ -125,8 +144,8 @@ fn the_same_seed_gives_the_same_run_twice() {
 fn the_result_round_trips_through_json_with_its_spec_and_version() {
     let res = result();
     assert_eq!(res.version, env!("CARGO_PKG_VERSION"));
-    assert_eq!(res.spec, spec());
+    assert_eq!(res.spec, spec().with_shard(None));
     let text = serde_json::to_string(res).expect("serialise");
-    let back: Compare3dResult = serde_json::from_str(&text).expect("deserialise");
+    let back: Results<Compare3dSpec, Run3dRecord> = serde_json::from_str(&text).expect("deserialise");
     assert_eq!(&back, res);
 }

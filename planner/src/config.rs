@@ -30,6 +30,15 @@ impl PlannerKind {
             PlannerKind::Greedy => "greedy",
         }
     }
+    /// Human-readable name for figures and reports.
+    pub fn label(self) -> &'static str {
+        match self {
+            PlannerKind::Shrinking => "Shrinking POMCP",
+            PlannerKind::Mcts => "MCTS (POMCP)",
+            PlannerKind::Lawnmower => "Lawnmower",
+            PlannerKind::Greedy => "Greedy",
+        }
+    }
     /// Parses a lower-case name.
     pub fn from_name(s: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == s.to_ascii_lowercase())

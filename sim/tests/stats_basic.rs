@@ -1,6 +1,9 @@
 //! Statistics helpers against known values.
 
-use sarbox_sim::metrics::stats::{Summary, ci95, mean, median, paired, quantile, sample_sd, std_error, t95};
+use sarbox_sim::experiments::table::{fmt_paired, fmt_proportion, fmt_summary};
+use sarbox_sim::metrics::stats::{
+    Bounds, BoxStats, IntervalMethod, Proportion, Summary, ci95, mean, median, paired, paired_bounded, quantile, sample_sd, std_error, t95,
+};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
@@ -48,14 +51,16 @@ fn summary_of_one_to_eight() {
     assert!(close(s.sd.unwrap(), sd, 1e-12));
     let se = sd / 8f64.sqrt();
     assert!(close(s.se.unwrap(), se, 1e-12));
-    assert!(close(s.ci95_lo.unwrap(), 4.5 - 2.364624 * se, 1e-9));
-    assert!(close(s.ci95_hi.unwrap(), 4.5 + 2.364624 * se, 1e-9));
-    assert!(close(s.ci95_half_width().unwrap(), 2.364624 * se, 1e-9));
+    let ci = s.ci95.unwrap();
+    assert!(close(ci.lo, 4.5 - 2.364624 * se, 1e-9));
+    assert!(close(ci.hi, 4.5 + 2.364624 * se, 1e-9));
+    assert!(close(ci.half_width(), 2.364624 * se, 1e-9));
+    assert_eq!(ci.method, IntervalMethod::StudentT);
     // The free functions agree.
     assert_eq!(mean(&xs), Some(s.mean));
     assert_eq!(sample_sd(&xs), s.sd);
     assert_eq!(std_error(&xs), s.se);
-    assert_eq!(ci95(&xs), Some((s.ci95_lo.unwrap(), s.ci95_hi.unwrap())));
+    assert_eq!(ci95(&xs), Some((ci.lo, ci.hi)));
     assert_eq!(median(&xs), Some(4.5));
 }
 
@@ -77,8 +82,8 @@ fn missing_and_tiny_samples_are_explicit() {
     assert_eq!(ci95(&[1.0]), None);
     let one = Summary::of(&[3.0, f64::NAN]).unwrap();
     assert_eq!((one.n, one.skipped, one.mean, one.median, one.q1, one.q3), (1, 1, 3.0, 3.0, 3.0, 3.0));
-    assert_eq!((one.sd, one.se, one.ci95_lo, one.ci95_hi), (None, None, None, None));
-    let opt = Summary::of_options(&[Some(1.0), None, Some(3.0)]).unwrap();
+    assert_eq!((one.sd, one.se, one.ci95), (None, None, None));
+    let opt = Summary::of_options(&[Some(1.0), None, Some(3.0)], Bounds::Unbounded).unwrap();
     assert_eq!((opt.n, opt.skipped, opt.mean), (2, 1, 2.0));
     // NaN is skipped, not propagated.
     assert_eq!(mean(&[1.0, f64::NAN, 3.0]), Some(2.0));
@@ -95,8 +100,8 @@ fn paired_difference_ci_on_constructed_data() {
     let sd = 2.5f64.sqrt();
     assert!(close(p.sd_diff.unwrap(), sd, 1e-12));
     let h = 2.776445 * sd / 5f64.sqrt();
-    let (lo, hi) = p.ci95.unwrap();
-    assert!(close(lo, 3.0 - h, 1e-9) && close(hi, 3.0 + h, 1e-9));
+    let ci = p.ci95.unwrap();
+    assert!(close(ci.lo, 3.0 - h, 1e-9) && close(ci.hi, 3.0 + h, 1e-9));
     assert!(p.a_greater() && p.excludes_zero() && !p.a_smaller());
     // Swapping the arguments mirrors everything.
     let q = paired(&b, &a);
@@ -119,4 +124,97 @@ fn paired_counts_ties_losses_and_skips() {
     let one = paired(&[2.0], &[1.0]);
     assert_eq!((one.n, one.mean_diff, one.ci95, one.wins), (1, Some(1.0), None, 1));
     assert!(!one.excludes_zero());
+}
+
+#[test]
+fn fewer_than_two_values_or_no_spread_give_no_interval_and_say_so() {
+    // n = 1: a mean, and "n/a" for its spread, never "± 0.0 [48.0, 48.0]".
+    let one = Summary::of(&[48.0]).unwrap();
+    assert_eq!((one.se, one.ci95), (None, None));
+    assert_eq!(fmt_summary(Some(&one), 1, 1), "48.0 ± n/a");
+    // Thirty equal values: a mean without an interval (zero width would claim certainty).
+    let same = Summary::of(&[48.0; 30]).unwrap();
+    assert_eq!((same.sd, same.ci95), (Some(0.0), None));
+    assert!(same.all_equal());
+    assert_eq!(fmt_summary(Some(&same), 1, 30), "48.0 (all equal)");
+    // Undefined for every run, and defined for only some of them.
+    assert_eq!(fmt_summary(None, 1, 5), "–");
+    let some = Summary::of_options(&[Some(1.0), None, Some(0.5)], Bounds::Unit).unwrap();
+    assert!(fmt_summary(Some(&some), 2, 3).ends_with("(2 of 3 runs)"), "{}", fmt_summary(Some(&some), 2, 3));
+}
+
+#[test]
+fn bounded_means_keep_their_interval_inside_zero_one() {
+    // Completeness values near 1: the t interval would pass 1.
+    let xs = [1.0, 1.0, 1.0, 0.6, 1.0];
+    let raw = ci95(&xs).unwrap();
+    assert!(raw.1 > 1.0, "the unclipped interval leaves [0, 1]: {raw:?}");
+    let s = Summary::of_bounded(&xs, Bounds::Unit).unwrap();
+    let ci = s.ci95.unwrap();
+    assert_eq!((ci.hi, ci.method), (1.0, IntervalMethod::ClippedStudentT));
+    assert!(close(ci.lo, raw.0, 1e-12), "only the impossible side is clipped");
+    assert!(fmt_summary(Some(&s), 2, 5).contains('†'), "clipped intervals are marked");
+    // Near 0 likewise.
+    let s = Summary::of_bounded(&[0.0, 0.0, 0.0, 0.3], Bounds::Unit).unwrap();
+    assert_eq!(s.ci95.unwrap().lo, 0.0);
+    // Differences of [0, 1] values stay within [-1, 1].
+    let d = paired_bounded(&[1.0, 1.0, 1.0, 0.0], &[0.0, 0.0, 0.0, 0.0], Bounds::Unit);
+    let ci = d.ci95.unwrap();
+    assert!(ci.lo >= -1.0 && ci.hi <= 1.0 && ci.method == IntervalMethod::ClippedStudentT, "{ci:?}");
+    // Unbounded metrics are not clipped.
+    assert!(Summary::of(&[1.0, 1.0, 1.0, 0.6, 1.0]).unwrap().ci95.unwrap().hi > 1.0);
+}
+
+#[test]
+fn proportions_get_wilson_intervals_inside_zero_one() {
+    // Reference values: Wilson score interval, 95%.
+    let p = Proportion::new(5, 20);
+    let ci = p.ci95.unwrap();
+    assert_eq!((p.share, ci.method), (Some(0.25), IntervalMethod::Wilson));
+    assert!(close(ci.lo, 0.1119, 1e-4) && close(ci.hi, 0.4687, 1e-4), "{ci:?}");
+    // 0 % and 100 % are not degenerate and never leave [0, 1].
+    let none = Proportion::new(0, 30).ci95.unwrap();
+    assert!(none.lo == 0.0 && close(none.hi, 0.1135, 1e-4), "{none:?}");
+    let all = Proportion::new(30, 30).ci95.unwrap();
+    assert!(close(all.lo, 0.8865, 1e-4) && all.hi == 1.0, "{all:?}");
+    for n in 2..40 {
+        for k in 0..=n {
+            let ci = Proportion::new(k, n).ci95.unwrap();
+            assert!(0.0 <= ci.lo && ci.lo <= k as f64 / n as f64 && k as f64 / n as f64 <= ci.hi && ci.hi <= 1.0, "{k}/{n}: {ci:?}");
+        }
+    }
+    // One run: the share, no interval.
+    assert_eq!(Proportion::new(1, 1).ci95, None);
+    assert_eq!(fmt_proportion(&Proportion::new(1, 1)), "100% (n = 1)");
+    assert_eq!(fmt_proportion(&Proportion::new(0, 0)), "–");
+    assert_eq!(Proportion::of([true, false, true, true]).k, 3);
+}
+
+#[test]
+fn zero_variance_differences_are_never_marked_significant() {
+    // Every seed one epoch apart: the mean difference is 1 with no spread; no interval, no star.
+    let a = [11.0, 21.0, 31.0, 41.0];
+    let b = [10.0, 20.0, 30.0, 40.0];
+    let d = paired(&a, &b);
+    assert_eq!((d.mean_diff, d.sd_diff, d.ci95), (Some(1.0), Some(0.0), None));
+    assert!(!d.excludes_zero() && !d.a_greater());
+    assert_eq!(fmt_paired(&d, 1), "+1.0 (all pairs equal) (4/0/0)");
+    // All pairs tied.
+    let t = paired(&b, &b);
+    assert!(!t.excludes_zero());
+    assert!(!fmt_paired(&t, 1).contains('*'));
+    // A real difference is starred.
+    let s = paired(&[12.0, 21.0, 33.0, 41.5], &b);
+    assert!(s.excludes_zero() && fmt_paired(&s, 1).contains(" *"), "{}", fmt_paired(&s, 1));
+}
+
+#[test]
+fn box_stats_use_the_type_7_quartiles_and_tukey_whiskers() {
+    let xs = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 100.0];
+    let b = BoxStats::of(&xs).unwrap();
+    let s = Summary::of(&xs).unwrap();
+    assert_eq!((b.q1, b.median, b.q3), (s.q1, s.median, s.q3));
+    // 100 lies beyond q3 + 1.5 IQR: the whisker stops at 8.
+    assert_eq!((b.lo, b.hi), (1.0, 8.0));
+    assert_eq!(BoxStats::of(&[f64::NAN]), None);
 }

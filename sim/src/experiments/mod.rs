@@ -1,5 +1,257 @@
-//! Experiments: the 2D sweep and comparison, the 3D comparison and the soak.
+//! Experiments: one engine, several job lists.
+//!
+//! ```text
+//! spec (SweepSpec | Compare2dSpec | Compare3dSpec | SoakSpec)
+//!   --jobs()-->  ordered job list (the whole experiment; a shard keeps index % N == K)
+//!   --engine::run-->  records in job order, parallel on rayon, one progress callback
+//!   --merge-->  shards joined (same spec and version; a repeated job must match)
+//!   --table::Comparison::build-->  summaries, success rates, paired (arm − baseline)
+//! ```
+//!
+//! [`engine`] runs any [`engine::Experiment`]; [`table`] turns any [`table::Comparable`]
+//! records into one table format (Markdown and CSV) with the statistics of
+//! [`crate::metrics::stats`]. [`grid2d`] (the paper's sweep and planner comparison on the 2D
+//! surrogate), [`mission3d`] (whole 3D missions scored on COP metrics) and [`soak`] (random
+//! worlds, invariant counts) supply only their jobs, records and metric lists. The
+//! [`ExperimentSpec`] / [`Outcome`] pair is what an experiment folder holds.
 
+pub mod engine;
 pub mod grid2d;
 pub mod mission3d;
 pub mod soak;
+pub mod table;
+
+pub use engine::{JobDone, MergeError, Record, Results, Shard, Spec};
+pub use table::Comparison;
+
+use crate::mission::MissionError;
+use grid2d::{Compare2dSpec, Run2dRecord, SweepSpec};
+use mission3d::{Compare3dSpec, Run3dRecord};
+use sarbox_planner::PlannerError;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Why an experiment could not be run or merged (bad input, not a bad outcome).
+#[derive(Debug, Error)]
+pub enum ExperimentError {
+    /// A field of the spec is invalid.
+    #[error("experiment spec: {field}: {why}")]
+    Spec {
+        /// The offending field.
+        field: String,
+        /// What is wrong and what to change.
+        why: String,
+    },
+    /// A 3D mission could not be set up (its world or a component rejected its configuration).
+    #[error("job {job} ({label}): {source}")]
+    Mission {
+        /// Job index (or world index when a world's setup failed).
+        job: usize,
+        /// What the job was.
+        label: String,
+        /// The mission's error.
+        #[source]
+        source: Box<MissionError>,
+    },
+    /// A 2D job's planner could not be built.
+    #[error("job {job} ({label}): planner: {source}")]
+    Planner {
+        /// Job index.
+        job: usize,
+        /// What the job was.
+        label: String,
+        /// The planner's error.
+        #[source]
+        source: PlannerError,
+    },
+    /// Results cannot be merged.
+    #[error("cannot merge: {0}")]
+    Merge(#[from] MergeError),
+}
+
+impl ExperimentError {
+    /// Shorthand for [`ExperimentError::Spec`].
+    pub fn spec(field: impl Into<String>, why: impl Into<String>) -> Self {
+        ExperimentError::Spec { field: field.into(), why: why.into() }
+    }
+}
+
+/// Every experiment an experiment folder can hold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ExperimentSpec {
+    /// The paper's hyperparameter sweep (2D).
+    Sweep(SweepSpec),
+    /// The planner comparison on the 2D surrogate.
+    Compare2d(Compare2dSpec),
+    /// The closed-loop 3D comparison on COP metrics.
+    Compare3d(Compare3dSpec),
+}
+
+/// An experiment's results: its exact spec, version and records.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// A sweep.
+    Sweep(Results<SweepSpec, Run2dRecord>),
+    /// A 2D comparison.
+    Compare2d(Results<Compare2dSpec, Run2dRecord>),
+    /// A 3D comparison.
+    Compare3d(Results<Compare3dSpec, Run3dRecord>),
+}
+
+impl ExperimentSpec {
+    /// `"sweep"`, `"compare2d"` or `"compare3d"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ExperimentSpec::Sweep(_) => "sweep",
+            ExperimentSpec::Compare2d(_) => "compare2d",
+            ExperimentSpec::Compare3d(_) => "compare3d",
+        }
+    }
+    /// The shard this spec runs.
+    pub fn shard(&self) -> Option<Shard> {
+        match self {
+            ExperimentSpec::Sweep(s) => s.shard,
+            ExperimentSpec::Compare2d(s) => s.shard,
+            ExperimentSpec::Compare3d(s) => s.shard,
+        }
+    }
+    /// The same spec with another shard.
+    pub fn with_shard(&self, shard: Option<Shard>) -> Self {
+        match self {
+            ExperimentSpec::Sweep(s) => ExperimentSpec::Sweep(s.with_shard(shard)),
+            ExperimentSpec::Compare2d(s) => ExperimentSpec::Compare2d(s.with_shard(shard)),
+            ExperimentSpec::Compare3d(s) => ExperimentSpec::Compare3d(s.with_shard(shard)),
+        }
+    }
+    /// Number of jobs of the whole, unsharded experiment.
+    pub fn total_jobs(&self) -> usize {
+        use grid2d::Grid2dSpec;
+        match self {
+            ExperimentSpec::Sweep(s) => s.job_list().len(),
+            ExperimentSpec::Compare2d(s) => s.job_list().len(),
+            ExperimentSpec::Compare3d(s) => s.job_list().len(),
+        }
+    }
+    /// Number of jobs this spec runs (its shard only).
+    pub fn job_count(&self) -> usize {
+        let total = self.total_jobs();
+        self.shard().map_or(total, |s| (0..total).filter(|&j| s.contains(j)).count())
+    }
+    /// Checks the spec, naming the bad field.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        use grid2d::Grid2dSpec;
+        match self {
+            ExperimentSpec::Sweep(s) => s.validate(),
+            ExperimentSpec::Compare2d(s) => s.validate(),
+            ExperimentSpec::Compare3d(s) => s.validate(),
+        }
+    }
+    /// Runs the experiment (its shard) on the current rayon pool.
+    pub fn run(&self, progress: &(dyn Fn(&JobDone) + Sync)) -> Result<Outcome, ExperimentError> {
+        Ok(match self {
+            ExperimentSpec::Sweep(s) => Outcome::Sweep(Results::new(s.clone(), grid2d::run(s, progress)?)),
+            ExperimentSpec::Compare2d(s) => Outcome::Compare2d(Results::new(s.clone(), grid2d::run(s, progress)?)),
+            ExperimentSpec::Compare3d(s) => Outcome::Compare3d(Results::new(s.clone(), mission3d::run(s, progress)?)),
+        })
+    }
+}
+
+impl Outcome {
+    /// The spec.
+    pub fn spec(&self) -> ExperimentSpec {
+        match self {
+            Outcome::Sweep(r) => ExperimentSpec::Sweep(r.spec.clone()),
+            Outcome::Compare2d(r) => ExperimentSpec::Compare2d(r.spec.clone()),
+            Outcome::Compare3d(r) => ExperimentSpec::Compare3d(r.spec.clone()),
+        }
+    }
+    /// The sarbox version of the records.
+    pub fn version(&self) -> &str {
+        match self {
+            Outcome::Sweep(r) => &r.version,
+            Outcome::Compare2d(r) => &r.version,
+            Outcome::Compare3d(r) => &r.version,
+        }
+    }
+    /// Number of records.
+    pub fn len(&self) -> usize {
+        match self {
+            Outcome::Sweep(r) => r.records.len(),
+            Outcome::Compare2d(r) => r.records.len(),
+            Outcome::Compare3d(r) => r.records.len(),
+        }
+    }
+    /// True without records.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The comparison table (the sweep's cells as arms, without pairing).
+    pub fn table(&self) -> Comparison {
+        match self {
+            Outcome::Sweep(r) => r.spec.table(&r.records).table,
+            Outcome::Compare2d(r) => r.spec.table(&r.records),
+            Outcome::Compare3d(r) => r.spec.table(&r.records),
+        }
+    }
+    /// The Markdown summary (the sweep in the paper's layout, then its full table).
+    pub fn markdown(&self) -> String {
+        let n = |seeds: u32| format!("{seeds} seed(s) per planner and group");
+        match self {
+            Outcome::Sweep(r) => r.spec.table(&r.records).to_markdown(),
+            Outcome::Compare2d(r) => format!(
+                "Planner comparison on the 2D simulator (sarbox {}, {}): epochs to find all targets count limit-hit runs as {}.\n\n{}",
+                r.version,
+                n(r.spec.seeds),
+                r.spec.scenario.epoch_limit,
+                r.spec.table(&r.records).to_markdown("Planner")
+            ),
+            Outcome::Compare3d(r) => format!(
+                "3D closed-loop comparison (sarbox {}, {}, seed {}..); latency counts a never-reported target at the time limit.\n\n{}",
+                r.version,
+                n(r.spec.seeds),
+                r.spec.seed_base,
+                r.spec.table(&r.records).to_markdown("Planner")
+            ),
+        }
+    }
+    /// Every record as CSV (header included).
+    pub fn records_csv(&self) -> String {
+        match self {
+            Outcome::Sweep(r) => grid2d::records_csv(&r.records),
+            Outcome::Compare2d(r) => grid2d::records_csv(&r.records),
+            Outcome::Compare3d(r) => mission3d::records_csv(&r.records),
+        }
+    }
+    /// The outcome with every wall-clock measurement zeroed (what must be equal across thread counts).
+    pub fn without_timing(&self) -> Self {
+        fn strip<S: Clone, R: Record>(r: &Results<S, R>) -> Results<S, R> {
+            Results { version: r.version.clone(), spec: r.spec.clone(), records: r.records.iter().map(Record::without_timing).collect() }
+        }
+        match self {
+            Outcome::Sweep(r) => Outcome::Sweep(strip(r)),
+            Outcome::Compare2d(r) => Outcome::Compare2d(strip(r)),
+            Outcome::Compare3d(r) => Outcome::Compare3d(strip(r)),
+        }
+    }
+    /// Joins the outcomes of shards of one experiment (see [`engine::merge`]).
+    pub fn merge(parts: Vec<Outcome>) -> Result<Outcome, ExperimentError> {
+        let Some(first) = parts.first() else { return Err(MergeError::Nothing.into()) };
+        macro_rules! join {
+            ($variant:ident) => {{
+                let mut v = Vec::new();
+                for (index, p) in parts.into_iter().enumerate() {
+                    match p {
+                        Outcome::$variant(r) => v.push(r),
+                        _ => return Err(MergeError::DifferentSpec { index }.into()),
+                    }
+                }
+                Outcome::$variant(engine::merge(v)?)
+            }};
+        }
+        Ok(match first {
+            Outcome::Sweep(_) => join!(Sweep),
+            Outcome::Compare2d(_) => join!(Compare2d),
+            Outcome::Compare3d(_) => join!(Compare3d),
+        })
+    }
+}

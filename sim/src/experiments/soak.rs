@@ -19,10 +19,12 @@
 //! - planner fallbacks: decision epochs whose `fallback` is set (the planner failed or
 //!   returned an empty plan, and the lawnmower planned or the drone hovered).
 
+use super::ExperimentError;
+use super::engine::{self, Experiment, Record};
 use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world, stream_seed};
 use crate::world::random::{RandSize, random_world};
-use rayon::prelude::*;
 use sarbox_planner::geom::{Finite, distance};
+use sarbox_planner::hash::Fnv;
 use sarbox_planner::{PlannerKind, Point3};
 use serde::{Deserialize, Serialize};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -221,77 +223,133 @@ impl MissionCheck {
     }
 }
 
+/// One soak mission's outcome (an engine record).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SoakRecord {
+    /// Mission index in the soak.
+    pub job: usize,
+    /// Seed of the world and of the run.
+    pub seed: u64,
+    /// World name.
+    pub world: String,
+    /// Planner flown.
+    pub planner: PlannerKind,
+    /// What the mission showed.
+    pub check: MissionCheck,
+}
+
+impl Record for SoakRecord {
+    fn job(&self) -> usize {
+        self.job
+    }
+    fn fingerprint(&self) -> u64 {
+        let mut h = Fnv::new();
+        h.u64(self.seed);
+        h.str(&format!("{:?}", self.check));
+        h.finish()
+    }
+    fn describe(&self) -> String {
+        format!("{} on {}", self.planner.name(), self.world)
+    }
+    fn without_timing(&self) -> Self {
+        self.clone()
+    }
+}
+
+impl Experiment for SoakSpec {
+    type Job = ();
+    type Record = SoakRecord;
+    fn jobs(&self) -> Vec<()> {
+        vec![(); self.missions]
+    }
+    fn run_job(&self, i: usize, _: &()) -> Result<SoakRecord, ExperimentError> {
+        let (world, planner, seed) = self.mission(i);
+        let check = check_mission(&world, planner, seed);
+        Ok(SoakRecord { job: i, seed, world: world.name, planner, check })
+    }
+}
+
 /// Flies the soak (parallel; deterministic except `wall_s`).
 pub fn soak(spec: &SoakSpec) -> SoakReport {
     let t0 = std::time::Instant::now();
-    let checks: Vec<(usize, u64, String, PlannerKind, MissionCheck)> = (0..spec.missions)
-        .into_par_iter()
-        .map(|i| {
-            let (world, kind, seed) = spec.mission(i);
-            let name = world.name.clone();
-            let check = check_mission(&world, kind, seed);
-            (i, seed, name, kind, check)
-        })
-        .collect();
-    let mut r = SoakReport { missions: spec.missions, ..SoakReport::default() };
-    let mut per: Vec<(PlannerKind, usize)> = PlannerKind::ALL.iter().map(|k| (*k, 0)).collect();
-    let mut n_ex = std::collections::BTreeMap::<SoakIssue, usize>::new();
-    let mut example = |r: &mut SoakReport, issue, i, seed, world: &str, planner, detail: String| {
-        let n = n_ex.entry(issue).or_insert(0);
-        if *n < spec.examples_per_kind {
-            *n += 1;
-            r.examples.push(SoakExample { issue, index: i, seed, world: world.to_string(), planner, detail });
-        }
-    };
-    for (i, seed, world, kind, c) in checks {
-        if let Some(p) = per.iter_mut().find(|p| p.0 == kind) {
-            p.1 += 1;
-        }
-        r.sim_seconds += c.duration_s;
-        r.boxed_in += c.boxed_in.is_some() as usize;
-        if c.has_problem() && !c.explained_by_boxed_in() {
-            r.unexplained += 1;
-            let d = format!(
-                "collisions {}, no-fly {} (first: {:?}), fallbacks {} (first: {:?}), stuck {:?}, boxed in {:?}",
-                c.collisions, c.no_fly, c.first_violation, c.fallbacks, c.first_fallback, c.stuck, c.boxed_in
-            );
-            example(&mut r, SoakIssue::Unexplained, i, seed, &world, kind, d);
-        }
-        r.epochs += c.epochs;
-        r.collisions += c.collisions;
-        r.no_fly_incursions += c.no_fly;
-        if c.collisions > 0 {
-            example(&mut r, SoakIssue::Collision, i, seed, &world, kind, c.first_violation.clone().unwrap_or_default());
-        }
-        if c.no_fly > 0 {
-            example(&mut r, SoakIssue::NoFly, i, seed, &world, kind, c.first_violation.clone().unwrap_or_default());
-        }
-        if let Some(p) = &c.panic {
-            r.panics += 1;
-            example(&mut r, SoakIssue::Panic, i, seed, &world, kind, p.clone());
-        }
-        if let Some(e) = &c.error {
-            r.errors += 1;
-            example(&mut r, SoakIssue::Error, i, seed, &world, kind, e.clone());
-        }
-        if let Some((a, b, p)) = c.stuck {
-            r.stuck += 1;
-            let d = format!("within {STUCK_RADIUS_M} m of ({:.1}, {:.1}, {:.1}) from t = {a:.1} s to {b:.1} s", p.x, p.y, p.z);
-            example(&mut r, SoakIssue::Stuck, i, seed, &world, kind, d);
-        }
-        if let Some(n) = &c.nan {
-            r.nan += 1;
-            example(&mut r, SoakIssue::Nan, i, seed, &world, kind, n.clone());
-        }
-        if c.fallbacks > 0 {
-            r.planner_fallbacks += c.fallbacks;
-            let (t, why) = c.first_fallback.clone().unwrap_or_default();
-            example(&mut r, SoakIssue::Fallback, i, seed, &world, kind, format!("{} epoch(s); first at t = {t:.2} s: {why}", c.fallbacks));
-        }
-    }
-    r.per_planner = per;
+    // A soak job never fails: a mission's error or panic is what it counts.
+    let records = engine::run(spec, None, &|_| {}).unwrap_or_default();
+    let mut r = SoakReport::from_records(spec, &records);
     r.wall_s = t0.elapsed().as_secs_f64();
     r
+}
+
+impl SoakReport {
+    /// The counts of a soak's records (in mission order).
+    pub fn from_records(spec: &SoakSpec, records: &[SoakRecord]) -> SoakReport {
+        let mut r = SoakReport { missions: records.len(), ..SoakReport::default() };
+        let mut per: Vec<(PlannerKind, usize)> = PlannerKind::ALL.iter().map(|k| (*k, 0)).collect();
+        let mut n_ex = std::collections::BTreeMap::<SoakIssue, usize>::new();
+        let mut example = |r: &mut SoakReport, issue, i, seed, world: &str, planner, detail: String| {
+            let n = n_ex.entry(issue).or_insert(0);
+            if *n < spec.examples_per_kind {
+                *n += 1;
+                r.examples.push(SoakExample { issue, index: i, seed, world: world.to_string(), planner, detail });
+            }
+        };
+        for rec in records {
+            let (i, seed, world, kind, c) = (rec.job, rec.seed, &rec.world, rec.planner, &rec.check);
+            if let Some(p) = per.iter_mut().find(|p| p.0 == kind) {
+                p.1 += 1;
+            }
+            r.sim_seconds += c.duration_s;
+            r.boxed_in += c.boxed_in.is_some() as usize;
+            if c.has_problem() && !c.explained_by_boxed_in() {
+                r.unexplained += 1;
+                let d = format!(
+                    "collisions {}, no-fly {} (first: {:?}), fallbacks {} (first: {:?}), stuck {:?}, boxed in {:?}",
+                    c.collisions, c.no_fly, c.first_violation, c.fallbacks, c.first_fallback, c.stuck, c.boxed_in
+                );
+                example(&mut r, SoakIssue::Unexplained, i, seed, world, kind, d);
+            }
+            r.epochs += c.epochs;
+            r.collisions += c.collisions;
+            r.no_fly_incursions += c.no_fly;
+            if c.collisions > 0 {
+                example(&mut r, SoakIssue::Collision, i, seed, world, kind, c.first_violation.clone().unwrap_or_default());
+            }
+            if c.no_fly > 0 {
+                example(&mut r, SoakIssue::NoFly, i, seed, world, kind, c.first_violation.clone().unwrap_or_default());
+            }
+            if let Some(p) = &c.panic {
+                r.panics += 1;
+                example(&mut r, SoakIssue::Panic, i, seed, world, kind, p.clone());
+            }
+            if let Some(e) = &c.error {
+                r.errors += 1;
+                example(&mut r, SoakIssue::Error, i, seed, world, kind, e.clone());
+            }
+            if let Some((a, b, p)) = c.stuck {
+                r.stuck += 1;
+                let d = format!("within {STUCK_RADIUS_M} m of ({:.1}, {:.1}, {:.1}) from t = {a:.1} s to {b:.1} s", p.x, p.y, p.z);
+                example(&mut r, SoakIssue::Stuck, i, seed, world, kind, d);
+            }
+            if let Some(n) = &c.nan {
+                r.nan += 1;
+                example(&mut r, SoakIssue::Nan, i, seed, world, kind, n.clone());
+            }
+            if c.fallbacks > 0 {
+                r.planner_fallbacks += c.fallbacks;
+                let (t, why) = c.first_fallback.clone().unwrap_or_default();
+                example(
+                    &mut r,
+                    SoakIssue::Fallback,
+                    i,
+                    seed,
+                    world,
+                    kind,
+                    format!("{} epoch(s); first at t = {t:.2} s: {why}", c.fallbacks),
+                );
+            }
+        }
+        r.per_planner = per;
+        r
+    }
 }
 
 /// Flies one mission of `world` with planner `kind` and seed `seed`, and checks it.

@@ -1,15 +1,25 @@
-//! Small, deterministic statistics for comparing runs: mean, sample standard deviation,
-//! standard error, Student-t 95% confidence intervals, box-plot numbers and paired
-//! comparisons on the same seeds.
+//! The one statistics module of sarbox: mean, sample standard deviation, standard error,
+//! 95% confidence intervals, box-plot numbers, proportions and paired comparisons on the
+//! same seeds. Every table, CSV and figure takes its numbers from here.
 //!
-//! # Missing values and small samples (the policy of every function here)
-//! - Non-finite inputs (NaN, +inf, -inf) are treated as *missing* and skipped; the number
-//!   skipped is reported where a struct is returned ([`Summary::skipped`],
-//!   [`Paired::skipped`]). A metric that is undefined for a run (e.g. COP accuracy with
-//!   no reports) should be passed as NaN or filtered out beforehand; it is never read as 0.
-//! - A quantity that is undefined for the sample size is `None`, never a made-up number:
-//!   the mean, median, quartiles, min and max need n >= 1; the standard deviation, the
-//!   standard error and the confidence interval need n >= 2.
+//! # Honest at small n (the policy of every function here)
+//! - Non-finite inputs (NaN, +inf, -inf) are *missing* and skipped; the number skipped is
+//!   reported ([`Summary::skipped`], [`Paired::skipped`]). A metric undefined for a run (COP
+//!   accuracy with no reports) is passed as NaN / `None`; it is never read as 0.
+//! - A quantity the data cannot support is `None`, never a made-up number: the mean, median,
+//!   quartiles, min and max need n >= 1; the standard deviation and standard error n >= 2;
+//!   a confidence interval n >= 2 *and* some spread (a sample whose values are all equal
+//!   gives no interval: its t interval would have zero width and claim certainty it does not
+//!   have).
+//! - Bounded metrics stay in their range. Values known to lie in [0, 1] ([`Bounds::Unit`]:
+//!   COP completeness, accuracy, found share) get the Student-t interval clipped to [0, 1]
+//!   ([`IntervalMethod::ClippedStudentT`]; the clipped side then under-states nothing, it only
+//!   drops impossible values); differences of such values are clipped to [-1, 1]. Times,
+//!   distances and counts ([`Bounds::NonNegative`]) get their lower end clipped at 0. Proportions
+//!   of runs (success rate) get the Wilson score interval ([`Proportion`]), which never leaves
+//!   [0, 1] and is not degenerate at 0 % or 100 %.
+//! - A paired difference is *significant* ([`Paired::excludes_zero`]) only when its interval
+//!   exists and excludes 0; all-equal differences (zero variance) get no interval and no mark.
 //! - Nothing here panics, on any input.
 //!
 //! # Definitions
@@ -17,9 +27,12 @@
 //! - Standard error of the mean: `sd / sqrt(n)`.
 //! - 95% confidence interval of the mean: `mean ± t95(n - 1) · se`, with [`t95`] the
 //!   two-sided Student-t quantile t(0.975, df).
+//! - Wilson score interval of k successes in n: `(p + z²/2n ± z sqrt(p(1-p)/n + z²/4n²)) / (1 + z²/n)`
+//!   with p = k/n, z = [`Z975`].
 //! - Quantiles: linear interpolation between order statistics, `h = (n - 1) p`
 //!   (Hyndman & Fan type 7, the default of R and NumPy). Box-plot numbers are the
-//!   min, q1 = Q(0.25), median = Q(0.5), q3 = Q(0.75) and max.
+//!   min, q1 = Q(0.25), median = Q(0.5), q3 = Q(0.75) and max; Tukey whiskers
+//!   ([`BoxStats`]) reach the most extreme data within 1.5 IQR of the box.
 //! - Paired comparison: differences `d_i = a_i - b_i` of the same seeds, the mean of
 //!   `d` with its Student-t 95% CI (a paired t interval), and counts of `a_i > b_i`
 //!   (wins), `a_i < b_i` (losses) and exact equality (ties).
@@ -99,13 +112,10 @@ pub fn std_error(xs: &[f64]) -> Option<f64> {
     sd_of(&f).map(|sd| sd / (f.len() as f64).sqrt())
 }
 
-/// Student-t 95% confidence interval (lo, hi) of the mean of the finite values (None when fewer than 2).
+/// Student-t 95% confidence interval (lo, hi) of the mean of the finite values (None when
+/// fewer than 2, or when every value is equal).
 pub fn ci95(xs: &[f64]) -> Option<(f64, f64)> {
-    let f = finite(xs);
-    let m = mean_of(&f)?;
-    let sd = sd_of(&f)?;
-    let h = t95(f.len() - 1) * (sd / (f.len() as f64).sqrt());
-    Some((m - h, m + h))
+    Summary::of(xs)?.ci95.map(|c| (c.lo, c.hi))
 }
 
 /// Type-7 quantile of already sorted finite values; `p` is clamped to [0, 1].
@@ -133,6 +143,74 @@ pub fn median(xs: &[f64]) -> Option<f64> {
     quantile(xs, 0.5)
 }
 
+/// The range a metric's values are known to lie in; intervals never leave it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Bounds {
+    /// Any real value.
+    Unbounded,
+    /// Values in [0, 1] (shares, completeness, accuracy); differences lie in [-1, 1].
+    Unit,
+    /// Values >= 0 (times, distances, counts); differences are unbounded.
+    NonNegative,
+}
+
+impl Bounds {
+    fn clip(self, lo: f64, hi: f64, diff: bool) -> (f64, f64, bool) {
+        match self {
+            Bounds::Unbounded => (lo, hi, false),
+            Bounds::NonNegative if diff => (lo, hi, false),
+            Bounds::NonNegative => (lo.max(0.0), hi, lo < 0.0),
+            Bounds::Unit => {
+                let (a, b) = if diff { (-1.0, 1.0) } else { (0.0, 1.0) };
+                let (l, h) = (lo.max(a), hi.min(b));
+                (l, h, l != lo || h != hi)
+            }
+        }
+    }
+}
+
+/// How an interval was computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum IntervalMethod {
+    /// mean ± t95(n - 1) · se.
+    StudentT,
+    /// The Student-t interval, clipped to the metric's [`Bounds`].
+    ClippedStudentT,
+    /// The Wilson score interval of a proportion.
+    Wilson,
+}
+
+/// A 95% confidence interval.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+    /// How it was computed.
+    pub method: IntervalMethod,
+}
+
+impl Interval {
+    /// True when the interval lies strictly above or strictly below 0.
+    pub fn excludes_zero(&self) -> bool {
+        self.lo > 0.0 || self.hi < 0.0
+    }
+    /// Half the width.
+    pub fn half_width(&self) -> f64 {
+        0.5 * (self.hi - self.lo)
+    }
+}
+
+fn t_interval(mean: f64, sd: f64, n: usize, bounds: Bounds, diff: bool) -> Option<Interval> {
+    if n < 2 || sd <= 0.0 {
+        return None;
+    }
+    let h = t95(n - 1) * (sd / (n as f64).sqrt());
+    let (lo, hi, clipped) = bounds.clip(mean - h, mean + h, diff);
+    Some(Interval { lo, hi, method: if clipped { IntervalMethod::ClippedStudentT } else { IntervalMethod::StudentT } })
+}
+
 /// Mean, spread, 95% CI and box-plot numbers of a sample's finite values.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -146,10 +224,8 @@ pub struct Summary {
     pub sd: Option<f64>,
     /// Standard error of the mean, sd / sqrt(n) (None when n < 2).
     pub se: Option<f64>,
-    /// Lower end of the Student-t 95% CI of the mean (None when n < 2).
-    pub ci95_lo: Option<f64>,
-    /// Upper end of the Student-t 95% CI of the mean (None when n < 2).
-    pub ci95_hi: Option<f64>,
+    /// 95% CI of the mean (None when n < 2 or every value is equal); clipped to the bounds.
+    pub ci95: Option<Interval>,
     /// Median (type-7 quantile 0.5).
     pub median: f64,
     /// Smallest value.
@@ -163,15 +239,20 @@ pub struct Summary {
 }
 
 impl Summary {
-    /// Summarises the finite values of `xs`; None when there are none (empty or all NaN/inf).
+    /// Summarises the finite values of an unbounded metric; None when there are none.
     pub fn of(xs: &[f64]) -> Option<Summary> {
+        Self::of_bounded(xs, Bounds::Unbounded)
+    }
+
+    /// Summarises the finite values of a metric known to lie within `bounds`.
+    pub fn of_bounded(xs: &[f64], bounds: Bounds) -> Option<Summary> {
         let f = finite(xs);
         let skipped = xs.len() - f.len();
         let n = f.len();
         let mean = mean_of(&f)?;
         let sd = sd_of(&f);
         let se = sd.map(|s| s / (n as f64).sqrt());
-        let half = se.map(|s| t95(n - 1) * s);
+        let ci95 = sd.and_then(|sd| t_interval(mean, sd, n, bounds, false));
         let mut sorted = f;
         sorted.sort_by(f64::total_cmp);
         Some(Summary {
@@ -180,8 +261,7 @@ impl Summary {
             mean,
             sd,
             se,
-            ci95_lo: half.map(|h| mean - h),
-            ci95_hi: half.map(|h| mean + h),
+            ci95,
             median: quantile_sorted(&sorted, 0.5)?,
             min: *sorted.first()?,
             max: *sorted.last()?,
@@ -191,19 +271,88 @@ impl Summary {
     }
 
     /// Summarises optional values (e.g. per-run COP accuracy), counting each `None` as skipped.
-    pub fn of_options(xs: &[Option<f64>]) -> Option<Summary> {
+    pub fn of_options(xs: &[Option<f64>], bounds: Bounds) -> Option<Summary> {
         let v: Vec<f64> = xs.iter().map(|x| x.unwrap_or(f64::NAN)).collect();
-        Summary::of(&v)
+        Summary::of_bounded(&v, bounds)
     }
 
-    /// Half-width of the 95% CI (None when n < 2).
-    pub fn ci95_half_width(&self) -> Option<f64> {
-        Some(0.5 * (self.ci95_hi? - self.ci95_lo?))
+    /// True when every value is the same (n >= 2 and no spread).
+    pub fn all_equal(&self) -> bool {
+        self.n >= 2 && self.min == self.max
     }
 
     /// Interquartile range q3 - q1.
     pub fn iqr(&self) -> f64 {
         self.q3 - self.q1
+    }
+}
+
+/// Tukey box-plot numbers: whiskers at the most extreme data within 1.5 IQR of the box.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BoxStats {
+    /// Lower whisker.
+    pub lo: f64,
+    /// First quartile.
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Upper whisker.
+    pub hi: f64,
+}
+
+impl BoxStats {
+    /// The box of the finite values of `xs` (None when there are none).
+    pub fn of(xs: &[f64]) -> Option<BoxStats> {
+        let s = Summary::of(xs)?;
+        let mut v = finite(xs);
+        v.sort_by(f64::total_cmp);
+        let reach = 1.5 * s.iqr();
+        let lo = v.iter().copied().find(|x| *x >= s.q1 - reach).unwrap_or(s.q1);
+        let hi = v.iter().rev().copied().find(|x| *x <= s.q3 + reach).unwrap_or(s.q3);
+        Some(BoxStats { lo: lo.min(s.q1), q1: s.q1, median: s.median, q3: s.q3, hi: hi.max(s.q3) })
+    }
+}
+
+/// A proportion of runs (e.g. runs that found every target) with its Wilson 95% interval.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Proportion {
+    /// Runs with the property.
+    pub k: usize,
+    /// Runs.
+    pub n: usize,
+    /// k / n (None when n = 0).
+    pub share: Option<f64>,
+    /// Wilson score 95% interval (None when n < 2).
+    pub ci95: Option<Interval>,
+}
+
+impl Proportion {
+    /// k of n.
+    pub fn new(k: usize, n: usize) -> Self {
+        let k = k.min(n);
+        let share = (n > 0).then(|| k as f64 / n as f64);
+        let ci95 = (n >= 2).then(|| {
+            let (p, nf, z) = (k as f64 / n as f64, n as f64, Z975);
+            let z2 = z * z;
+            let centre = (p + z2 / (2.0 * nf)) / (1.0 + z2 / nf);
+            let half = z * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt() / (1.0 + z2 / nf);
+            // At 0 % and 100 % the interval ends at 0 and 1 exactly (rounding would leave 1 - 1e-16).
+            let lo = if k == 0 { 0.0 } else { (centre - half).max(0.0) };
+            let hi = if k == n { 1.0 } else { (centre + half).min(1.0) };
+            Interval { lo, hi, method: IntervalMethod::Wilson }
+        });
+        Self { k, n, share, ci95 }
+    }
+    /// The proportion of `true` values.
+    pub fn of(flags: impl IntoIterator<Item = bool>) -> Self {
+        let (mut k, mut n) = (0, 0);
+        for f in flags {
+            n += 1;
+            k += usize::from(f);
+        }
+        Self::new(k, n)
     }
 }
 
@@ -218,8 +367,8 @@ pub struct Paired {
     pub mean_diff: Option<f64>,
     /// Sample standard deviation of the differences (None when n < 2).
     pub sd_diff: Option<f64>,
-    /// Paired Student-t 95% CI (lo, hi) of the mean difference (None when n < 2).
-    pub ci95: Option<(f64, f64)>,
+    /// Paired 95% CI of the mean difference (None when n < 2 or every difference is equal).
+    pub ci95: Option<Interval>,
     /// Pairs with a_i > b_i (for a lower-is-better metric such as latency these are a's losses).
     pub wins: usize,
     /// Pairs with a_i < b_i.
@@ -231,11 +380,11 @@ pub struct Paired {
 impl Paired {
     /// True when the 95% CI lies strictly above 0: a is significantly larger than b.
     pub fn a_greater(&self) -> bool {
-        self.ci95.is_some_and(|(lo, _)| lo > 0.0)
+        self.ci95.is_some_and(|c| c.lo > 0.0)
     }
     /// True when the 95% CI lies strictly below 0: a is significantly smaller than b.
     pub fn a_smaller(&self) -> bool {
-        self.ci95.is_some_and(|(_, hi)| hi < 0.0)
+        self.ci95.is_some_and(|c| c.hi < 0.0)
     }
     /// True when the 95% CI excludes 0 (a significant difference either way).
     pub fn excludes_zero(&self) -> bool {
@@ -248,6 +397,12 @@ impl Paired {
 /// Pairs are formed for the common prefix `0..min(a.len(), b.len())`; the unmatched tail
 /// and every pair with a non-finite member are counted in [`Paired::skipped`].
 pub fn paired(a: &[f64], b: &[f64]) -> Paired {
+    paired_bounded(a, b, Bounds::Unbounded)
+}
+
+/// [`paired`] for a metric within `bounds` (the interval of the difference stays within the
+/// range a difference can take, [-1, 1] for [`Bounds::Unit`]).
+pub fn paired_bounded(a: &[f64], b: &[f64], bounds: Bounds) -> Paired {
     let common = a.len().min(b.len());
     let tail = a.len().max(b.len()) - common;
     let mut d = Vec::with_capacity(common);
@@ -270,10 +425,7 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
     let mean_diff = mean_of(&d);
     let sd_diff = sd_of(&d);
     let ci95 = match (mean_diff, sd_diff) {
-        (Some(m), Some(sd)) => {
-            let h = t95(n - 1) * (sd / (n as f64).sqrt());
-            Some((m - h, m + h))
-        }
+        (Some(m), Some(sd)) => t_interval(m, sd, n, bounds, true),
         _ => None,
     };
     Paired { n, skipped: bad + tail, mean_diff, sd_diff, ci95, wins, losses, ties }

@@ -1,10 +1,12 @@
-//! The 3D experiment harness: job order, determinism across thread counts, shard + merge,
-//! the paired statistics on a constructed case, serde round trip, and errors on bad specs.
+//! The 3D comparison on the engine: job order, determinism across thread counts, shard +
+//! merge, the paired statistics on a constructed case, serde round trip, and errors on bad specs.
 
 use sarbox_planner::PlannerKind;
 use sarbox_sim::experiments::mission3d::{
-    ALL_WORLDS, Compare3dError, Compare3dResult, Compare3dSpec, Metric, PlannerOverride, Run3d, RunCurves, compare3d, merge,
+    Compare3dSpec, PlannerOverride, Run3dRecord, RunCurves, curves_csv, mean_success_curve, records_csv, run as run3d,
 };
+use sarbox_sim::experiments::table::ALL_GROUPS;
+use sarbox_sim::experiments::{ExperimentError, MergeError, Results, Shard, engine};
 use sarbox_sim::mission::EndReason;
 use sarbox_sim::world::World;
 use std::path::PathBuf;
@@ -23,29 +25,37 @@ fn tiny() -> Compare3dSpec {
     spec
 }
 
-fn on_threads(n: usize, spec: &Compare3dSpec) -> Compare3dResult {
+fn on_threads(n: usize, spec: &Compare3dSpec) -> Vec<Run3dRecord> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().expect("thread pool");
-    pool.install(|| compare3d(spec)).expect("valid spec")
+    pool.install(|| run3d(spec, &|_| {})).expect("valid spec")
+}
+
+fn strip(rs: &[Run3dRecord]) -> Vec<Run3dRecord> {
+    use sarbox_sim::experiments::Record;
+    rs.iter().map(Record::without_timing).collect()
+}
+
+fn results(spec: &Compare3dSpec) -> Results<Compare3dSpec, Run3dRecord> {
+    Results::new(spec.clone(), run3d(spec, &|_| {}).unwrap())
 }
 
 #[test]
 fn job_order_is_world_then_planner_then_seed_and_shards_partition_it() {
     let mut spec = tiny();
     spec.worlds.push(("small2".into(), small()));
-    let jobs = spec.all_jobs();
+    let jobs = spec.job_list();
     assert_eq!(jobs.len(), 2 * 2 * 2);
     let key: Vec<(usize, PlannerKind, u64)> = jobs.iter().map(|j| (j.world, j.planner, j.seed)).collect();
     assert_eq!(key[0], (0, PlannerKind::Shrinking, 7));
     assert_eq!(key[1], (0, PlannerKind::Shrinking, 8));
     assert_eq!(key[2], (0, PlannerKind::Lawnmower, 7));
     assert_eq!(key[4], (1, PlannerKind::Shrinking, 7));
-    assert!(jobs.iter().enumerate().all(|(i, j)| j.index == i));
     let mut seen = vec![0; jobs.len()];
     for k in 0..3 {
-        spec.shard = Some((k, 3));
-        for j in spec.jobs() {
-            assert_eq!(j.index % 3, k);
-            seen[j.index] += 1;
+        let shard = Shard::new(k, 3).unwrap();
+        for i in (0..jobs.len()).filter(|i| shard.contains(*i)) {
+            assert_eq!(i % 3, k);
+            seen[i] += 1;
         }
     }
     assert!(seen.iter().all(|&c| c == 1), "every job in exactly one shard: {seen:?}");
@@ -71,14 +81,14 @@ fn results_are_identical_on_one_and_two_threads_and_in_job_order() {
     let spec = tiny();
     let a = on_threads(1, &spec);
     let b = on_threads(2, &spec);
-    assert_eq!(a.without_timing(), b.without_timing());
-    assert_eq!(a.runs.len(), 4);
-    assert!(a.runs.iter().enumerate().all(|(i, r)| r.job == i));
+    assert_eq!(strip(&a), strip(&b));
+    assert_eq!(a.len(), 4);
+    assert!(a.iter().enumerate().all(|(i, r)| r.job == i));
     assert_eq!(
-        a.runs.iter().map(|r| (r.planner, r.seed)).collect::<Vec<_>>(),
+        a.iter().map(|r| (r.planner, r.seed)).collect::<Vec<_>>(),
         vec![(PlannerKind::Shrinking, 7), (PlannerKind::Shrinking, 8), (PlannerKind::Lawnmower, 7), (PlannerKind::Lawnmower, 8)]
     );
-    for r in &a.runs {
+    for r in &a {
         assert_eq!(r.violations, 0, "{:?} seed {}", r.planner, r.seed);
         assert_eq!(r.targets, 2);
         let c = r.curves.as_ref().expect("curves kept");
@@ -86,81 +96,86 @@ fn results_are_identical_on_one_and_two_threads_and_in_job_order() {
         assert!(c.success.iter().all(|&(_, p)| (0.0..=1.0 + 1e-9).contains(&p)));
     }
     // Summaries and the paired row exist and agree with the runs.
-    let row = a.row("small", PlannerKind::Shrinking).unwrap();
+    let t = spec.table(&a);
+    let row = t.row("small", "shrinking").unwrap();
     assert_eq!(row.runs, 2);
-    let mean = a.values("small", PlannerKind::Shrinking, Metric::Completeness).iter().sum::<f64>() / 2.0;
-    assert!((row.completeness.unwrap().mean - mean).abs() < 1e-12);
-    let p = a.paired_row("small", PlannerKind::Shrinking).unwrap();
-    assert_eq!((p.pairs, p.baseline), (2, PlannerKind::Lawnmower));
-    assert!(a.paired_row("small", PlannerKind::Lawnmower).is_none(), "the baseline is not compared with itself");
-    assert!(a.overall.is_empty(), "one world: no pooled rows");
+    let mean = a.iter().filter(|r| r.planner == PlannerKind::Shrinking).filter_map(|r| r.completeness).sum::<f64>() / 2.0;
+    assert!((t.summary(row, "completeness").unwrap().mean - mean).abs() < 1e-12);
+    let p = t.paired_row("small", "shrinking").unwrap();
+    assert_eq!((p.pairs, p.baseline.as_str()), (2, "lawnmower"));
+    assert!(t.paired_row("small", "lawnmower").is_none(), "the baseline is not compared with itself");
+    assert!(t.row(ALL_GROUPS, "shrinking").is_none(), "one world: no pooled rows");
     // Figure data: the mean success curve covers 0..=time limit at 1 s.
-    let curve = a.mean_success_curve("small", PlannerKind::Lawnmower);
+    let lm: Vec<&Run3dRecord> = a.iter().filter(|r| r.planner == PlannerKind::Lawnmower).collect();
+    let curve = mean_success_curve(&lm, 120.0);
     assert_eq!(curve.len(), 121);
     assert!(curve.windows(2).all(|w| w[1].0 - w[0].0 == 1.0));
     // Text outputs are well formed.
-    let md = a.to_markdown();
-    assert!(md.contains("### small") && md.contains("| shrinking |") && md.contains("Paired on the same seeds (planner − lawnmower)"));
-    let csv = a.runs_csv();
+    let md = t.to_markdown("Planner");
+    assert!(
+        md.contains("### small") && md.contains("| shrinking |") && md.contains("Paired on the same seeds (Planner − lawnmower)"),
+        "{md}"
+    );
+    let csv = records_csv(&a);
     let header_cols = csv.lines().next().unwrap().split(',').count();
     assert_eq!(csv.lines().count(), 5);
     assert!(csv.lines().all(|l| l.split(',').count() == header_cols), "{csv}");
-    let sc = a.summary_csv();
+    let sc = t.summary_csv();
     let hc = sc.lines().next().unwrap().split(',').count();
     assert!(sc.lines().all(|l| l.split(',').count() == hc), "{sc}");
-    let pc = a.paired_csv();
+    let pc = t.paired_csv();
     let hp = pc.lines().next().unwrap().split(',').count();
     assert!(pc.lines().all(|l| l.split(',').count() == hp), "{pc}");
-    assert_eq!(a.curves_csv().lines().skip(1).filter(|l| l.starts_with("small,lawnmower,7,")).count(), 121);
+    assert_eq!(curves_csv(&a).lines().skip(1).filter(|l| l.starts_with("small,lawnmower,7,")).count(), 121);
 }
 
 #[test]
 fn shards_merged_equal_the_unsharded_result() {
     let mut spec = tiny();
     spec.keep_curves = false;
-    let whole = compare3d(&spec).unwrap();
-    let shards: Vec<Compare3dResult> = (0..3)
+    let whole = results(&spec);
+    let shards: Vec<Results<Compare3dSpec, Run3dRecord>> = (0..3)
         .map(|k| {
             let mut s = spec.clone();
-            s.shard = Some((k, 3));
-            compare3d(&s).unwrap()
+            s.shard = Some(Shard::new(k, 3).unwrap());
+            results(&s)
         })
         .collect();
-    assert_eq!(shards.iter().map(|s| s.runs.len()).sum::<usize>(), whole.runs.len());
+    assert_eq!(shards.iter().map(|s| s.records.len()).sum::<usize>(), whole.records.len());
     // Order of the shards and a duplicated shard do not matter.
     let mut shuffled = shards.clone();
     shuffled.reverse();
     shuffled.push(shards[1].clone());
-    let merged = merge(shuffled).unwrap();
+    let merged = engine::merge(shuffled).unwrap();
     assert_eq!(merged.spec, spec);
-    assert_eq!(merged.without_timing(), whole.without_timing());
+    assert_eq!(strip(&merged.records), strip(&whole.records));
 }
 
 #[test]
 fn merge_refuses_different_specs_versions_and_nothing() {
     let spec = tiny();
-    let a = Compare3dResult::from_runs(spec.clone(), vec![]);
+    let a: Results<Compare3dSpec, Run3dRecord> = Results::new(spec.clone(), vec![]);
     let mut other = spec.clone();
     other.seeds = 3;
-    let b = Compare3dResult::from_runs(other, vec![]);
-    assert!(matches!(merge(vec![a.clone(), b]), Err(Compare3dError::Merge(_))));
+    let b = Results::new(other, vec![]);
+    assert_eq!(engine::merge(vec![a.clone(), b]), Err(MergeError::DifferentSpec { index: 1 }));
     let mut c = a.clone();
     c.version = "0.0.0-other".into();
-    assert!(matches!(merge(vec![a.clone(), c]), Err(Compare3dError::Merge(_))));
-    assert!(matches!(merge(vec![]), Err(Compare3dError::Merge(_))));
+    assert!(matches!(engine::merge(vec![a.clone(), c]), Err(MergeError::DifferentVersion { index: 1, .. })));
+    assert_eq!(engine::merge::<Compare3dSpec, Run3dRecord>(vec![]), Err(MergeError::Nothing));
     // Conflicting copies of one job.
     let r1 = run(0, "small", PlannerKind::Shrinking, 7, Some(1.0), Some(1.0), Some(10.0));
     let mut r2 = r1.clone();
     r2.fingerprint ^= 1;
-    let x = Compare3dResult::from_runs(spec.clone(), vec![r1]);
-    let y = Compare3dResult::from_runs(spec, vec![r2]);
-    assert!(matches!(merge(vec![x, y]), Err(Compare3dError::Merge(_))));
+    let x = Results::new(spec.clone(), vec![r1]);
+    let y = Results::new(spec, vec![r2]);
+    assert_eq!(engine::merge(vec![x, y]), Err(MergeError::ConflictingJob { job: 0 }));
 }
 
 #[test]
 fn bad_specs_are_errors_naming_the_field_not_panics() {
     let field_of = |s: &Compare3dSpec| match s.validate() {
-        Err(Compare3dError::Spec { field, .. }) => field,
+        Err(ExperimentError::Spec { field, .. }) => field,
         other => panic!("expected a spec error, got {other:?}"),
     };
     let mut s = tiny();
@@ -175,9 +190,9 @@ fn bad_specs_are_errors_naming_the_field_not_panics() {
     let mut s = tiny();
     s.seeds = 0;
     assert_eq!(field_of(&s), "seeds");
-    for shard in [(0, 0), (3, 3)] {
+    for (index, count) in [(0, 0), (3, 3)] {
         let mut s = tiny();
-        s.shard = Some(shard);
+        s.shard = Some(Shard { index, count });
         assert_eq!(field_of(&s), "shard");
     }
     let mut s = tiny();
@@ -195,15 +210,16 @@ fn bad_specs_are_errors_naming_the_field_not_panics() {
     let mut s = tiny();
     s.worlds[0].1.map.grid_n = 0;
     assert_eq!(field_of(&s), "worlds[0] (small)");
-    assert!(compare3d(&s).is_err());
+    assert!(run3d(&s, &|_| {}).is_err());
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run(job: usize, world: &str, planner: PlannerKind, seed: u64, compl: Option<f64>, acc: Option<f64>, lat: Option<f64>) -> Run3d {
-    Run3d {
+fn run(job: usize, world: &str, planner: PlannerKind, seed: u64, compl: Option<f64>, acc: Option<f64>, lat: Option<f64>) -> Run3dRecord {
+    Run3dRecord {
         job,
         world: world.into(),
         planner,
+        arm: planner.name().into(),
         seed_index: seed as u32,
         seed,
         targets: 4,
@@ -249,56 +265,65 @@ fn paired_rows_on_a_constructed_case() {
         run(9, "b", l, 0, Some(0.25), Some(1.0), Some(280.0)),
         run(10, "b", l, 1, Some(0.25), Some(1.0), Some(290.0)),
     ];
-    runs.reverse(); // from_runs sorts by job
-    let res = Compare3dResult::from_runs(spec, runs);
-    assert!(res.runs.iter().enumerate().all(|(i, r)| r.job == i));
+    runs.reverse(); // Results::new sorts by job
+    let res = Results::new(spec, runs);
+    assert!(res.records.iter().enumerate().all(|(i, r)| r.job == i));
+    let t = res.spec.table(&res.records);
+    let d = |world: &str, metric: &str| {
+        let p = t.paired_row(world, s.name()).unwrap();
+        p.metrics.iter().find(|(m, _)| m == metric).unwrap().1
+    };
 
-    let p = res.paired_row("a", s).unwrap();
-    assert_eq!((p.pairs, p.baseline), (3, l));
-    let c = p.completeness;
+    let p = t.paired_row("a", s.name()).unwrap();
+    assert_eq!((p.pairs, p.baseline.as_str()), (3, l.name()));
+    let c = d("a", "completeness");
     assert_eq!((c.n, c.wins, c.losses, c.ties), (3, 2, 0, 1));
     let mean = 1.0 / 3.0;
     let half = 4.302_653 * (1.0_f64 / 12.0).sqrt() / 3.0_f64.sqrt();
     assert!((c.mean_diff.unwrap() - mean).abs() < 1e-12);
-    let (lo, hi) = c.ci95.unwrap();
-    assert!((lo - (mean - half)).abs() < 1e-5 && (hi - (mean + half)).abs() < 1e-5, "{lo} {hi}");
-    let a = p.accuracy;
+    // The t interval [mean - half, mean + half] reaches past +1, the largest difference two
+    // completeness values can have: its upper end is clipped there.
+    let ci = c.ci95.unwrap();
+    assert!(mean + half > 1.0);
+    assert!((ci.lo - (mean - half)).abs() < 1e-5 && ci.hi == 1.0, "{ci:?}");
+    assert_eq!(ci.method, sarbox_sim::metrics::stats::IntervalMethod::ClippedStudentT);
+    let a = d("a", "accuracy");
     assert_eq!((a.n, a.skipped), (2, 1), "a pair with an undefined accuracy is skipped, never read as 0");
     assert!((a.mean_diff.unwrap() - 0.5).abs() < 1e-12);
-    let t = p.latency_mean_s;
-    assert_eq!((t.wins, t.losses), (0, 3));
-    assert!((t.mean_diff.unwrap() + 150.0).abs() < 1e-9);
-    let (lo, hi) = t.ci95.unwrap();
+    let lat = d("a", "latency_mean_s");
+    assert_eq!((lat.wins, lat.losses), (0, 3));
+    assert!((lat.mean_diff.unwrap() + 150.0).abs() < 1e-9);
+    let ci = lat.ci95.unwrap();
     let half = 4.302_653 * 50.0 / 3.0_f64.sqrt();
-    assert!((lo - (-150.0 - half)).abs() < 1e-3 && (hi - (-150.0 + half)).abs() < 1e-3);
-    assert!(t.a_smaller() && !c.a_greater());
+    assert!((ci.lo - (-150.0 - half)).abs() < 1e-3 && (ci.hi - (-150.0 + half)).abs() < 1e-3);
+    assert!(lat.a_smaller() && !c.a_greater());
+    // Completeness differences stay within [-1, 1].
+    assert!(c.ci95.unwrap().lo >= -1.0 && c.ci95.unwrap().hi <= 1.0);
 
     // Pairing is by seed: world b has two pairs; the pooled row has five.
-    let pb = res.paired_row("b", s).unwrap();
-    assert_eq!(pb.pairs, 2);
-    assert_eq!(pb.completeness.mean_diff, Some(-0.125));
-    let all = res.paired_row(ALL_WORLDS, s).unwrap();
-    assert_eq!(all.pairs, 5);
+    assert_eq!(t.paired_row("b", s.name()).unwrap().pairs, 2);
+    assert_eq!(d("b", "completeness").mean_diff, Some(-0.125));
+    assert_eq!(t.paired_row(ALL_GROUPS, s.name()).unwrap().pairs, 5);
 
     // Summaries: accuracy skips the undefined value; pooled rows count every world.
-    let rl = res.row("a", l).unwrap();
-    assert_eq!(rl.accuracy.unwrap().n, 2);
-    assert_eq!(rl.accuracy.unwrap().skipped, 1);
-    assert_eq!(res.row(ALL_WORLDS, s).unwrap().runs, 6);
-    assert_eq!(res.row("b", l).unwrap().runs, 2);
-    assert_eq!(res.values("a", l, Metric::Accuracy), vec![0.5, 0.5]);
-    assert_eq!(res.mean_success_curve("a", s)[5], (5.0, 0.5), "a curve keeps its last value");
-    let md = res.to_markdown();
-    assert!(md.contains("### All worlds pooled") && md.contains("(1 w/o reports)"));
+    let rl = t.row("a", l.name()).unwrap();
+    let acc = t.summary(rl, "accuracy").unwrap();
+    assert_eq!((acc.n, acc.skipped), (2, 1));
+    assert_eq!(t.row(ALL_GROUPS, s.name()).unwrap().runs, 6);
+    assert_eq!(t.row("b", l.name()).unwrap().runs, 2);
+    let sa: Vec<&Run3dRecord> = res.records.iter().filter(|r| r.world == "a" && r.planner == s).collect();
+    assert_eq!(mean_success_curve(&sa, 300.0)[5], (5.0, 0.5), "a curve keeps its last value");
+    let md = t.to_markdown("Planner");
+    assert!(md.contains("### All groups pooled") && md.contains("(2 of 3 runs)"), "{md}");
 }
 
 #[test]
 fn result_round_trips_through_ron_and_keeps_spec_and_version() {
-    let res = compare3d(&tiny()).unwrap();
+    let res = results(&tiny());
     assert_eq!(res.version, env!("CARGO_PKG_VERSION"));
     assert_eq!(res.spec, tiny());
     let text = ron::to_string(&res).expect("serialise");
-    let back: Compare3dResult = ron::from_str(&text).expect("deserialise");
+    let back: Results<Compare3dSpec, Run3dRecord> = ron::from_str(&text).expect("deserialise");
     assert_eq!(back, res);
     // A spec written by hand with defaults for the optional fields.
     let spec_text = ron::to_string(&tiny()).unwrap();
@@ -310,13 +335,15 @@ fn result_round_trips_through_ron_and_keeps_spec_and_version() {
 fn progress_sees_every_run_and_does_not_change_the_result() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let mut spec = tiny();
-    spec.shard = Some((1, 2));
+    spec.shard = Some(Shard::new(1, 2).unwrap());
     let calls = AtomicUsize::new(0);
-    let with = sarbox_sim::experiments::mission3d::compare3d_with_progress(&spec, &|r| {
-        assert_eq!(r.job % 2, 1);
+    let with = run3d(&spec, &|d| {
+        assert_eq!(d.total, 2);
+        assert!(d.label.contains("on small, seed"), "{}", d.label);
         calls.fetch_add(1, Ordering::Relaxed);
     })
     .unwrap();
     assert_eq!(calls.load(Ordering::Relaxed), 2);
-    assert_eq!(with.without_timing(), compare3d(&spec).unwrap().without_timing());
+    assert!(with.iter().all(|r| r.job % 2 == 1));
+    assert_eq!(strip(&with), strip(&run3d(&spec, &|_| {}).unwrap()));
 }

@@ -1,0 +1,244 @@
+//! Handlers of the single-mission commands: run, check, worlds, plot, export, soak.
+
+use super::*;
+use anyhow::{Context as _, anyhow};
+use indicatif::{ProgressBar, ProgressStyle};
+use sarbox::bundled;
+use sarbox::experiments;
+use sarbox::export::{self, Format, PathSource};
+use sarbox::runfolder::{self, RunConfig, RunFolderWriter, SavedRun};
+use sarbox_sim::mission::{self, MissionError};
+use sarbox_sim::world::World;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+// ------------------------------------------------------------------------------------------
+// run
+// ------------------------------------------------------------------------------------------
+
+pub(super) fn run(a: RunArgs) -> Res {
+    let mut cfg = match &a.config {
+        Some(p) => RunConfig::load(p).map_err(folder_fail)?,
+        None => {
+            let arg = a.world.clone().unwrap_or_else(|| bundled::DEFAULT_WORLD.to_string());
+            let path = bundled::resolve_world(&arg);
+            let world = World::load(&path).input()?;
+            RunConfig::new(world, 0)
+        }
+    };
+    if let Some(s) = a.seed {
+        cfg.seed = s;
+    }
+    if let Some(p) = a.planner {
+        cfg.world.planner.kind = p;
+    }
+    if let Some(n) = a.iterations {
+        cfg.world.planner.pomcp.iterations = n;
+    }
+    cfg.sarbox_version = sarbox::VERSION.to_string();
+    cfg.world.validate().input()?;
+    cfg.world.planner_config().validate().map_err(|e| anyhow!("planner: {e}")).input()?;
+
+    let planner = cfg.world.planner.kind.name();
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(runfolder::default_name(&cfg.world.name, planner, cfg.seed)));
+    let writer = RunFolderWriter::create(&out).map_err(folder_fail)?;
+
+    // Fly in a worker thread; a spinner on stderr shows that it is alive.
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_style(ProgressStyle::with_template("{spinner} {msg} [{elapsed}]").expect("valid template"));
+    spinner.set_message(format!(
+        "flying `{}` with {planner}, seed {} (mission limit {:.0} s sim time)",
+        cfg.world.name, cfg.seed, cfg.world.mission.time_limit_s
+    ));
+    spinner.enable_steady_tick(Duration::from_millis(120));
+    let wall = Instant::now();
+    let (world, opts) = (cfg.world.clone(), cfg.options());
+    let live = spinner.clone();
+    let name = cfg.world.name.clone();
+    let result = std::thread::spawn(move || {
+        mission::run_world_with(&world, None, &opts, &mut |p| {
+            live.set_message(format!(
+                "flying `{name}` with {planner}: t = {:.0} s, epoch {}, {}/{} targets reported",
+                p.t_s, p.epochs, p.reported, p.expected
+            ));
+        })
+    })
+    .join();
+    spinner.finish_and_clear();
+    let report = match result {
+        Ok(Ok(r)) => r,
+        Ok(Err(MissionError::World(e))) => return Err(Fail::Input(e.into())),
+        Ok(Err(e)) => return Err(Fail::Run(anyhow!(e).context("the mission could not be flown"))),
+        Err(_) => return Err(Fail::Run(anyhow!("the mission panicked (a bug: please report it with the world and seed)"))),
+    };
+    let tracks: std::collections::BTreeSet<usize> = report.reports.iter().map(|r| r.track).collect();
+    eprintln!(
+        "flown: {:.1} s sim time in {:.2} s wall ({:.0}x real time), {} epochs, {}/{} targets reported",
+        report.duration_s,
+        wall.elapsed().as_secs_f64(),
+        report.duration_s / wall.elapsed().as_secs_f64().max(1e-9),
+        report.epochs.len(),
+        tracks.len(),
+        report.expected_targets
+    );
+
+    runfolder::write_results(&writer, &cfg, &report).map_err(folder_fail)?;
+    if !a.no_figures
+        && let Err(e) = sarbox::plot::run_figures(writer.dir(), &cfg.world, &report)
+    {
+        eprintln!("warning: figures not drawn: {e}");
+    }
+    if cfg.world.map.origin.is_some() {
+        for f in [Format::Plan, Format::GeoJson] {
+            match export::export_text(&cfg.world, &report, f, PathSource::Flown) {
+                Ok(t) => writer.write(&format!("path.{}", f.extension()), t.as_bytes()).map_err(folder_fail)?,
+                Err(e) => eprintln!("warning: {} export skipped: {e}", f.extension()),
+            }
+        }
+    }
+    let dir = writer.commit().map_err(folder_fail)?;
+    if !report.violations.is_empty() {
+        eprintln!("warning: {} invariant violation(s) recorded (see report.json `violations`)", report.violations.len());
+    }
+    print!("{}", std::fs::read_to_string(dir.join("summary.txt")).unwrap_or_else(|_| runfolder::summary_text(&report)));
+    println!("run folder:  {}", dir.display());
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// check, worlds
+// ------------------------------------------------------------------------------------------
+
+pub(super) fn check(a: CheckArgs) -> Res {
+    let mut bad = 0;
+    for w in &a.worlds {
+        let path = bundled::resolve_world(w);
+        match World::load(&path) {
+            Ok(world) => println!("ok: {}", bundled::summary(&world)),
+            Err(e) => {
+                eprintln!("{e}");
+                bad += 1;
+            }
+        }
+    }
+    if bad > 0 {
+        return Err(Fail::Input(anyhow!("{bad} of {} world file(s) invalid", a.worlds.len())));
+    }
+    Ok(())
+}
+
+pub(super) fn soak(a: SoakArgs) -> Res {
+    use sarbox_sim::experiments::soak::{SoakSpec, soak};
+    use sarbox_sim::world::random::RandSize;
+    let size = match a.size.as_str() {
+        "small" => RandSize::Small,
+        "full" => RandSize::Full,
+        other => return Err(Fail::Input(anyhow!("unknown --size `{other}`; expected small or full"))),
+    };
+    let spec = SoakSpec { missions: a.missions, seed: a.seed, size, examples_per_kind: a.examples, ..SoakSpec::default() };
+    let threads = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
+    eprintln!("soak: {} random missions ({:?}) on {threads} thread(s)", a.missions, size);
+    let r = pool.install(|| soak(&spec));
+    println!("missions:          {}", r.missions);
+    println!("collisions:        {}", r.collisions);
+    println!("no-fly incursions: {}", r.no_fly_incursions);
+    println!("panics:            {}", r.panics);
+    println!("stuck:             {}  (boxed in by no-fly cells: {})", r.stuck, r.boxed_in);
+    println!("non-finite values: {}", r.nan);
+    println!("planner fallbacks: {}", r.planner_fallbacks);
+    println!("errors:            {}", r.errors);
+    println!("unexplained:       {}", r.unexplained);
+    println!("simulated:         {:.0} s in {:.1} s wall, {} epochs", r.sim_seconds, r.wall_s, r.epochs);
+    for e in &r.examples {
+        println!("  example {:?}: mission #{} seed {} ({}, {:?}): {}", e.issue, e.index, e.seed, e.world, e.planner, e.detail);
+    }
+    if r.collisions + r.no_fly_incursions + r.panics + r.nan + r.errors > 0 {
+        return Err(Fail::Run(anyhow!("the soak found invariant violations (see the examples above)")));
+    }
+    Ok(())
+}
+
+pub(super) fn worlds() -> Res {
+    let dir = bundled::worlds_dir()
+        .ok_or_else(|| anyhow!("no bundled worlds folder found (looked in ./worlds and {}/worlds)", env!("CARGO_MANIFEST_DIR")))
+        .failed()?;
+    let list = bundled::list().failed()?;
+    let width = list.iter().map(|w| w.name.len()).max().unwrap_or(0);
+    println!("bundled worlds in {}:", dir.display());
+    for w in &list {
+        let file = w.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+        println!("  {:width$}  {:<20} {}", w.name, file, w.description);
+    }
+    if list.iter().any(|w| !w.ok) {
+        return Err(Fail::Run(anyhow!("some bundled worlds do not load")));
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------
+// plot, export
+// ------------------------------------------------------------------------------------------
+
+/// Draws figures into a temporary folder inside `dir`, then renames each into `dir`.
+fn redraw_into(dir: &Path, draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>, sarbox::plot::PlotError>) -> Res<Vec<PathBuf>> {
+    let tmp = dir.join(format!(".plot-tmp-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).with_context(|| format!("cannot write into {}", dir.display())).failed()?;
+    let res = draw(&tmp);
+    let out = match res {
+        Ok(files) => {
+            let mut out = Vec::new();
+            for f in files {
+                let name = f.file_name().map(PathBuf::from).unwrap_or_default();
+                let dst = dir.join(&name);
+                if let Err(e) = std::fs::rename(&f, &dst) {
+                    let _ = std::fs::remove_dir_all(&tmp);
+                    return Err(Fail::Run(anyhow!("cannot move {} into place: {e}", dst.display())));
+                }
+                out.push(dst);
+            }
+            Ok(out)
+        }
+        Err(e) => Err(Fail::Run(e.into())),
+    };
+    let _ = std::fs::remove_dir_all(&tmp);
+    out
+}
+
+pub(super) fn plot(a: PlotArgs) -> Res {
+    if !a.dir.is_dir() {
+        return Err(Fail::Input(anyhow!("{} is not a folder", a.dir.display())));
+    }
+    let files = if experiments::is_experiment_folder(&a.dir) {
+        let outcome = experiments::load_folder(&a.dir).input()?;
+        redraw_into(&a.dir, |tmp| sarbox::plot::experiment_figures(tmp, &outcome))?
+    } else {
+        let run = SavedRun::load(&a.dir).map_err(folder_fail)?;
+        redraw_into(&a.dir, |tmp| sarbox::plot::run_figures(tmp, &run.config.world, &run.report))?
+    };
+    for f in files {
+        println!("{}", f.display());
+    }
+    Ok(())
+}
+
+pub(super) fn export(a: ExportArgs) -> Res {
+    let run = SavedRun::load(&a.dir).map_err(folder_fail)?;
+    let format = match a.format {
+        FormatArg::Plan => Format::Plan,
+        FormatArg::Geojson => Format::GeoJson,
+    };
+    let source = match a.source {
+        SourceArg::Flown => PathSource::Flown,
+        SourceArg::Planned => PathSource::Planned,
+    };
+    let text = export::export_text(&run.config.world, &run.report, format, source).input()?;
+    let out = a.output.unwrap_or_else(|| a.dir.join(format!("path.{}", format.extension())));
+    if out.as_os_str() == "-" {
+        print!("{text}");
+        return Ok(());
+    }
+    sarbox::write_atomic(&out, text.as_bytes()).with_context(|| format!("cannot write {}", out.display())).failed()?;
+    println!("{}", out.display());
+    Ok(())
+}

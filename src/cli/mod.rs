@@ -1,0 +1,380 @@
+//! The `sarbox` command line: argument definitions (clap derive) and the dispatch to the
+//! handlers in [`missions`] (run, check, worlds, plot, export, soak) and [`studies`] (sweep,
+//! compare, merge). Handlers are thin: they parse, call the library and print.
+
+mod missions;
+mod studies;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use sarbox::runfolder::RunFolderError;
+use sarbox_planner::PlannerKind;
+use sarbox_sim::experiments::Shard;
+use sarbox_sim::grid2d::BeliefKind;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Why a command failed, which decides the exit code.
+pub(crate) enum Fail {
+    /// Bad input: a file or an argument (exit 2).
+    Input(anyhow::Error),
+    /// The run itself failed (exit 1).
+    Run(anyhow::Error),
+}
+
+pub(crate) type Res<T = ()> = Result<T, Fail>;
+
+pub(crate) trait FailExt<T> {
+    fn input(self) -> Res<T>;
+    fn failed(self) -> Res<T>;
+}
+
+impl<T, E: Into<anyhow::Error>> FailExt<T> for Result<T, E> {
+    fn input(self) -> Res<T> {
+        self.map_err(|e| Fail::Input(e.into()))
+    }
+    fn failed(self) -> Res<T> {
+        self.map_err(|e| Fail::Run(e.into()))
+    }
+}
+
+/// A folder error is bad input when the user pointed at the wrong place, else a failure.
+pub(crate) fn folder_fail(e: RunFolderError) -> Fail {
+    match e {
+        RunFolderError::NotARunFolder { .. }
+        | RunFolderError::ConfigSyntax { .. }
+        | RunFolderError::World(_)
+        | RunFolderError::Report { .. } => Fail::Input(e.into()),
+        RunFolderError::Io { ref source, .. } if source.kind() == std::io::ErrorKind::NotFound => Fail::Input(e.into()),
+        other => Fail::Run(other.into()),
+    }
+}
+
+const EXAMPLES: &str = "\
+Examples:
+  sarbox run                                 fly the bundled neighborhood world with its planner
+  sarbox run worlds/small.ron --planner lawnmower --seed 3 --out /tmp/run1
+  sarbox run --config /tmp/run1/config.ron   repeat a run exactly
+  sarbox check worlds/dense.ron              validate a world file
+  sarbox plot /tmp/run1                      redraw the figures of a run folder
+  sarbox compare --sim 2d --seeds 30 --jobs 2
+  sarbox compare --sim 3d --seeds 4 --jobs 2 --out /tmp/c3d
+";
+
+/// Plan and evaluate UAV search missions: Shrinking POMCP and its baselines, flown in a 2D
+/// surrogate simulator and in a 3D physics sandbox (parry3d collision queries).
+#[derive(Parser, Debug)]
+#[command(name = "sarbox", version, about, long_about = None, after_help = EXAMPLES)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    pub(crate) cmd: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+pub(crate) enum Cmd {
+    /// Fly one 3D mission and write a run folder (config, report, CSVs, figures, exports).
+    #[command(after_help = "\
+Examples:
+  sarbox run                                    the bundled neighborhood world, its own planner, seed 0
+  sarbox run small --seed 1 --out /tmp/small    a bundled world by name
+  sarbox run worlds/one_peak.ron --planner lawnmower
+  sarbox run --config runs/small-shrinking-1-20261214T101500Z/config.ron
+
+The run folder (default runs/<world>-<planner>-<seed>-<UTC time>/) holds config.ron (the
+resolved world + planner + seed + sarbox version: `--config` repeats the run bit for bit),
+report.json, summary.txt, trajectory.csv, epochs.csv, reports.csv, success.csv, the figures
+path/belief/success as PNG and SVG, and path.plan / path.geojson when the world has
+map.origin. It is written into a temporary folder and renamed at the end.")]
+    Run(RunArgs),
+    /// Validate world files (syntax with line:column, then every semantic rule).
+    #[command(after_help = "\
+Examples:
+  sarbox check worlds/neighborhood.ron
+  sarbox check worlds/*.ron
+  sarbox check small                 a bundled world by name
+
+Prints `ok: <summary>` per good file on stdout, the errors on stderr; exit 2 if any is bad.")]
+    Check(CheckArgs),
+    /// List the bundled worlds with their one-line description.
+    #[command(after_help = "Example:\n  sarbox worlds\n  sarbox run uniform      then fly one of them by name")]
+    Worlds,
+    /// Redraw every figure of a run folder (or an experiment folder) from its saved results.
+    #[command(
+        after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg\n  sarbox plot /tmp/c3d            a 3D comparison folder: redraws cop, cop_by_world, success (.png/.svg)"
+    )]
+    Plot(PlotArgs),
+    /// Export a run's path as a QGroundControl .plan mission or as GeoJSON (needs map.origin).
+    #[command(after_help = "\
+Examples:
+  sarbox export /tmp/run1 --format plan                  writes /tmp/run1/path.plan
+  sarbox export /tmp/run1 --format plan --source planned --output mission.plan
+  sarbox export /tmp/run1 --format geojson --output -    to stdout
+
+Map metres become latitude/longitude from the world's map.origin (its south-west corner) by
+the equirectangular approximation: lat = lat0 + y/R, lon = lon0 + x/(R cos lat0), R = 6371000 m.")]
+    Export(ExportArgs),
+    /// The paper's hyperparameter sweep (discount x alpha x belief) on the 2D simulator (2D only).
+    #[command(after_help = "\
+Examples:
+  sarbox sweep --jobs 2                                  the paper's table: 27 cells x 30 seeds, 3000 iterations
+  sarbox sweep --seeds 5 --iterations 500 --out /tmp/sweep
+  sarbox sweep --shard 0/3 --out /tmp/sweep-0            one of 3 shards; then `sarbox merge`
+  sarbox sweep --spec my_sweep.ron                       a full SweepSpec in RON
+
+Writes DIR/experiment.ron, records.json/.csv, table.md/.csv/.json and sweep.png/.svg; prints
+the Markdown table on stdout.")]
+    Sweep(SweepArgs),
+    /// The planner comparison (Shrinking, MCTS, Lawnmower, Greedy): 2D simulator or 3D sandbox (COP metrics).
+    #[command(after_help = "\
+Examples:
+  sarbox compare --sim 2d --jobs 2                       4 planners x 3 beliefs x 30 seeds
+  sarbox compare --planners shrinking,lawnmower --beliefs one_peak --seeds 10
+  sarbox compare --shard 1/4 --out /tmp/cmp-1            one of 4 shards; then `sarbox merge`
+  sarbox compare --sim 3d --jobs 2                       4 planners x 4 worlds x 10 seeds, whole 3D missions
+  sarbox compare --sim 3d --seeds 30 --planners shrinking,lawnmower   the README's COP figure
+  sarbox compare --sim 3d --worlds small,worlds/dense.ron --seeds 2 --out /tmp/c3d
+  sarbox compare --sim 3d --spec my3d.ron                worlds by name, planners, seeds, overrides in RON
+
+--sim 2d reports epochs, steps, distance and planning time (mean, SE, 95% CI) and paired
+differences against the first planner; writes DIR/experiment.ron, records.json/.csv,
+table.md/.csv/.json, paired.csv and compare.png/.svg.
+
+--sim 3d flies whole missions in the 3D sandbox on the worlds of --worlds (default the
+bundled one_peak, three_peaks, uniform, neighborhood) with --seeds seeds each (default 10;
+the README's figure uses 30). It reports COP completeness, accuracy and latency (mean
+[95% CI]) and paired differences against the baseline (default lawnmower) on the same
+seeds, and writes DIR/experiment.ron (the resolved spec + version; `--spec` it to repeat),
+result.json, curves.json, runs.csv, summary.csv, paired.csv, summary.md, curves.csv (with
+--curves) and the figures cop.png/.svg (the paper's COP box plots, pooled over worlds),
+cop_by_world.png/.svg and success.png/.svg (mean probability of success over time).")]
+    Compare(CompareArgs),
+    /// Join shard folders of one sweep or comparison (2D or 3D) into the same tables and figures.
+    #[command(
+        after_help = "Example:\n  for k in 0 1 2; do sarbox compare --shard $k/3 --out /tmp/cmp-$k; done\n  sarbox merge /tmp/cmp-0 /tmp/cmp-1 /tmp/cmp-2 --out /tmp/cmp"
+    )]
+    Merge(MergeArgs),
+    /// Fly many short random worlds with every planner and count invariant violations.
+    #[command(after_help = "\
+Examples:
+  sarbox soak                                  1000 small random missions, every planner
+  sarbox soak --missions 10000 --seed 7 --jobs 2
+  sarbox soak --size full --missions 500
+
+Counts collisions, no-fly incursions, panics, stuck drones (moved < 1 m in 30 s before the
+end), non-finite values, planner fallbacks and errors; lists examples with the seed to replay
+(`cargo run --release -p sarbox-sim --example soak_one -- SEED PLANNER`). Exit 1 when any
+collision, incursion, panic, NaN or error was found.")]
+    Soak(SoakArgs),
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct RunArgs {
+    /// World file or bundled world name (default: the bundled neighborhood world).
+    #[arg(conflicts_with = "config")]
+    pub(crate) world: Option<String>,
+    /// Planner: shrinking, mcts, lawnmower or greedy (default: the world's own).
+    #[arg(long, short, value_parser = parse_planner)]
+    pub(crate) planner: Option<PlannerKind>,
+    /// Master seed of the run (default 0, or the config's seed with --config).
+    #[arg(long, short)]
+    pub(crate) seed: Option<u64>,
+    /// Search iterations per decision epoch for shrinking/mcts (default: the world's).
+    #[arg(long)]
+    pub(crate) iterations: Option<u32>,
+    /// Run folder to write (default runs/<world>-<planner>-<seed>-<UTC time>/).
+    #[arg(long, short)]
+    pub(crate) out: Option<PathBuf>,
+    /// Repeat a run from its config.ron (world, planner, seed and options).
+    #[arg(long, short)]
+    pub(crate) config: Option<PathBuf>,
+    /// Do not draw the figures.
+    #[arg(long)]
+    pub(crate) no_figures: bool,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct CheckArgs {
+    /// World files (or bundled world names).
+    #[arg(required = true)]
+    pub(crate) worlds: Vec<String>,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct PlotArgs {
+    /// A run folder written by `sarbox run` (or an experiment folder).
+    pub(crate) dir: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(crate) enum FormatArg {
+    /// QGroundControl .plan (JSON mission).
+    Plan,
+    /// GeoJSON FeatureCollection.
+    Geojson,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub(crate) enum SourceArg {
+    /// The flown trajectory, thinned to every 2 s and heading changes over 20 degrees.
+    Flown,
+    /// The planner's waypoints.
+    Planned,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct ExportArgs {
+    /// A run folder written by `sarbox run`.
+    pub(crate) dir: PathBuf,
+    /// Output format.
+    #[arg(long, short, value_enum)]
+    pub(crate) format: FormatArg,
+    /// Which path goes into a .plan mission (GeoJSON holds both).
+    #[arg(long, value_enum, default_value = "flown")]
+    pub(crate) source: SourceArg,
+    /// Output file, `-` for stdout (default DIR/path.plan or DIR/path.geojson).
+    #[arg(long, short)]
+    pub(crate) output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum SimArg {
+    /// The paper's 2D surrogate simulator (decision epochs).
+    #[value(name = "2d")]
+    TwoD,
+    /// The 3D sandbox (parry3d) with COP metrics (`compare` only).
+    #[value(name = "3d")]
+    ThreeD,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct ExpCommon {
+    /// Simulator.
+    #[arg(long, value_enum, default_value = "2d")]
+    pub(crate) sim: SimArg,
+    /// A full spec in RON (SweepSpec / CompareSpec of sarbox-sim; with --sim 3d worlds by name
+    /// `(worlds: ["one_peak"], planners: [Shrinking, Lawnmower], seeds: 10, overrides: [...])`,
+    /// a Compare3dSpec, or a 3D folder's experiment.ron); flags below override it.
+    #[arg(long)]
+    pub(crate) spec: Option<PathBuf>,
+    /// Seeds per cell (default 30 with --sim 2d, 10 with --sim 3d).
+    #[arg(long)]
+    pub(crate) seeds: Option<u32>,
+    /// Seed of seed number 0 (default 0).
+    #[arg(long)]
+    pub(crate) seed_base: Option<u64>,
+    /// Search iterations per decision epoch (default 3000, the paper's; with --sim 3d the world's own).
+    #[arg(long)]
+    pub(crate) iterations: Option<u32>,
+    /// Belief types, comma-separated: uniform, one_peak, three_peaks (default all; 2D only).
+    #[arg(long, value_delimiter = ',', value_parser = parse_belief)]
+    pub(crate) beliefs: Vec<BeliefKind>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, short)]
+    pub(crate) jobs: Option<usize>,
+    /// Run only shard K of N (0-based) of the deterministic job list, e.g. 0/3.
+    #[arg(long, value_parser = parse_shard)]
+    pub(crate) shard: Option<Shard>,
+    /// Output folder (default runs/<sweep|compare|compare3d>-<UTC time>[-shardKofN]/).
+    #[arg(long, short)]
+    pub(crate) out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct SweepArgs {
+    #[command(flatten)]
+    pub(crate) common: ExpCommon,
+    /// Discount factors, comma-separated (default 0.8,0.9,0.995).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) discounts: Vec<f64>,
+    /// Token weights alpha, comma-separated (default 0,1,10).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) alphas: Vec<f64>,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct CompareArgs {
+    #[command(flatten)]
+    pub(crate) common: ExpCommon,
+    /// Planners, comma-separated (default shrinking,mcts,lawnmower,greedy); in 2D the first is the paired reference.
+    #[arg(long, value_delimiter = ',', value_parser = parse_planner)]
+    pub(crate) planners: Vec<PlannerKind>,
+    /// 3D only: worlds, comma-separated bundled names or files (default one_peak,three_peaks,uniform,neighborhood).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) worlds: Vec<String>,
+    /// 3D only: reference planner of the paired comparisons (default lawnmower).
+    #[arg(long, value_parser = parse_planner)]
+    pub(crate) baseline: Option<PlannerKind>,
+    /// 3D only: also write curves.csv (every run's probability of success and completeness over time).
+    #[arg(long)]
+    pub(crate) curves: bool,
+    /// 3D only: do not draw the figures.
+    #[arg(long)]
+    pub(crate) no_figures: bool,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct SoakArgs {
+    /// Number of random missions.
+    #[arg(long, short = 'n', default_value_t = 1000)]
+    pub(crate) missions: usize,
+    /// Master seed (mission i flies random world stream_seed(seed, i)).
+    #[arg(long, short, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// World size class: small (100-200 m, 40-80 s) or full (100-400 m, 40-120 s).
+    #[arg(long, default_value = "small")]
+    pub(crate) size: String,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, short)]
+    pub(crate) jobs: Option<usize>,
+    /// Examples kept per kind of problem.
+    #[arg(long, default_value_t = 5)]
+    pub(crate) examples: usize,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct MergeArgs {
+    /// Shard folders of the same experiment.
+    #[arg(required = true)]
+    pub(crate) dirs: Vec<PathBuf>,
+    /// Output folder (default runs/merged-<kind>-<UTC time>/).
+    #[arg(long, short)]
+    pub(crate) out: Option<PathBuf>,
+}
+
+pub(crate) fn parse_planner(s: &str) -> Result<PlannerKind, String> {
+    PlannerKind::from_name(s).ok_or_else(|| format!("unknown planner `{s}`; expected one of shrinking, mcts, lawnmower, greedy"))
+}
+
+pub(crate) fn parse_shard(s: &str) -> Result<Shard, String> {
+    Shard::parse(s).map_err(|e| e.to_string())
+}
+
+pub(crate) fn parse_belief(s: &str) -> Result<BeliefKind, String> {
+    BeliefKind::from_name(s).ok_or_else(|| format!("unknown belief `{s}`; expected one of uniform, one_peak, three_peaks"))
+}
+
+/// Entry point of the binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let res = match cli.cmd {
+        Cmd::Run(a) => missions::run(a),
+        Cmd::Check(a) => missions::check(a),
+        Cmd::Worlds => missions::worlds(),
+        Cmd::Plot(a) => missions::plot(a),
+        Cmd::Export(a) => missions::export(a),
+        Cmd::Soak(a) => missions::soak(a),
+        Cmd::Sweep(a) => studies::sweep(a),
+        Cmd::Compare(a) => studies::compare(a),
+        Cmd::Merge(a) => studies::merge(a),
+    };
+    match res {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Fail::Input(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+        Err(Fail::Run(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

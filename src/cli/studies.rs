@@ -1,0 +1,227 @@
+//! Handlers of the experiment commands: sweep, compare (2D and 3D) and merge, all through
+//! one path: build the spec, run it on the engine with a progress bar, write the folder.
+
+use super::*;
+use anyhow::{Context as _, anyhow};
+use indicatif::{ProgressBar, ProgressStyle};
+use sarbox::experiments::{self, WriteOptions};
+use sarbox::runfolder::{self, RunFolderWriter};
+use sarbox_sim::experiments::grid2d::{Compare2dSpec, SweepSpec};
+use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride};
+use sarbox_sim::experiments::{ExperimentError, ExperimentSpec, JobDone, Outcome};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+fn default_out(kind: &str, shard: Option<Shard>) -> PathBuf {
+    let mut name = format!("{kind}-{}", runfolder::utc_timestamp());
+    if let Some(s) = shard {
+        name.push_str(&format!("-shard{}of{}", s.index, s.count));
+    }
+    PathBuf::from("runs").join(name)
+}
+
+fn pool_of(jobs: Option<usize>) -> Res<(rayon::ThreadPool, usize)> {
+    let threads = match jobs {
+        Some(0) => return Err(Fail::Input(anyhow!("--jobs must be at least 1"))),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
+    Ok((pool, threads))
+}
+
+fn spec_fail(e: experiments::FolderError) -> Fail {
+    match e {
+        experiments::FolderError::Folder(f) => folder_fail(f),
+        other => Fail::Input(other.into()),
+    }
+}
+
+pub(super) fn sweep(a: SweepArgs) -> Res {
+    let c = &a.common;
+    if c.sim == SimArg::ThreeD {
+        return Err(Fail::Input(anyhow!(
+            "not available: the paper's sweep is a 2D experiment; use `sarbox compare --sim 3d` (or `sarbox sweep --sim 2d`)"
+        )));
+    }
+    let mut spec: SweepSpec = match &c.spec {
+        Some(p) => experiments::read_spec(p, |s| match s {
+            ExperimentSpec::Sweep(s) => Some(s),
+            _ => None,
+        })
+        .map_err(spec_fail)?,
+        None => SweepSpec::default(),
+    };
+    if let Some(s) = c.seeds {
+        spec.seeds = s;
+    }
+    if let Some(s) = c.seed_base {
+        spec.seed_base = s;
+    }
+    if let Some(n) = c.iterations {
+        spec.base.pomcp.iterations = n;
+    }
+    if !c.beliefs.is_empty() {
+        spec.beliefs = c.beliefs.clone();
+    }
+    if !a.discounts.is_empty() {
+        spec.discounts = a.discounts.clone();
+    }
+    if !a.alphas.is_empty() {
+        spec.alphas = a.alphas.clone();
+    }
+    if c.shard.is_some() {
+        spec.shard = c.shard;
+    }
+    run_experiment(ExperimentSpec::Sweep(spec), c, WriteOptions::default())
+}
+
+pub(super) fn compare(a: CompareArgs) -> Res {
+    let c = &a.common;
+    let opts = WriteOptions { curves_csv: a.curves, no_figures: a.no_figures };
+    if c.sim == SimArg::ThreeD {
+        return compare3d(&a, opts);
+    }
+    let only3d: Vec<&str> =
+        [(!a.worlds.is_empty(), "--worlds"), (a.curves, "--curves")].into_iter().filter_map(|(set, f)| set.then_some(f)).collect();
+    if !only3d.is_empty() {
+        return Err(Fail::Input(anyhow!("{} only apply to `--sim 3d` (the 2D comparison uses --beliefs)", only3d.join(", "))));
+    }
+    let mut spec: Compare2dSpec = match &c.spec {
+        Some(p) => experiments::read_spec(p, |s| match s {
+            ExperimentSpec::Compare2d(s) => Some(s),
+            _ => None,
+        })
+        .map_err(spec_fail)?,
+        None => Compare2dSpec::default(),
+    };
+    if let Some(s) = c.seeds {
+        spec.seeds = s;
+    }
+    if let Some(s) = c.seed_base {
+        spec.seed_base = s;
+    }
+    if let Some(n) = c.iterations {
+        spec.base.pomcp.iterations = n;
+    }
+    if !c.beliefs.is_empty() {
+        spec.beliefs = c.beliefs.clone();
+    }
+    if !a.planners.is_empty() {
+        spec.planners = a.planners.clone();
+    }
+    if let Some(b) = a.baseline {
+        spec.baseline = b;
+    }
+    if c.shard.is_some() {
+        spec.shard = c.shard;
+    }
+    run_experiment(ExperimentSpec::Compare2d(spec), c, opts)
+}
+
+fn compare3d(a: &CompareArgs, opts: WriteOptions) -> Res {
+    let c = &a.common;
+    if !c.beliefs.is_empty() {
+        return Err(Fail::Input(anyhow!(
+            "--beliefs is a 2D option; with --sim 3d the prior belief comes from each world: choose worlds with --worlds (e.g. one_peak,three_peaks,uniform)"
+        )));
+    }
+    let mut spec: Compare3dSpec = match &c.spec {
+        Some(p) => experiments::read_spec_3d(p).map_err(spec_fail)?,
+        None => {
+            let names: Vec<String> = experiments::DEFAULT_WORLDS.iter().map(|s| s.to_string()).collect();
+            Compare3dSpec::new(experiments::load_worlds(&names).input()?, experiments::DEFAULT_SEEDS)
+        }
+    };
+    if !a.worlds.is_empty() {
+        spec.worlds = experiments::load_worlds(&a.worlds).input()?;
+    }
+    if !a.planners.is_empty() {
+        spec.planners = a.planners.clone();
+    }
+    if let Some(b) = a.baseline {
+        spec.baseline = b;
+    }
+    if let Some(s) = c.seeds {
+        spec.seeds = s;
+    }
+    if let Some(s) = c.seed_base {
+        spec.seed_base = s;
+    }
+    if let Some(n) = c.iterations {
+        spec.overrides.push(PlannerOverride { iterations: Some(n), ..PlannerOverride::default() });
+    }
+    if c.shard.is_some() {
+        spec.shard = c.shard;
+    }
+    // The success-over-time figure needs every run's curves.
+    spec.keep_curves = true;
+    run_experiment(ExperimentSpec::Compare3d(spec), c, opts)
+}
+
+/// Validates, runs on a pool of `--jobs` threads with a progress bar, and writes the folder.
+fn run_experiment(spec: ExperimentSpec, c: &ExpCommon, opts: WriteOptions) -> Res {
+    spec.validate().input()?;
+    let (pool, threads) = pool_of(c.jobs)?;
+    let out = c.out.clone().unwrap_or_else(|| default_out(spec.kind(), spec.shard()));
+    // Fail on a bad --out before spending the compute.
+    drop(RunFolderWriter::create_with_marker(&out, "experiment.ron").map_err(folder_fail)?);
+
+    let jobs = spec.job_count();
+    let shard = spec.shard().map_or(String::new(), |s| format!(" (shard {}/{} of {} jobs)", s.index, s.count, spec.total_jobs()));
+    eprintln!("{}: {jobs} runs on {threads} thread(s){shard}", spec.kind());
+    let bar = ProgressBar::new(jobs as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs  ETA {eta}  {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    let progress = |d: &JobDone| {
+        bar.inc(1);
+        bar.set_message(format!("last: {}", d.label));
+    };
+    let outcome = std::thread::scope(|s| s.spawn(|| pool.install(|| spec.run(&progress))).join());
+    bar.finish_and_clear();
+    let outcome = match outcome {
+        Ok(Ok(o)) => o,
+        Ok(Err(e @ ExperimentError::Spec { .. })) => return Err(Fail::Input(e.into())),
+        Ok(Err(e)) => return Err(Fail::Run(anyhow!(e).context("the experiment failed"))),
+        Err(_) => return Err(Fail::Run(anyhow!("the experiment panicked (a bug: please report it with the spec)"))),
+    };
+    eprintln!("{}: {} runs in {:.1} s", spec.kind(), outcome.len(), bar.elapsed().as_secs_f64());
+    finish(&out, &outcome, opts)
+}
+
+fn finish(out: &Path, outcome: &Outcome, opts: WriteOptions) -> Res {
+    let (dir, figs) = experiments::write_folder(out, outcome, opts).map_err(|e| match e {
+        experiments::FolderError::Folder(f) => folder_fail(f),
+        other => Fail::Run(other.into()),
+    })?;
+    let violations: usize =
+        outcome.table().rows.iter().filter(|r| r.group != sarbox_sim::experiments::table::ALL_GROUPS).map(|r| r.violations).sum();
+    if violations > 0 {
+        eprintln!("warning: {violations} invariant violation(s) recorded (see records.csv `violations`)");
+    }
+    print!("{}", outcome.markdown());
+    println!();
+    println!("results folder: {}", dir.display());
+    for f in figs {
+        println!("figure: {}", f.display());
+    }
+    Ok(())
+}
+
+pub(super) fn merge(a: MergeArgs) -> Res {
+    let merged = experiments::merge(&a.dirs).input()?;
+    let spec = merged.outcome.spec();
+    if merged.missing_jobs > 0 {
+        eprintln!(
+            "warning: {} of {} jobs are in none of the folders (a shard is missing?); the tables cover the rest",
+            merged.missing_jobs,
+            spec.total_jobs()
+        );
+    }
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("merged-{}-{}", spec.kind(), runfolder::utc_timestamp())));
+    finish(&out, &merged.outcome, WriteOptions::default())
+}
