@@ -13,6 +13,7 @@ pub mod grid2d;
 pub mod metrics;
 pub mod mission;
 pub mod physics;
+pub mod seed;
 pub mod sensing;
 pub mod world;
 pub mod worldmodel;

@@ -316,7 +316,7 @@ pub(crate) struct SoakArgs {
     /// Number of random missions.
     #[arg(long, short = 'n', default_value_t = 1000)]
     pub(crate) missions: usize,
-    /// Master seed (mission i flies random world stream_seed(seed, i)).
+    /// Master seed (mission i flies random world child_seed(seed, i); see docs/determinism.md).
     #[arg(long, short, default_value_t = 1)]
     pub(crate) seed: u64,
     /// World size class: small (100-200 m, 40-80 s) or full (100-400 m, 40-120 s).

@@ -1,8 +1,8 @@
 //! Soak testing: fly many random missions and count every broken invariant.
 //!
 //! [`soak`] flies `spec.missions` missions in parallel (rayon); mission `i` flies
-//! [`random_world`]`(stream_seed(spec.seed, i), spec.size)` with planner
-//! `spec.planners[i % len]` and mission seed `stream_seed(spec.seed, i)`. Results are
+//! [`random_world`]`(child_seed(spec.seed, i), spec.size)` with planner
+//! `spec.planners[i % len]` and mission seed `child_seed(spec.seed, i)` ([`crate::seed`]). Results are
 //! gathered in index order, so the report (except `wall_s`) is a function of the spec
 //! alone, on any thread count.
 //!
@@ -21,7 +21,8 @@
 
 use super::ExperimentError;
 use super::engine::{self, Experiment, Record};
-use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world, stream_seed};
+use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world};
+use crate::seed::child_seed;
 use crate::world::random::{RandSize, random_world};
 use sarbox_planner::geom::{Finite, distance};
 use sarbox_planner::hash::Fnv;
@@ -39,7 +40,7 @@ pub const STUCK_RADIUS_M: f64 = 1.0;
 pub struct SoakSpec {
     /// Number of missions.
     pub missions: usize,
-    /// Master seed; mission `i` uses `stream_seed(seed, i)` for its world and its run.
+    /// Master seed; mission `i` uses `child_seed(seed, i)` for its world and its run.
     pub seed: u64,
     /// Planners flown in turn (mission `i` flies `planners[i % len]`); empty = all four.
     pub planners: Vec<PlannerKind>,
@@ -71,7 +72,7 @@ impl SoakSpec {
     }
     /// The world and planner of mission `i` (the world's time limit already overridden).
     pub fn mission(&self, i: usize) -> (crate::world::World, PlannerKind, u64) {
-        let seed = stream_seed(self.seed, i as u64);
+        let seed = child_seed(self.seed, i as u64);
         let mut w = random_world(seed, self.size);
         if let Some(t) = self.time_limit_s {
             w.mission.time_limit_s = t;

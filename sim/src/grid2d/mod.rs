@@ -32,7 +32,7 @@
 //! [`streams`] for how the seed is split into independent random streams.
 //! Only `Run2d::planner_time_s` is a wall-clock measurement.
 
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 use sarbox_planner::astar::{RasterSearch, cost_to_m};
 use sarbox_planner::geom::{AtHeight, Finite, distance};
 use sarbox_planner::hash::Fnv;
@@ -50,13 +50,6 @@ pub const NOMINAL_SPEED_MPS: f64 = 5.0;
 pub const MAX_RASTER_SIDE: usize = 4096;
 
 pub use sarbox_planner::grid::MAX_GRID_N;
-
-/// Stream id of the target-placement random stream (see [`streams`]).
-pub const STREAM_TARGETS: u64 = 1;
-/// Stream id of the perception (detection) random stream.
-pub const STREAM_PERCEPTION: u64 = 2;
-/// Stream id of the planner's random stream.
-pub const STREAM_PLANNER: u64 = 3;
 
 /// An axis-aligned rectangle in map metres: a building footprint.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -344,23 +337,12 @@ impl Run2d {
     }
 }
 
-/// The independent random streams of one run, derived from its seed.
-///
-/// Scheme: one ChaCha8 key from `SeedableRng::seed_from_u64(seed)`, and three
-/// ChaCha streams of that key: [`STREAM_TARGETS`] (target placement),
-/// [`STREAM_PERCEPTION`] (detections) and [`STREAM_PLANNER`] (handed to the
-/// planner). Changing the planner therefore never moves the targets: runs of
-/// different planners on the same seed face the same hidden targets, which
-/// makes paired comparisons valid.
+/// The independent random streams of one run: (targets, perception, planner) of
+/// [`crate::seed`]. Changing the planner never moves the targets: runs of different planners
+/// on the same seed face the same hidden targets, which makes paired comparisons valid.
 pub fn streams(seed: u64) -> (SimRng, SimRng, SimRng) {
-    let base = SimRng::seed_from_u64(seed);
-    let mut t = base.clone();
-    t.set_stream(STREAM_TARGETS);
-    let mut p = base.clone();
-    p.set_stream(STREAM_PERCEPTION);
-    let mut q = base;
-    q.set_stream(STREAM_PLANNER);
-    (t, p, q)
+    use crate::seed::{Stream, rng};
+    (rng(seed, Stream::Targets), rng(seed, Stream::Perception), rng(seed, Stream::Planner))
 }
 
 /// A validated scenario with everything a run needs precomputed (shareable across threads).

@@ -9,30 +9,14 @@ use super::setup::{MissionOptions, MissionSetup};
 use crate::metrics::cop::{Cop, CopMetrics, Report, ReportId};
 use crate::physics::navigator::{FollowStatus, NavError, Navigator, PathFollower};
 use crate::physics::quadrotor::Quadrotor;
+use crate::seed::{self, Stream};
 use crate::sensing::camera::Camera;
 use crate::world::Vehicle;
 use crate::worldmodel::WorldModel;
-use rand::SeedableRng;
 use sarbox_planner::geom::distance;
 use sarbox_planner::{Airspace, Belief, Cell, Lawnmower, PlanStep, Planner, Point3, SimRng, Vector3};
 use std::collections::VecDeque;
 use std::time::Instant;
-
-/// Derives an independent stream seed from the master seed (SplitMix64 of seed ^ stream tag).
-pub fn stream_seed(master: u64, stream: u64) -> u64 {
-    let mut z = master ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// Random stream tags (documented so runs can be reproduced piecewise).
-pub mod streams {
-    /// The planner's stream.
-    pub const PLANNER: u64 = 1;
-    /// The perception model's stream.
-    pub const PERCEPTION: u64 = 2;
-}
 
 /// A mission in flight: the drone, its sensors, the world model and the COP, advanced one
 /// simulation step at a time by [`Mission::step`].
@@ -86,8 +70,8 @@ impl<'a> Mission<'a> {
             // The COP scores the world model's reports against the truth the planner never sees.
             cop: setup.cop.clone(),
             cop_ids: Vec::new(),
-            planner_rng: SimRng::seed_from_u64(stream_seed(opts.seed, streams::PLANNER)),
-            perception_rng: SimRng::seed_from_u64(stream_seed(opts.seed, streams::PERCEPTION)),
+            planner_rng: seed::rng(opts.seed, Stream::Planner),
+            perception_rng: seed::rng(opts.seed, Stream::Perception),
             coverage: opts.coverage,
             visited,
             queue: VecDeque::new(),

@@ -33,7 +33,7 @@ mod setup;
 pub use decide::REFUGE_HORIZON_S;
 pub use error::{Fallback, FallbackAction, MissionError, PlanFailure};
 pub use events::{EndReason, EpochRecord, Frame, MissionSink, Progress, ProgressSink, TrajectorySample, Violation, ViolationKind};
-pub use flight::{Mission, stream_seed, streams};
+pub use flight::Mission;
 pub use referee::{Referee, SceneReferee};
 pub use report::{MissionReport, ReportRecorder, TimingSplit};
 pub use setup::{MissionOptions, MissionSetup, PlanningCost};

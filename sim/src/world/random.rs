@@ -11,7 +11,7 @@
 
 use crate::world::geometry::{dist_to_rotated_rect, in_rotated_rect, polygon_problem};
 use crate::world::*;
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use sarbox_planner::geom::{Vector2, distance};
 use sarbox_planner::{Peak, PlannerConfig, PlannerKind, Point2, PomcpConfig, RolloutKind};
@@ -68,7 +68,8 @@ impl RandSize {
 
 /// A random valid world; a pure function of `(seed, size)`.
 pub fn random_world(seed: u64, size: RandSize) -> World {
-    let mut g = Gen { rng: ChaCha8Rng::seed_from_u64(seed) };
+    // Stream 0 of the seed is the same generator as `ChaCha8Rng::seed_from_u64(seed)`.
+    let mut g = Gen { rng: crate::seed::rng(seed, crate::seed::Stream::World) };
     let k = size.knobs();
     let l = g.f(k.size_m.0, k.size_m.1).round();
     let n = g.rng.random_range(k.grid_n.0..=k.grid_n.1);
