@@ -122,8 +122,9 @@ fn hundreds_of_thousands_of_buildings_hit_the_object_limit() {
 }
 
 #[test]
-fn largest_grid_allowed_allocates_only_its_size() {
-    // N = MAX_GRID_N is accepted (a million cells), one more is refused before any allocation.
+fn largest_grid_is_accepted_and_a_larger_one_is_refused_by_name() {
+    // N = MAX_GRID_N is accepted (a million cells, and its prior has exactly that many values);
+    // a larger N is refused naming `grid_n`, by the belief builder as well as by validation.
     let n = limits::MAX_GRID_N;
     let w = load(&SMALL.replace("grid_n: 10", &format!("grid_n: {n}")).replace("size_m: 100", "size_m: 2000"), "max.ron");
     assert_eq!(w.unwrap().belief_prior().unwrap().values().len(), n as usize * n as usize);

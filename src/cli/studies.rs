@@ -37,6 +37,27 @@ fn spec_fail(e: experiments::FolderError) -> Fail {
     }
 }
 
+/// The flags both 2D specs (sweep and comparison) take: seeds, seed base, iterations, beliefs, shard.
+macro_rules! apply_2d_flags {
+    ($spec:ident, $c:ident) => {
+        if let Some(s) = $c.seeds {
+            $spec.seeds = s;
+        }
+        if let Some(s) = $c.seed_base {
+            $spec.seed_base = s;
+        }
+        if let Some(n) = $c.iterations {
+            $spec.base.pomcp.iterations = n;
+        }
+        if !$c.beliefs.is_empty() {
+            $spec.beliefs = $c.beliefs.clone();
+        }
+        if $c.shard.is_some() {
+            $spec.shard = $c.shard;
+        }
+    };
+}
+
 pub(super) fn sweep(a: SweepArgs) -> Res {
     let c = &a.common;
     if c.sim == SimArg::ThreeD {
@@ -52,26 +73,12 @@ pub(super) fn sweep(a: SweepArgs) -> Res {
         .map_err(spec_fail)?,
         None => SweepSpec::default(),
     };
-    if let Some(s) = c.seeds {
-        spec.seeds = s;
-    }
-    if let Some(s) = c.seed_base {
-        spec.seed_base = s;
-    }
-    if let Some(n) = c.iterations {
-        spec.base.pomcp.iterations = n;
-    }
-    if !c.beliefs.is_empty() {
-        spec.beliefs = c.beliefs.clone();
-    }
+    apply_2d_flags!(spec, c);
     if !a.discounts.is_empty() {
         spec.discounts = a.discounts.clone();
     }
     if !a.alphas.is_empty() {
         spec.alphas = a.alphas.clone();
-    }
-    if c.shard.is_some() {
-        spec.shard = c.shard;
     }
     run_experiment(ExperimentSpec::Sweep(spec), c, WriteOptions::default())
 }
@@ -95,26 +102,12 @@ pub(super) fn compare(a: CompareArgs) -> Res {
         .map_err(spec_fail)?,
         None => Compare2dSpec::default(),
     };
-    if let Some(s) = c.seeds {
-        spec.seeds = s;
-    }
-    if let Some(s) = c.seed_base {
-        spec.seed_base = s;
-    }
-    if let Some(n) = c.iterations {
-        spec.base.pomcp.iterations = n;
-    }
-    if !c.beliefs.is_empty() {
-        spec.beliefs = c.beliefs.clone();
-    }
+    apply_2d_flags!(spec, c);
     if !a.planners.is_empty() {
         spec.planners = a.planners.clone();
     }
     if let Some(b) = a.baseline {
         spec.baseline = b;
-    }
-    if c.shard.is_some() {
-        spec.shard = c.shard;
     }
     run_experiment(ExperimentSpec::Compare2d(spec), c, opts)
 }

@@ -46,8 +46,12 @@ impl Shard {
     }
 }
 
-/// Checks an optional shard read from a spec file.
-pub fn check_shard(shard: Option<Shard>) -> Result<(), ExperimentError> {
+/// Checks what every spec has: at least one seed, and a valid shard (one read from a file
+/// may say anything).
+pub fn check_seeds_and_shard(seeds: u32, shard: Option<Shard>) -> Result<(), ExperimentError> {
+    if seeds == 0 {
+        return Err(ExperimentError::spec("seeds", "must be at least 1"));
+    }
     shard.map_or(Ok(()), |s| Shard::new(s.index, s.count).map(|_| ()))
 }
 

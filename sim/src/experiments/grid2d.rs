@@ -1,7 +1,8 @@
-//! The paper's 2D experiments on the engine: the hyperparameter sweep and the planner comparison.
+//! The paper's 2D experiments on the engine: what the sweep ([`super::sweep`]) and the planner
+//! comparison ([`Compare2dSpec`]) share — records, metrics, the runner — and the comparison.
 //!
-//! Jobs: the sweep runs discount, then alpha, then belief, then seed ([`SweepSpec`]); the
-//! comparison belief, then planner, then seed ([`Compare2dSpec`]). Job seed = `seed_base + s`
+//! Jobs: the sweep runs discount, then alpha, then belief, then seed; the comparison belief,
+//! then planner, then seed. Job seed = `seed_base + s`
 //! for seed number `s`, independent of planner and hyperparameters; a run's target placement
 //! depends on the seed only (see [`crate::seed`]), so every planner and every cell faces the
 //! same hidden targets on seed `s`, which the paired differences use.
@@ -11,7 +12,7 @@
 //! paper's convention), moves, flight distance, planner CPU time (a measurement); success =
 //! every target found.
 
-use super::engine::{self, Experiment, Record, Shard, Spec, check_shard};
+use super::engine::{self, Experiment, Record, Shard, Spec, check_seeds_and_shard};
 use super::table::{Better, Comparable, Comparison, MetricDef};
 use super::{ExperimentError, JobDone};
 use crate::grid2d::{BeliefKind, EndReason, Run2d, Scenario2d, World2d};
@@ -128,68 +129,31 @@ impl Comparable for Run2dRecord {
 
 /// The 2D metrics, in table order.
 pub const METRICS_2D: [MetricDef<Run2dRecord>; 4] = [
-    MetricDef {
-        name: "epochs",
-        label: "Epochs",
-        bounds: Bounds::NonNegative,
-        better: Better::Lower,
-        precision: 1,
-        show: true,
-        paired: true,
-        measured: false,
-        value: |r| Some(r.epochs_to_find_all as f64),
-    },
-    MetricDef {
-        name: "steps",
-        label: "Steps",
-        bounds: Bounds::NonNegative,
-        better: Better::Lower,
-        precision: 1,
-        show: true,
-        paired: true,
-        measured: false,
-        value: |r| Some(r.steps as f64),
-    },
-    MetricDef {
-        name: "distance_m",
-        label: "Distance (m)",
-        bounds: Bounds::NonNegative,
-        better: Better::Lower,
-        precision: 0,
-        show: true,
-        paired: true,
-        measured: false,
-        value: |r| Some(r.distance_m),
-    },
-    MetricDef {
-        name: "planning_time_s",
-        label: "Planning time (s)",
-        bounds: Bounds::NonNegative,
-        better: Better::Lower,
-        precision: 3,
-        show: true,
-        paired: true,
-        measured: true,
-        value: |r| Some(r.planner_time_s),
-    },
+    MetricDef::new("epochs", "Epochs", Bounds::NonNegative, Better::Lower, 1, true, true, |r| Some(r.epochs_to_find_all as f64)),
+    MetricDef::new("steps", "Steps", Bounds::NonNegative, Better::Lower, 1, true, true, |r| Some(r.steps as f64)),
+    MetricDef::new("distance_m", "Distance (m)", Bounds::NonNegative, Better::Lower, 0, true, true, |r| Some(r.distance_m)),
+    MetricDef::new("planning_time_s", "Planning time (s)", Bounds::NonNegative, Better::Lower, 3, true, true, |r: &Run2dRecord| {
+        Some(r.planner_time_s)
+    })
+    .measured(),
 ];
 
 /// Makes the scenario and config agree on world facts: the planner's p_detect, raster and
 /// height parameters are taken from the scenario.
-fn align(cfg: &mut PlannerConfig, sc: &Scenario2d) {
+pub(super) fn align(cfg: &mut PlannerConfig, sc: &Scenario2d) {
     cfg.p_detect = sc.p_detect;
     cfg.raster_m = sc.raster_m;
     cfg.height = sc.height.clone();
 }
 
-fn planner_err(e: PlannerError) -> ExperimentError {
+pub(super) fn planner_err(e: PlannerError) -> ExperimentError {
     match e {
         PlannerError::Param { name, why } => ExperimentError::Spec { field: name, why },
         other => ExperimentError::Spec { field: "scenario".into(), why: other.to_string() },
     }
 }
 
-fn worlds(sc: &Scenario2d, beliefs: &[BeliefKind]) -> Result<Vec<(BeliefKind, World2d)>, ExperimentError> {
+pub(super) fn worlds(sc: &Scenario2d, beliefs: &[BeliefKind]) -> Result<Vec<(BeliefKind, World2d)>, ExperimentError> {
     if beliefs.is_empty() {
         return Err(ExperimentError::spec("beliefs", "needs at least one belief type"));
     }
@@ -272,229 +236,16 @@ pub fn run_with<S: Grid2dSpec>(
     engine::run(&Grid2dRun { spec, worlds, factory }, spec.shard(), progress)
 }
 
-fn seeds_of(seeds: u32, base: u64) -> impl Iterator<Item = (u32, u64)> {
+pub(super) fn seeds_of(seeds: u32, base: u64) -> impl Iterator<Item = (u32, u64)> {
     (0..seeds).map(move |s| (s, base.wrapping_add(u64::from(s))))
 }
 
-// ---------------------------------------------------------------------------------------------
-// Sweep
-// ---------------------------------------------------------------------------------------------
-
-/// The paper's hyperparameter sweep: discount x alpha x belief, Shrinking POMCP, many seeds.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SweepSpec {
-    /// The map; its `belief` is replaced by each entry of `beliefs`.
-    pub scenario: Scenario2d,
-    /// Belief types (table column groups).
-    pub beliefs: Vec<BeliefKind>,
-    /// Discount factors (paper: 0.8, 0.9, 0.995).
-    pub discounts: Vec<f64>,
-    /// Token weights alpha (paper: 0, 1, 10).
-    pub alphas: Vec<f64>,
-    /// Planner settings other than discount and alpha (paper: Shrinking, 3000 iterations, c = sqrt 2).
-    pub base: PlannerConfig,
-    /// Seeds per cell (paper table: at least 30).
-    pub seeds: u32,
-    /// Seed of seed number 0; seed number s uses `seed_base + s`.
-    pub seed_base: u64,
-    /// Run only this shard of the job list.
-    pub shard: Option<Shard>,
-}
-
-fn paper_base() -> PlannerConfig {
+pub(super) fn paper_base() -> PlannerConfig {
     let mut base = PlannerConfig::of(PlannerKind::Shrinking);
     base.pomcp.iterations = 3000;
     base.pomcp.c = std::f64::consts::SQRT_2;
     base
 }
-
-impl Default for SweepSpec {
-    fn default() -> Self {
-        Self {
-            scenario: Scenario2d::paper(BeliefKind::Uniform),
-            beliefs: BeliefKind::ALL.to_vec(),
-            discounts: vec![0.8, 0.9, 0.995],
-            alphas: vec![0.0, 1.0, 10.0],
-            base: paper_base(),
-            seeds: 30,
-            seed_base: 0,
-            shard: None,
-        }
-    }
-}
-
-/// The arm label of a sweep cell.
-pub fn cell_label(discount: f64, alpha: f64) -> String {
-    format!("γ = {discount}, α = {alpha}")
-}
-
-impl SweepSpec {
-    /// The planner configuration of a cell (scenario facts aligned).
-    pub fn config(&self, discount: f64, alpha: f64) -> PlannerConfig {
-        let mut c = self.base.clone();
-        c.pomcp.discount = discount;
-        c.alpha = alpha;
-        align(&mut c, &self.scenario);
-        c
-    }
-    /// The cells in table order.
-    pub fn cells(&self) -> Vec<(f64, f64)> {
-        self.discounts.iter().flat_map(|&d| self.alphas.iter().map(move |&a| (d, a))).collect()
-    }
-    /// The sweep table of these records.
-    pub fn table(&self, records: &[Run2dRecord]) -> SweepTable {
-        let groups: Vec<String> = self.beliefs.iter().map(|b| b.label().to_string()).collect();
-        let arms: Vec<String> = self.cells().iter().map(|(d, a)| cell_label(*d, *a)).collect();
-        SweepTable {
-            epoch_limit: self.scenario.epoch_limit,
-            beliefs: self.beliefs.clone(),
-            cells: self.cells(),
-            planner: self.base.kind,
-            table: Comparison::build(records, &groups, &arms, None, &METRICS_2D),
-        }
-    }
-}
-
-impl Spec for SweepSpec {
-    fn shard(&self) -> Option<Shard> {
-        self.shard
-    }
-    fn with_shard(&self, shard: Option<Shard>) -> Self {
-        Self { shard, ..self.clone() }
-    }
-}
-
-impl Grid2dSpec for SweepSpec {
-    fn job_list(&self) -> Vec<Job2d> {
-        let mut out = Vec::new();
-        for (d, a) in self.cells() {
-            for &belief in &self.beliefs {
-                for (seed_index, seed) in seeds_of(self.seeds, self.seed_base) {
-                    out.push(Job2d { config: self.config(d, a), belief, arm: cell_label(d, a), seed_index, seed });
-                }
-            }
-        }
-        out
-    }
-    fn scenario(&self) -> &Scenario2d {
-        &self.scenario
-    }
-    fn beliefs(&self) -> &[BeliefKind] {
-        &self.beliefs
-    }
-    fn validate(&self) -> Result<(), ExperimentError> {
-        check_shard(self.shard)?;
-        if self.seeds == 0 {
-            return Err(ExperimentError::spec("seeds", "must be at least 1"));
-        }
-        if self.discounts.is_empty() {
-            return Err(ExperimentError::spec("discounts", "needs at least one value"));
-        }
-        if self.alphas.is_empty() {
-            return Err(ExperimentError::spec("alphas", "needs at least one value"));
-        }
-        for (d, a) in self.cells() {
-            self.config(d, a).validate().map_err(planner_err)?;
-        }
-        worlds(&self.scenario, &self.beliefs).map(|_| ())
-    }
-}
-
-/// The sweep's table: the comparison of its cells plus the paper's layout.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SweepTable {
-    /// The scenario's epoch limit.
-    pub epoch_limit: u32,
-    /// Belief types in column order.
-    pub beliefs: Vec<BeliefKind>,
-    /// (discount, alpha) cells in row order.
-    pub cells: Vec<(f64, f64)>,
-    /// The planner swept.
-    pub planner: PlannerKind,
-    /// Per belief and cell, every metric.
-    pub table: Comparison,
-}
-
-impl SweepTable {
-    /// The mean epochs (with its summary) of a cell on a belief.
-    pub fn epochs(&self, discount: f64, alpha: f64, belief: BeliefKind) -> Option<crate::metrics::stats::Summary> {
-        let row = self.table.row(belief.label(), &cell_label(discount, alpha))?;
-        self.table.summary(row, "epochs")
-    }
-    /// The best cell of a belief type: lowest mean epochs (first in table order on ties).
-    pub fn best(&self, belief: BeliefKind) -> Option<(f64, f64)> {
-        let mut best: Option<((f64, f64), f64)> = None;
-        for &(d, a) in &self.cells {
-            if let Some(s) = self.epochs(d, a, belief)
-                && best.is_none_or(|(_, m)| s.mean < m)
-            {
-                best = Some(((d, a), s.mean));
-            }
-        }
-        best.map(|b| b.0)
-    }
-    /// The paper's table as Markdown: DF, RA, then mean and SE of epochs per belief (best per
-    /// belief in bold; SE "n/a" below two seeds); then mean steps and flight distance.
-    pub fn to_markdown(&self) -> String {
-        let n = self.table.rows.first().map_or(0, |r| r.runs);
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "Decision epochs to find all targets ({p}; limit {l}, runs that hit it count as {l}; {n} seeds per cell; bold = best mean per belief)\n",
-            p = self.planner.name(),
-            l = self.epoch_limit
-        );
-        s.push_str("| DF | RA |");
-        for b in &self.beliefs {
-            let _ = write!(s, " {} Mean | SE |", b.label());
-        }
-        s.push_str("\n|---|---|");
-        s.push_str(&"---:|---:|".repeat(self.beliefs.len()));
-        s.push('\n');
-        let se = |x: &crate::metrics::stats::Summary| x.se.map_or("n/a".to_string(), |v| format!("{v:.1}"));
-        for &(d, a) in &self.cells {
-            let _ = write!(s, "| {d} | {a} |");
-            for b in &self.beliefs {
-                match self.epochs(d, a, *b) {
-                    Some(r) if self.best(*b) == Some((d, a)) => {
-                        let _ = write!(s, " **{:.1}** | **{}** |", r.mean, se(&r));
-                    }
-                    Some(r) => {
-                        let _ = write!(s, " {:.1} | {} |", r.mean, se(&r));
-                    }
-                    None => s.push_str(" – | – |"),
-                }
-            }
-            s.push('\n');
-        }
-        s.push_str("\nMean steps and flight distance (m)\n\n| DF | RA |");
-        for b in &self.beliefs {
-            let _ = write!(s, " {} steps | distance m |", b.label());
-        }
-        s.push_str("\n|---|---|");
-        s.push_str(&"---:|---:|".repeat(self.beliefs.len()));
-        s.push('\n');
-        for &(d, a) in &self.cells {
-            let _ = write!(s, "| {d} | {a} |");
-            for b in &self.beliefs {
-                let row = self.table.row(b.label(), &cell_label(d, a));
-                match row.and_then(|r| Some((self.table.summary(r, "steps")?, self.table.summary(r, "distance_m")?))) {
-                    Some((st, di)) => {
-                        let _ = write!(s, " {:.1} | {:.0} |", st.mean, di.mean);
-                    }
-                    None => s.push_str(" – | – |"),
-                }
-            }
-            s.push('\n');
-        }
-        s
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Compare
-// ---------------------------------------------------------------------------------------------
 
 /// Hyperparameters used for the POMCP planners on one belief type.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -517,7 +268,7 @@ impl Tuned {
         ]
     }
     /// The best cell per belief of a sweep table.
-    pub fn from_sweep(t: &SweepTable) -> Vec<Tuned> {
+    pub fn from_sweep(t: &super::sweep::SweepTable) -> Vec<Tuned> {
         t.beliefs.iter().filter_map(|b| t.best(*b).map(|(discount, alpha)| Tuned { belief: *b, discount, alpha })).collect()
     }
 }
@@ -610,10 +361,7 @@ impl Grid2dSpec for Compare2dSpec {
         &self.beliefs
     }
     fn validate(&self) -> Result<(), ExperimentError> {
-        check_shard(self.shard)?;
-        if self.seeds == 0 {
-            return Err(ExperimentError::spec("seeds", "must be at least 1"));
-        }
+        check_seeds_and_shard(self.seeds, self.shard)?;
         if self.planners.is_empty() {
             return Err(ExperimentError::spec("planners", "needs at least one planner"));
         }
@@ -662,3 +410,5 @@ pub fn records_csv(records: &[Run2dRecord]) -> String {
     }
     s
 }
+
+pub use super::sweep::{SweepSpec, SweepTable, cell_label};

@@ -24,7 +24,7 @@
 //! value (accuracy without reports, time to find all when a target was never found) is
 //! skipped and counted, never read as 0. Success = every target correctly reported.
 
-use super::engine::{self, Experiment, Record, Shard, Spec, check_shard};
+use super::engine::{self, Experiment, Record, Shard, Spec, check_seeds_and_shard};
 use super::table::{Better, Comparable, Comparison, MetricDef};
 use super::{ExperimentError, JobDone};
 use crate::metrics::stats::Bounds;
@@ -202,10 +202,7 @@ impl Compare3dSpec {
                 return Err(err("planners", format!("{} is listed twice", p.name())));
             }
         }
-        if self.seeds == 0 {
-            return Err(err("seeds", "must be at least 1"));
-        }
-        check_shard(self.shard)?;
+        check_seeds_and_shard(self.seeds, self.shard)?;
         for (i, (label, w)) in self.worlds.iter().enumerate() {
             if label.is_empty() {
                 return Err(err(format!("worlds[{i}]"), "the label is empty"));
@@ -442,44 +439,28 @@ impl Comparable for Run3dRecord {
     }
 }
 
-const fn metric(
-    name: &'static str,
-    label: &'static str,
-    bounds: Bounds,
-    better: Better,
-    precision: usize,
-    show: bool,
-    paired: bool,
-    value: fn(&Run3dRecord) -> Option<f64>,
-) -> MetricDef<Run3dRecord> {
-    MetricDef { name, label, bounds, better, precision, show, paired, measured: false, value }
-}
-
 /// The 3D metrics, in table order.
 pub const METRICS_3D: [MetricDef<Run3dRecord>; 11] = [
-    metric("completeness", "COP completeness", Bounds::Unit, Better::Higher, 2, true, true, |r| r.completeness),
-    metric("completeness_time_mean", "COP completeness (time mean)", Bounds::Unit, Better::Higher, 2, false, false, |r| {
+    MetricDef::new("completeness", "COP completeness", Bounds::Unit, Better::Higher, 2, true, true, |r| r.completeness),
+    MetricDef::new("completeness_time_mean", "COP completeness (time mean)", Bounds::Unit, Better::Higher, 2, false, false, |r| {
         r.completeness_time_mean
     }),
-    metric("accuracy", "COP accuracy", Bounds::Unit, Better::Higher, 2, true, true, |r| r.accuracy),
-    metric("latency_mean_s", "COP latency (s)", Bounds::NonNegative, Better::Lower, 0, true, true, |r| r.latency_mean_s),
-    metric("never_reported", "Never reported", Bounds::NonNegative, Better::Lower, 2, true, false, |r| Some(r.never_reported as f64)),
-    metric("found_share", "Found share", Bounds::Unit, Better::Higher, 2, false, true, |r| r.found_share),
-    metric("time_to_find_all_s", "Time to find all (s)", Bounds::NonNegative, Better::Lower, 0, false, false, |r| r.time_to_find_all_s),
-    metric("duration_s", "Mission time (s)", Bounds::NonNegative, Better::Neither, 0, false, true, |r| Some(r.duration_s)),
-    metric("distance_m", "Distance (m)", Bounds::NonNegative, Better::Neither, 0, true, true, |r| Some(r.distance_m)),
-    metric("epochs", "Epochs", Bounds::NonNegative, Better::Neither, 1, true, false, |r| Some(r.epochs as f64)),
-    MetricDef {
-        name: "planner_time_s",
-        label: "Planner CPU (s)",
-        bounds: Bounds::NonNegative,
-        better: Better::Lower,
-        precision: 2,
-        show: true,
-        paired: false,
-        measured: true,
-        value: |r| Some(r.planner_time_s),
-    },
+    MetricDef::new("accuracy", "COP accuracy", Bounds::Unit, Better::Higher, 2, true, true, |r| r.accuracy),
+    MetricDef::new("latency_mean_s", "COP latency (s)", Bounds::NonNegative, Better::Lower, 0, true, true, |r| r.latency_mean_s),
+    MetricDef::new("never_reported", "Never reported", Bounds::NonNegative, Better::Lower, 2, true, false, |r| {
+        Some(r.never_reported as f64)
+    }),
+    MetricDef::new("found_share", "Found share", Bounds::Unit, Better::Higher, 2, false, true, |r| r.found_share),
+    MetricDef::new("time_to_find_all_s", "Time to find all (s)", Bounds::NonNegative, Better::Lower, 0, false, false, |r| {
+        r.time_to_find_all_s
+    }),
+    MetricDef::new("duration_s", "Mission time (s)", Bounds::NonNegative, Better::Neither, 0, false, true, |r| Some(r.duration_s)),
+    MetricDef::new("distance_m", "Distance (m)", Bounds::NonNegative, Better::Neither, 0, true, true, |r| Some(r.distance_m)),
+    MetricDef::new("epochs", "Epochs", Bounds::NonNegative, Better::Neither, 1, true, false, |r| Some(r.epochs as f64)),
+    MetricDef::new("planner_time_s", "Planner CPU (s)", Bounds::NonNegative, Better::Lower, 2, true, false, |r: &Run3dRecord| {
+        Some(r.planner_time_s)
+    })
+    .measured(),
 ];
 
 /// Mean probability of success at t = 0, 1, ..., `limit_s` over the runs with curves; a run

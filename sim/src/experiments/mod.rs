@@ -19,16 +19,18 @@ pub mod engine;
 pub mod grid2d;
 pub mod mission3d;
 pub mod soak;
+pub mod sweep;
 pub mod table;
 
 pub use engine::{JobDone, MergeError, Record, Results, Shard, Spec};
 pub use table::Comparison;
 
 use crate::mission::MissionError;
-use grid2d::{Compare2dSpec, Run2dRecord, SweepSpec};
+use grid2d::{Compare2dSpec, Run2dRecord};
 use mission3d::{Compare3dSpec, Run3dRecord};
 use sarbox_planner::PlannerError;
 use serde::{Deserialize, Serialize};
+use sweep::SweepSpec;
 use thiserror::Error;
 
 /// Why an experiment could not be run or merged (bad input, not a bad outcome).

@@ -45,6 +45,28 @@ pub struct MetricDef<R> {
     pub value: fn(&R) -> Option<f64>,
 }
 
+impl<R> MetricDef<R> {
+    /// A deterministic metric: `name`, `label`, value range, better direction, decimals, shown in
+    /// the Markdown table, compared pairwise, and how to read it from a record.
+    #[allow(clippy::too_many_arguments)]
+    pub const fn new(
+        name: &'static str,
+        label: &'static str,
+        bounds: Bounds,
+        better: Better,
+        precision: usize,
+        show: bool,
+        paired: bool,
+        value: fn(&R) -> Option<f64>,
+    ) -> Self {
+        Self { name, label, bounds, better, precision, show, paired, measured: false, value }
+    }
+    /// The same metric, marked as a wall-clock measurement (not deterministic).
+    pub const fn measured(self) -> Self {
+        Self { measured: true, ..self }
+    }
+}
+
 /// A record that can be grouped, compared and paired.
 pub trait Comparable {
     /// The group (a belief type, a world).

@@ -2,5 +2,6 @@
 //! that flies it around obstacles. Geometry queries only; nothing here senses or plans.
 
 pub mod navigator;
+pub mod prism;
 pub mod quadrotor;
 pub mod scene;
