@@ -8,7 +8,7 @@
 //! | `config.ron` | [`RunConfig`]: sarbox version, seed, mission options and the resolved world (planner included) |
 //! | `report.json` | the whole [`MissionReport`] |
 //! | `summary.txt` | the summary `sarbox run` prints |
-//! | `cop.json` | the COP metrics ([`cop_metrics`]) |
+//! | `cop.json` | the COP metrics (`MissionReport::cop`) |
 //! | `trajectory.csv` | `t_s,x_m,y_m,z_m,yaw_deg` |
 //! | `epochs.csv` | one line per decision epoch |
 //! | `reports.csv` | the COP reports (a repeated track is a correction) |

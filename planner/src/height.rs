@@ -134,7 +134,7 @@ impl CellAirspace {
         let s = self.slot(c)?;
         let mut best: Option<(f64, Point2)> = None;
         for v in &s.valid {
-            let d = distance_squared(&v, &from);
+            let d = distance_squared(v, &from);
             if best.is_none_or(|(bd, _)| d < bd) {
                 best = Some((d, *v));
             }

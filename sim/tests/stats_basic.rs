@@ -137,6 +137,10 @@ fn fewer_than_two_values_or_no_spread_give_no_interval_and_say_so() {
     assert_eq!((same.sd, same.ci95), (Some(0.0), None));
     assert!(same.all_equal());
     assert_eq!(fmt_summary(Some(&same), 1, 30), "48.0 (all equal)");
+    // A tiny but real spread is shown with enough decimals to be seen, never as [206, 206].
+    let narrow = Summary::of(&[205.75, 206.25, 206.0, 205.9]).unwrap();
+    let text = fmt_summary(Some(&narrow), 0, 4);
+    assert!(text.starts_with("206.0 ± 0.1 [205.") && !text.contains("[206, 206]"), "{text}");
     // Undefined for every run, and defined for only some of them.
     assert_eq!(fmt_summary(None, 1, 5), "–");
     let some = Summary::of_options(&[Some(1.0), None, Some(0.5)], Bounds::Unit).unwrap();

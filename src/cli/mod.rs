@@ -120,8 +120,8 @@ Examples:
   sarbox sweep --shard 0/3 --out /tmp/sweep-0            one of 3 shards; then `sarbox merge`
   sarbox sweep --spec my_sweep.ron                       a full SweepSpec in RON
 
-Writes DIR/experiment.ron, records.json/.csv, table.md/.csv/.json and sweep.png/.svg; prints
-the Markdown table on stdout.")]
+Writes DIR/experiment.ron, records.jsonl/.csv, summary.md/.csv, paired.csv and
+sweep.png/.svg; prints the Markdown table on stdout.")]
     Sweep(SweepArgs),
     /// The planner comparison (Shrinking, MCTS, Lawnmower, Greedy): 2D simulator or 3D sandbox (COP metrics).
     #[command(after_help = "\
@@ -135,15 +135,15 @@ Examples:
   sarbox compare --sim 3d --spec my3d.ron                worlds by name, planners, seeds, overrides in RON
 
 --sim 2d reports epochs, steps, distance and planning time (mean, SE, 95% CI) and paired
-differences against the first planner; writes DIR/experiment.ron, records.json/.csv,
-table.md/.csv/.json, paired.csv and compare.png/.svg.
+differences planner − baseline (default lawnmower, --baseline to change); writes
+DIR/experiment.ron, records.jsonl/.csv, summary.md/.csv, paired.csv and compare.png/.svg.
 
 --sim 3d flies whole missions in the 3D sandbox on the worlds of --worlds (default the
 bundled one_peak, three_peaks, uniform, neighborhood) with --seeds seeds each (default 10;
 the README's figure uses 30). It reports COP completeness, accuracy and latency (mean
 [95% CI]) and paired differences against the baseline (default lawnmower) on the same
 seeds, and writes DIR/experiment.ron (the resolved spec + version; `--spec` it to repeat),
-result.json, curves.json, runs.csv, summary.csv, paired.csv, summary.md, curves.csv (with
+records.jsonl/.csv, summary.md/.csv, paired.csv, curves.csv (with
 --curves) and the figures cop.png/.svg (the paper's COP box plots, pooled over worlds),
 cop_by_world.png/.svg and success.png/.svg (mean probability of success over time).")]
     Compare(CompareArgs),
@@ -294,13 +294,13 @@ pub(crate) struct SweepArgs {
 pub(crate) struct CompareArgs {
     #[command(flatten)]
     pub(crate) common: ExpCommon,
-    /// Planners, comma-separated (default shrinking,mcts,lawnmower,greedy); in 2D the first is the paired reference.
+    /// Planners, comma-separated (default shrinking,mcts,lawnmower,greedy).
     #[arg(long, value_delimiter = ',', value_parser = parse_planner)]
     pub(crate) planners: Vec<PlannerKind>,
     /// 3D only: worlds, comma-separated bundled names or files (default one_peak,three_peaks,uniform,neighborhood).
     #[arg(long, value_delimiter = ',')]
     pub(crate) worlds: Vec<String>,
-    /// 3D only: reference planner of the paired comparisons (default lawnmower).
+    /// Baseline of the paired differences, planner − baseline (default lawnmower).
     #[arg(long, value_parser = parse_planner)]
     pub(crate) baseline: Option<PlannerKind>,
     /// 3D only: also write curves.csv (every run's probability of success and completeness over time).

@@ -242,7 +242,7 @@ impl Compare3dSpec {
         Comparison::build(records, &groups, &arms, Some(self.baseline.name()), &METRICS_3D)
     }
 
-    /// Sets every world up once (scene, prior, caches) for [`run`] or [`fly`].
+    /// Sets every world up once (scene, prior, caches) for [`run`] or [`Compare3dRun::fly`].
     pub fn prepare(&self) -> Result<Compare3dRun<'_>, ExperimentError> {
         self.validate()?;
         let setups = self

@@ -397,6 +397,17 @@ completeness, accuracy and shares, >= 0 for times, distances and counts; differe
 Wilson score interval. No interval for fewer than 2 runs (n/a) or when every value is equal, and then no difference is \
 marked significant.\n";
 
+/// Decimals that show an interval of half-width `half` as an interval: `p`, or up to three
+/// more when `p` would round it to zero width (`206 ± 0 [206, 206]` claims a certainty the
+/// data does not have; `205.9 ± 0.1 [205.7, 206.1]` says what it has).
+fn precision_for(half: f64, p: usize) -> usize {
+    let mut q = p;
+    while q < p + 3 && half.is_finite() && half > 0.0 && half < 0.5 * 10f64.powi(-(q as i32)) {
+        q += 1;
+    }
+    q
+}
+
 /// `mean ± SE [lo, hi]`, or what the data supports: `n/a` for the spread of fewer than two
 /// values, `(all equal)` for a sample without spread, `–` when undefined for every run.
 pub fn fmt_summary(s: Option<&Summary>, p: usize, runs: usize) -> String {
@@ -404,6 +415,7 @@ pub fn fmt_summary(s: Option<&Summary>, p: usize, runs: usize) -> String {
     let skipped = if s.n < runs { format!(" ({} of {runs} runs)", s.n) } else { String::new() };
     let body = match (s.se, s.ci95) {
         (Some(se), Some(ci)) => {
+            let p = precision_for(se.min(ci.half_width()), p);
             let clip = if ci.method == IntervalMethod::ClippedStudentT { "†" } else { "" };
             format!("{:.p$} ± {se:.p$} [{:.p$}, {:.p$}]{clip}", s.mean, ci.lo, ci.hi)
         }
@@ -427,6 +439,7 @@ pub fn fmt_paired(d: &Paired, p: usize) -> String {
     let counts = format!("({}/{}/{})", d.wins, d.losses, d.ties);
     match (d.mean_diff, d.ci95) {
         (Some(m), Some(ci)) => {
+            let p = precision_for(ci.half_width(), p);
             let star = if ci.excludes_zero() { " *" } else { "" };
             format!("{m:+.p$} [{:+.p$}, {:+.p$}]{star} {counts}", ci.lo, ci.hi)
         }

@@ -10,7 +10,7 @@
 //!
 //! 1. The targets are placed by sampling the initial belief (seeded).
 //! 2. The drone observes its start cell, then each decision epoch it builds an
-//!    [`Observation`] (position = the last waypoint, belief, visited cells,
+//!    [`Observation`](sarbox_planner::Observation) (position = the last waypoint, belief, visited cells,
 //!    targets remaining, unreachable cells), calls [`Planner::plan`] and flies
 //!    the plan's steps in order.
 //! 3. Each step must enter an adjacent, legal cell at a free waypoint inside it;

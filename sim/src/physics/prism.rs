@@ -59,7 +59,7 @@ impl Footprint {
                 let ly = (-s * dx + c * dy).abs() - half.y;
                 lx.max(0.0).hypot(ly.max(0.0))
             }
-            Footprint::Circle { center, radius } => (distance(&p, &*center) - radius).max(0.0),
+            Footprint::Circle { center, radius } => (distance(&p, center) - radius).max(0.0),
             Footprint::Polygon { points } => {
                 if world::geometry::point_in_polygon(p, points) {
                     return 0.0;

@@ -233,7 +233,7 @@ impl NoFlyZone {
         use super::geometry::{in_rotated_rect, point_in_polygon};
         match &self.shape {
             NoFlyShape::Box { center, size, yaw_deg } => in_rotated_rect(p, *center, *size, *yaw_deg, 0.0),
-            NoFlyShape::Cylinder { center, radius_m } => distance(&p, &*center) <= *radius_m,
+            NoFlyShape::Cylinder { center, radius_m } => distance(&p, center) <= *radius_m,
             NoFlyShape::Polygon { points } => point_in_polygon(p, points),
         }
     }
