@@ -277,6 +277,12 @@ pub fn is_experiment_folder(dir: &Path) -> bool {
 
 /// Reads an experiment folder: `experiment.ron` and `records.jsonl`.
 pub fn load_folder(dir: &Path) -> Result<Outcome, FolderError> {
+    if !dir.join("records.jsonl").is_file() && (dir.join("records.json").is_file() || dir.join("result.json").is_file()) {
+        return Err(FolderError::Parse {
+            path: dir.display().to_string(),
+            message: "an experiment folder of an earlier sarbox version (records.json / result.json); run the experiment again".into(),
+        });
+    }
     let mp = dir.join("experiment.ron");
     let manifest: Manifest = ron_options().from_str(&read(&mp)?).map_err(|e| ron_err(&mp, &e))?;
     let rp = dir.join("records.jsonl");

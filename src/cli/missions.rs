@@ -209,7 +209,7 @@ pub(super) fn plot(a: PlotArgs) -> Res {
     if !a.dir.is_dir() {
         return Err(Fail::Input(anyhow!("{} is not a folder", a.dir.display())));
     }
-    let files = if experiments::is_experiment_folder(&a.dir) {
+    let files = if experiments::is_experiment_folder(&a.dir) || a.dir.join("experiment.ron").is_file() {
         let outcome = experiments::load_folder(&a.dir).input()?;
         redraw_into(&a.dir, |tmp| sarbox::plot::experiment_figures(tmp, &outcome))?
     } else {

@@ -27,7 +27,8 @@ pub struct Mission<'a> {
     quad: Quadrotor,
     nav: Navigator,
     camera: Camera,
-    referee: SceneReferee<'a>,
+    /// The judge of every step (the scene's exact ball tests; another referee plugs in here).
+    referee: Box<dyn Referee + 'a>,
     wm: WorldModel,
     cop: Cop,
     cop_ids: Vec<Option<ReportId>>,
@@ -65,7 +66,7 @@ impl<'a> Mission<'a> {
             quad,
             nav,
             camera: setup.camera.clone(),
-            referee: SceneReferee::new(&setup.scene),
+            referee: Box::new(SceneReferee::new(&setup.scene)),
             wm: WorldModel::new(setup.prior.clone(), w.interest.clone(), setup.world_model.clone()),
             // The COP scores the world model's reports against the truth the planner never sees.
             cop: setup.cop.clone(),
