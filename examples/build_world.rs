@@ -11,7 +11,7 @@ use sarbox_sim::world::{
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let car = |class, colour, x, y| Vehicle { class, colour, position: Point2::new(x, y), yaw_deg: 0.0, appears_at_s: 0.0 };
+    let car = |class, colour, x, y| Vehicle { class, colour, position: Point2::new(x, y), yaw_deg: 0.0, appears_at_s: 0.0, route: None };
     let world = World {
         name: "built_in_code".into(),
         description: "A 120 m yard with two sheds, a crane no-fly zone and a missing white van".into(),

@@ -149,3 +149,26 @@ fn the_result_round_trips_through_json_with_its_spec_and_version() {
     let back: Results<Compare3dSpec, Run3dRecord> = serde_json::from_str(&text).expect("deserialise");
     assert_eq!(&back, res);
 }
+
+/// Moving targets (`worlds/moving.ron`: two red sedans driving the street grid among driving and
+/// parked distractors, the world model's prediction step at 2.5 m/s): Shrinking against the
+/// Lawnmower on 12 paired seeds. Measured over 20 seeds (README): completeness +0.35
+/// [+0.20, +0.50], latency −105 s [−130, −80]; Greedy, which follows the street belief from
+/// cell to cell, is ahead of both there.
+#[test]
+fn with_moving_targets_shrinking_is_more_complete_and_sooner_than_lawnmower() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds");
+    let world = World::load(dir.join("moving.ron")).expect("bundled moving world");
+    assert!(world.vehicles.iter().filter(|v| v.is_moving()).count() >= 4 && world.mission.target_speed_mps > 0.0);
+    let mut spec = Compare3dSpec::new(vec![("moving".into(), world)], 12);
+    spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
+    let records = run(&spec, &|_| {}).expect("valid spec");
+    let table = spec.table(&records);
+    println!("{}", table.to_markdown("Planner"));
+    assert!(records.iter().all(|r| r.violations == 0), "the referee saw a violation");
+    let p = table.paired_row("moving", "shrinking").expect("paired row");
+    let d = |m: &str| p.metrics.iter().find(|(n, _)| n == m).map(|(_, d)| *d).expect("metric");
+    let (c, l) = (d("completeness").ci95.expect("completeness CI"), d("latency_mean_s").ci95.expect("latency CI"));
+    assert!(c.lo > 0.0, "Shrinking's completeness is not significantly higher: [{:.2}, {:.2}]", c.lo, c.hi);
+    assert!(l.hi < 0.0, "Shrinking's latency is not significantly lower: [{:.0}, {:.0}]", l.lo, l.hi);
+}

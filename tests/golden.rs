@@ -23,6 +23,7 @@ use sarbox_sim::world::random::{RandSize, random_world};
 use std::path::PathBuf;
 
 const SMALL: &str = include_str!("../worlds/small.ron");
+const MOVING: &str = include_str!("../worlds/moving.ron");
 /// Seed of the random world in the golden set.
 const RANDOM_WORLD_SEED: u64 = 42;
 
@@ -52,6 +53,7 @@ impl Case {
             Case::ThreeD { kind, world, seed } => {
                 let w = match *world {
                     "small" => World::from_str(SMALL, "small.ron").expect("small.ron"),
+                    "moving" => World::from_str(MOVING, "moving.ron").expect("moving.ron"),
                     _ => random_world(RANDOM_WORLD_SEED, RandSize::Small),
                 };
                 let r = run_world(&w, Some(*kind), &MissionOptions { seed: *seed, ..MissionOptions::default() }).expect("3d run");
@@ -73,6 +75,7 @@ fn cases() -> Vec<Case> {
             v.push(Case::ThreeD { kind, world: "small", seed });
         }
         v.push(Case::ThreeD { kind, world: "random42", seed: 1 });
+        v.push(Case::ThreeD { kind, world: "moving", seed: 1 });
     }
     v
 }

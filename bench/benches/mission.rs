@@ -29,16 +29,17 @@ fn missions(c: &mut Criterion) {
         let r = run_world(&world, Some(kind), &MissionOptions { seed: 1, ..Default::default() }).unwrap();
         let wall = t0.elapsed().as_secs_f64();
         eprintln!(
-            "{}: {:.0} s simulated in {:.3} s wall = {:.0}x real time (split: camera {:.3} s, perception {:.3} s, belief {:.3} s, navigator {:.3} s, planner {:.3} s)",
+            "{}: {:.0} s simulated in {:.3} s wall = {:.0}x real time (split: planner {:.3} s, referee {:.3} s, camera {:.3} s, belief {:.3} s, navigator {:.3} s, perception {:.3} s)",
             kind.name(),
             r.duration_s,
             wall,
             r.duration_s / wall,
+            r.timing.planner_s,
+            r.timing.referee_s,
             r.timing.camera_s,
-            r.timing.perception_s,
             r.timing.belief_s,
             r.timing.navigator_s,
-            r.timing.planner_s
+            r.timing.perception_s
         );
         g.bench_function(kind.name(), |b| {
             b.iter(|| {

@@ -1,6 +1,7 @@
 //! Costs of the 3D sandbox's queries on the bundled neighbourhood (64 buildings, 48 trees,
 //! 3 no-fly zones): ball tests, rays, sweeps, one camera frame with occlusion, the
-//! navigator's raster and a cross-map navigator query.
+//! navigator's raster and a cross-map navigator query, and the rapier referee per simulated
+//! second with 0, 16 and 64 moving vehicles.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use rand::{RngExt, SeedableRng};
@@ -96,5 +97,59 @@ fn bench_navigator(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_queries, bench_camera, bench_navigator);
+/// The neighbourhood with `n` vehicles driving loops around its blocks (streets at 100, 200, 300 m).
+fn with_moving_vehicles(n: usize) -> World {
+    use sarbox_planner::Point2;
+    use sarbox_sim::world::{Colour, Route, RouteMode, Vehicle, VehicleClass};
+    let mut w = world();
+    w.vehicles = (0..n)
+        .map(|k| {
+            let (x0, y0) = (100.0 * (1 + k % 3) as f64, 100.0 * (1 + (k / 3) % 3) as f64);
+            let d = 100.0 * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let corner = |dx: f64, dy: f64| Point2::new((x0 + dx).clamp(1.0, 399.0), (y0 + dy).clamp(1.0, 399.0));
+            Vehicle {
+                class: VehicleClass::Sedan,
+                colour: Colour::Blue,
+                position: Point2::new(x0, y0),
+                yaw_deg: 0.0,
+                appears_at_s: 0.0,
+                route: Some(Route {
+                    waypoints: vec![corner(d, 0.0), corner(d, d), corner(0.0, d)],
+                    speed_mps: 3.0 + (k % 5) as f64,
+                    mode: RouteMode::Loop,
+                    start_s: 0.0,
+                }),
+            }
+        })
+        .collect();
+    w
+}
+
+/// The referee: rapier's collision pipeline judging one simulated second (20 steps of 0.05 s) of a
+/// drone crossing the neighbourhood at 10 m/s and 12 m, with 0, 16 and 64 moving vehicles.
+fn bench_referee(c: &mut Criterion) {
+    use sarbox_sim::physics::rapier_world::RapierWorld;
+    let mut g = c.benchmark_group("referee_per_simulated_second");
+    for n in [0, 16, 64] {
+        let w = with_moving_vehicles(n);
+        let scene = Scene::build(&w).unwrap();
+        let mut rapier = RapierWorld::build(&w, &scene, Point3::new(5.0, 5.0, 12.0));
+        let mut t = 0.0_f64;
+        g.bench_function(format!("{n} vehicles"), |b| {
+            b.iter(|| {
+                let mut hits = 0;
+                for _ in 0..20 {
+                    let x = |t: f64| 5.0 + (10.0 * t) % 390.0;
+                    let (a, p) = (Point3::new(x(t), 150.0, 12.0), Point3::new(x(t + 0.05), 150.0, 12.0));
+                    t += 0.05;
+                    hits += usize::from(rapier.judge(a, p, t).obstacle.is_some());
+                }
+                black_box(hits)
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_queries, bench_camera, bench_navigator, bench_referee);
 criterion_main!(benches);

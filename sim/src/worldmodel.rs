@@ -64,6 +64,9 @@ pub struct Track {
     pub p_interest: f64,
     /// The last report issued for this track, if any: (class, colour, position).
     pub reported: Option<(VehicleClass, Colour, Point2)>,
+    /// Mission time of the track's last detection, seconds.
+    #[serde(default)]
+    pub last_seen_s: f64,
 }
 
 impl Track {
@@ -112,13 +115,32 @@ pub struct WorldModelConfig {
     /// Frames with a detection a track needs before it may be reported (M-of-N confirmation:
     /// a lone false positive is never reported on its own).
     pub min_frames: u32,
+    /// How fast a target may move, m/s (the world's `mission.target_speed_mps`): between frames
+    /// the prediction step spreads the belief at this speed, and tracks follow their latest
+    /// detections. 0 = static targets: no prediction step, tracks average every detection.
+    pub target_speed_mps: f64,
 }
 
 impl Default for WorldModelConfig {
     fn default() -> Self {
-        Self { assoc_radius_m: 6.0, report_threshold: 0.8, track_prior: 0.05, correction_distance_m: 3.0, min_frames: 2 }
+        Self {
+            assoc_radius_m: 6.0,
+            report_threshold: 0.8,
+            track_prior: 0.05,
+            correction_distance_m: 3.0,
+            min_frames: 2,
+            target_speed_mps: 0.0,
+        }
     }
 }
+
+/// Least weight of a new detection in a moving target's track position.
+pub const MOVING_TRACK_GAIN: f64 = 0.5;
+
+/// Seconds of driving (least, most) the association gate of a moving target's track allows
+/// beyond `assoc_radius_m`: at least the lag of a track that follows its detections, at most a
+/// few seconds, so a track lost for minutes is not dragged onto another vehicle far away.
+pub const MOVING_GATE_S: (f64, f64) = (2.0, 4.0);
 
 /// The belief grid plus the detection tracks.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -133,6 +155,9 @@ pub struct WorldModel {
     /// (for the probability-of-success curve).
     miss: Vec<f64>,
     prior_norm: Vec<f64>,
+    /// Time of the last frame, for the prediction step.
+    #[serde(default)]
+    last_frame_s: Option<f64>,
 }
 
 /// Per-frame detection statistics the model needs from the perception model.
@@ -151,7 +176,7 @@ impl WorldModel {
     pub fn new(prior: Belief, interest: Vec<EntityOfInterest>, cfg: WorldModelConfig) -> Self {
         let n = prior.values().len();
         let prior_norm = prior.normalized();
-        Self { belief: prior, tracks: Vec::new(), interest, cfg, miss: vec![1.0; n], prior_norm }
+        Self { belief: prior, tracks: Vec::new(), interest, cfg, miss: vec![1.0; n], prior_norm, last_frame_s: None }
     }
 
     /// True when a perceived class and colour match an entity of interest.
@@ -165,10 +190,46 @@ impl WorldModel {
         self.prior_norm.iter().zip(&self.miss).map(|(p, m)| p * (1.0 - m)).sum()
     }
 
+    /// The prediction step for moving targets: over `dt_s` seconds a share
+    /// `min(1, v dt / L)` of each cell's occupancy flows out, a quarter to each of its four
+    /// neighbours (inside the map), with `v` = `target_speed_mps` and `L` the cell size: the
+    /// expected share of targets that cross into a neighbouring cell. A first-order (diffusion)
+    /// model of a target moving in an unknown direction; every value stays in [0, 1].
+    pub fn predict(&mut self, dt_s: f64) {
+        let grid = *self.belief.grid();
+        let out = (self.cfg.target_speed_mps * dt_s / grid.cell_size()).clamp(0.0, 1.0);
+        if out.is_nan() || out <= 0.0 {
+            return;
+        }
+        let old = self.belief.values().to_vec();
+        for c in grid.cells() {
+            let k = grid.index(c);
+            let mut inflow = 0.0;
+            let mut neighbours = 0;
+            for m in sarbox_planner::Move::ALL {
+                if let Some(n) = grid.step(c, m) {
+                    inflow += old[grid.index(n)];
+                    neighbours += 1;
+                }
+            }
+            // Flow out only across the edges that lead somewhere; flow in from each neighbour.
+            let p = old[k] * (1.0 - out * neighbours as f64 / 4.0) + out / 4.0 * inflow;
+            self.belief.set(c, p.clamp(0.0, 1.0));
+        }
+    }
+
     /// Folds one camera frame in; returns the reports (new or corrected) it produced.
     ///
-    /// `seen` lists the cells whose ground was seen with their detection probability.
+    /// `seen` lists the cells whose ground was seen with their detection probability. With a
+    /// target speed, the prediction step ([`WorldModel::predict`]) runs first over the time
+    /// since the last frame.
     pub fn update(&mut self, time_s: f64, seen: &[(Cell, f64)], detections: &[Detection], noise: FrameNoise) -> Vec<ModelReport> {
+        if let Some(last) = self.last_frame_s
+            && self.cfg.target_speed_mps > 0.0
+        {
+            self.predict(time_s - last);
+        }
+        self.last_frame_s = Some(time_s);
         let grid = *self.belief.grid();
         let of_interest: Vec<&Detection> = detections.iter().filter(|d| self.looks_like_interest(d.class, d.colour)).collect();
         let hit_cells: Vec<Cell> = of_interest.iter().filter_map(|d| grid.cell_of(d.position_estimate)).collect();
@@ -203,8 +264,14 @@ impl WorldModel {
                 .tracks
                 .iter()
                 .enumerate()
-                .map(|(k, t)| (k, distance(&t.position, &d.position_estimate)))
-                .filter(|(_, r)| *r <= self.cfg.assoc_radius_m)
+                .map(|(k, t)| (k, distance(&t.position, &d.position_estimate), t.last_seen_s))
+                // A moving target may have driven on since its track was last seen (and its track
+                // lags its detections): allow MOVING_GATE_S.0..=.1 seconds of driving.
+                .filter(|(_, r, seen)| {
+                    let dt = (time_s - seen).clamp(MOVING_GATE_S.0, MOVING_GATE_S.1);
+                    *r <= self.cfg.assoc_radius_m + self.cfg.target_speed_mps * dt
+                })
+                .map(|(k, r, _)| (k, r))
                 .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
             let pd = seen.iter().find(|s| Some(s.0) == grid.cell_of(d.position_estimate)).map(|s| s.1).unwrap_or(0.5).max(0.05);
             let llr = (pd / pfa_any).ln();
@@ -212,7 +279,11 @@ impl WorldModel {
                 Some((k, _)) => {
                     let t = &mut self.tracks[k];
                     t.hits += 1;
-                    let w = 1.0 / t.hits as f64;
+                    t.last_seen_s = time_s;
+                    // Static targets: the mean of every detection. Moving ones: weight the
+                    // latest detection at least MOVING_TRACK_GAIN, so the track keeps up.
+                    let w =
+                        if self.cfg.target_speed_mps > 0.0 { (1.0 / t.hits as f64).max(MOVING_TRACK_GAIN) } else { 1.0 / t.hits as f64 };
                     t.position = Point2::new(
                         t.position.x + w * (d.position_estimate.x - t.position.x),
                         t.position.y + w * (d.position_estimate.y - t.position.y),
@@ -238,6 +309,7 @@ impl WorldModel {
                         votes: vec![((d.class, d.colour), 1)],
                         p_interest: 0.0,
                         reported: None,
+                        last_seen_s: time_s,
                     });
                     touched.push(true);
                 }

@@ -302,7 +302,7 @@ fn bad_inputs_are_errors_not_panics() {
 
 #[test]
 fn targets_of_interest_filters_vehicles_in_order() {
-    let veh = |class, colour, x: f64, t: f64| Vehicle { class, colour, position: v(x, 0.0), yaw_deg: 0.0, appears_at_s: t };
+    let veh = |class, colour, x: f64, t: f64| Vehicle { class, colour, position: v(x, 0.0), yaw_deg: 0.0, appears_at_s: t, route: None };
     let vehicles = vec![veh(Sedan, Red, 1.0, 0.0), veh(Sedan, Blue, 2.0, 0.0), veh(Van, White, 3.0, 30.0), veh(Sedan, Red, 4.0, 5.0)];
     let interest = vec![EntityOfInterest { class: Sedan, colour: Red }, EntityOfInterest { class: Van, colour: White }];
     let t = targets_of_interest(&vehicles, &interest);
@@ -323,4 +323,32 @@ fn metrics_are_deterministic_and_serialise() {
     let text = ron::to_string(&a).unwrap();
     let back: sarbox_sim::metrics::cop::CopMetrics = ron::from_str(&text).unwrap();
     assert_eq!(back, a);
+}
+
+#[test]
+fn a_moving_target_is_scored_where_it_was_when_reported() {
+    use sarbox_sim::world::{Route, RouteMode};
+    // A red sedan driving east along y = 50 at 2 m/s from (10, 50), starting at once.
+    let route = Route { waypoints: vec![v(90.0, 50.0)], speed_mps: 2.0, mode: RouteMode::Once, start_s: 0.0 };
+    let target = Target { route: Some(route), ..Target::new(Sedan, Red, v(10.0, 50.0)) };
+    assert_eq!(target.position_at(10.0), v(30.0, 50.0));
+    // Reported at t = 10 s where it was then: correct, and still correct at the limit although
+    // the car has driven on (a report is judged when it is made).
+    let mut cop = Cop::new(vec![target.clone()], CopConfig::new(60.0)).unwrap();
+    cop.report(rep(10.0, Sedan, Red, v(31.0, 50.0))).unwrap();
+    let m = cop.metrics();
+    assert_eq!((m.completeness, m.accuracy, m.found), (Some(1.0), Some(1.0), 1));
+    assert_eq!(m.per_target[0].first_correct_s, Some(10.0));
+    // The same place reported at t = 40 s is 50 m behind the car: wrong.
+    let mut late = Cop::new(vec![target.clone()], CopConfig::new(60.0)).unwrap();
+    late.report(rep(40.0, Sedan, Red, v(31.0, 50.0))).unwrap();
+    let m = late.metrics();
+    assert_eq!((m.completeness, m.accuracy, m.found), (Some(0.0), Some(0.0), 0));
+    // A correction that follows the car stays correct; one that lags by more than the tolerance is not.
+    let mut follow = Cop::new(vec![target], CopConfig::new(60.0)).unwrap();
+    let id = follow.report(rep(10.0, Sedan, Red, v(30.0, 50.0))).unwrap();
+    follow.update(id, rep(30.0, Sedan, Red, v(70.0, 51.0))).unwrap();
+    assert_eq!(follow.metrics().completeness, Some(1.0));
+    follow.update(id, rep(35.0, Sedan, Red, v(70.0, 51.0))).unwrap();
+    assert_eq!(follow.metrics().completeness, Some(0.0), "at 35 s the car is at (80, 50), 10.05 m away");
 }

@@ -30,7 +30,7 @@ fn world() -> World {
 }
 
 fn vehicle(x: f64, y: f64, class: VehicleClass, colour: Colour) -> Vehicle {
-    Vehicle { class, colour, position: Point2::new(x, y), yaw_deg: 0.0, appears_at_s: 0.0 }
+    Vehicle { class, colour, position: Point2::new(x, y), yaw_deg: 0.0, appears_at_s: 0.0, route: None }
 }
 
 fn ground(x: f64, y: f64) -> Point3 {

@@ -287,3 +287,165 @@ fn conditions_shorten_range_and_raise_confusion() {
     let p = PerceptionSpec { conditions: Conditions::Night, colour_confusion: 0.4, ..PerceptionSpec::default() }.effective();
     assert_eq!(p.colour_confusion, 0.5);
 }
+
+// Moving vehicles (`vehicles[k].route`) and `mission.target_speed_mps`.
+
+/// BASE with vehicles[0] (the red sedan at (50, 50), line 19) driving `route`.
+fn with_route(route: &str) -> String {
+    edit("position: (x: 50, y: 50))", &format!("position: (x: 50, y: 50), route: {route})"))
+}
+
+/// The issue at `path`: it exists, has a line:column location, and the message names the
+/// location in the rendered error. Returns (line, column, message).
+fn located(e: &WorldError, path: &str) -> (usize, usize, String) {
+    has_path(e, path);
+    let i = e.issues().iter().find(|i| i.path == path).unwrap();
+    let loc = i.location.unwrap_or_else(|| panic!("`{path}` has no location\n{e}"));
+    assert!(e.to_string().contains(&format!("t.ron:{}:{}: `{path}`", loc.line, loc.column)), "{e}");
+    (loc.line, loc.column, i.message.clone())
+}
+
+/// Column (1-based) of the first `needle` on line `line` (1-based) of `text`.
+fn column_of(text: &str, line: usize, needle: &str) -> usize {
+    text.lines().nth(line - 1).unwrap().find(needle).unwrap_or_else(|| panic!("`{needle}` not on line {line}")) + 1
+}
+
+#[test]
+fn a_valid_route_loads() {
+    let w = World::from_str(&with_route("(waypoints: [(x: 50, y: 80), (x: 80, y: 80)], speed_mps: 3)"), "t.ron").unwrap();
+    assert!(w.vehicles[0].is_moving());
+    // The same with Some(...), every field written.
+    let text = with_route("Some((waypoints: [(x: 50, y: 80), (x: 80, y: 80)], speed_mps: 3, mode: Once, start_s: 5))");
+    assert!(World::from_str(&text, "t.ron").is_ok());
+}
+
+#[test]
+fn route_unknown_field_and_mode_are_syntax_errors() {
+    let e = err(&with_route("(waypoints: [(x: 50, y: 80)], speed: 3)"));
+    let WorldError::Syntax { location, message, .. } = &e else { panic!("{e}") };
+    assert_eq!(location.line, 19);
+    assert!(message.contains("speed"), "{message}");
+    let e = err(&with_route("(waypoints: [(x: 50, y: 80)], speed_mps: 3, mode: Twice)"));
+    assert!(matches!(e, WorldError::Syntax { location, .. } if location.line == 19), "{e}");
+    let e = err(&with_route("(speed_mps: 3)"));
+    assert!(e.to_string().contains("waypoints"), "{e}");
+}
+
+#[test]
+fn route_without_waypoints() {
+    let text = with_route("(waypoints: [], speed_mps: 3)");
+    let e = err(&text);
+    let (line, col, msg) = located(&e, "vehicles[0].route.waypoints");
+    assert_eq!((line, col), (19, column_of(&text, 19, "[]")), "{e}");
+    assert!(msg.contains("at least one waypoint") && msg.contains("two points in all"), "{msg}");
+    assert_eq!(e.issues().len(), 1, "{e}");
+}
+
+#[test]
+fn route_with_too_many_waypoints_is_refused_before_checking_them() {
+    // Every waypoint is also off the map: only the count is reported.
+    let many = vec!["(x: 500, y: 80)"; limits::MAX_POLYGON_POINTS + 1].join(", ");
+    let e = err(&with_route(&format!("(waypoints: [{many}], speed_mps: 3)")));
+    let (line, _, msg) = located(&e, "vehicles[0].route.waypoints");
+    assert_eq!(line, 19);
+    assert!(msg.contains(&limits::MAX_POLYGON_POINTS.to_string()), "{msg}");
+    assert_eq!(e.issues().len(), 1, "{e}");
+}
+
+#[test]
+fn route_waypoint_not_finite_or_off_the_map() {
+    let text = with_route("(waypoints: [(x: 50, y: 80), (x: NaN, y: 80)], speed_mps: 3)");
+    let e = err(&text);
+    let (line, col, _) = located(&e, "vehicles[0].route.waypoints[1].x");
+    assert_eq!((line, col), (19, column_of(&text, 19, "NaN")));
+    let e = err(&with_route("(waypoints: [(x: 50, y: 80), (x: 50, y: -inf)], speed_mps: 3)"));
+    located(&e, "vehicles[0].route.waypoints[1].y");
+
+    let text = with_route("(waypoints: [(x: 50, y: 80), (x: 150, y: 80)], speed_mps: 3)");
+    let e = err(&text);
+    let (line, col, msg) = located(&e, "vehicles[0].route.waypoints[1]");
+    assert_eq!((line, col), (19, column_of(&text, 19, "(x: 150")));
+    assert!(msg.contains("(150, 80) is outside the map [0, 100] x [0, 100]"), "{msg}");
+    // Huge values are reported, never a panic.
+    let e = err(&with_route("(waypoints: [(x: 1e308, y: -1e308)], speed_mps: 1e308, start_s: 1e308)"));
+    located(&e, "vehicles[0].route.waypoints[0]");
+}
+
+#[test]
+fn route_waypoint_inside_a_building() {
+    let e = err(&with_route("(waypoints: [(x: 30, y: 31)], speed_mps: 3)"));
+    let (line, _, msg) = located(&e, "vehicles[0].route.waypoints[0]");
+    assert_eq!(line, 19);
+    assert!(msg.contains("inside buildings[0]"), "{msg}");
+    // The legs into it are not reported again.
+    assert_eq!(e.issues().len(), 1, "{e}");
+}
+
+#[test]
+fn route_speed_must_be_positive_and_finite() {
+    for bad in ["0", "-2", "NaN", "inf"] {
+        let text = with_route(&format!("(waypoints: [(x: 50, y: 80)], speed_mps: {bad})"));
+        let e = err(&text);
+        let (line, col, msg) = located(&e, "vehicles[0].route.speed_mps");
+        assert_eq!((line, col), (19, column_of(&text, 19, &format!("speed_mps: {bad}")) + "speed_mps: ".len()), "{e}");
+        assert!(msg.contains("positive finite"), "{msg}");
+    }
+}
+
+#[test]
+fn route_start_must_be_finite_and_not_negative() {
+    for bad in ["-1", "NaN", "inf"] {
+        let text = with_route(&format!("(waypoints: [(x: 50, y: 80)], speed_mps: 3, start_s: {bad})"));
+        let e = err(&text);
+        let (line, col, msg) = located(&e, "vehicles[0].route.start_s");
+        assert_eq!((line, col), (19, column_of(&text, 19, &format!("start_s: {bad}")) + "start_s: ".len()), "{e}");
+        assert!(msg.contains(">= 0"), "{msg}");
+    }
+}
+
+#[test]
+fn route_leg_through_a_building() {
+    // (50, 20) -> (10, 30) passes through buildings[0] ([25, 35] x [25, 35]).
+    let text = with_route("(waypoints: [(x: 50, y: 20), (x: 10, y: 30)], speed_mps: 3, mode: Once)");
+    let e = err(&text);
+    let (line, col, msg) = located(&e, "vehicles[0].route.waypoints[1]");
+    assert_eq!((line, col), (19, column_of(&text, 19, "(x: 10, y: 30)")));
+    assert_eq!(msg, "the leg from (50, 20) to (10, 30) crosses buildings[0]; route around it (add a waypoint)");
+    assert_eq!(e.issues().len(), 1, "{e}");
+
+    // The closing leg of a Loop, (10, 20) back to (50, 50), cuts the same building; Once does not drive it.
+    let e = err(&with_route("(waypoints: [(x: 50, y: 20), (x: 10, y: 20)], speed_mps: 3)"));
+    let (_, _, msg) = located(&e, "vehicles[0].route.waypoints[1]");
+    assert!(msg.contains("closing leg from (10, 20) back to the vehicle's position (50, 50) crosses buildings[0]"), "{msg}");
+    assert!(msg.contains("mode: Once"), "{msg}");
+    assert!(World::from_str(&with_route("(waypoints: [(x: 50, y: 20), (x: 10, y: 20)], speed_mps: 3, mode: Once)"), "t").is_ok());
+}
+
+#[test]
+fn route_leg_against_a_rotated_building() {
+    // buildings[1] is 12 x 12 at (70, 30) turned 45°: a diamond reaching y = 38.49 at x = 70,
+    // above the unrotated square's top (y = 36).
+    let route = |wps: &str| {
+        let from = "position: (x: 55, y: 50))";
+        edit(from, &format!("position: (x: 55, y: 50), route: (waypoints: [{wps}], speed_mps: 3, mode: Once))"))
+    };
+    let e = err(&route("(x: 55, y: 37), (x: 85, y: 37)"));
+    let (line, _, msg) = located(&e, "vehicles[1].route.waypoints[1]");
+    assert_eq!(line, 20);
+    assert!(msg.contains("crosses buildings[1]"), "{msg}");
+    // Across the unrotated square's corner (x + y = 111), clear of the diamond (x + y <= 108.49).
+    assert!(World::from_str(&route("(x: 71, y: 40), (x: 77, y: 34)"), "t").is_ok());
+}
+
+#[test]
+fn target_speed_must_be_finite_and_not_negative() {
+    for bad in ["-1", "NaN", "inf"] {
+        let text = edit("interest:", &format!("mission: (target_speed_mps: {bad}),\n    interest:"));
+        let e = err(&text);
+        let (line, col, msg) = located(&e, "mission.target_speed_mps");
+        assert_eq!((line, col), (22, column_of(&text, 22, bad)), "{e}");
+        assert!(msg.contains("static targets"), "{msg}");
+    }
+    let w = World::from_str(&edit("interest:", "mission: (target_speed_mps: 2.5),\n    interest:"), "t").unwrap();
+    assert_eq!(w.mission.target_speed_mps, 2.5);
+}

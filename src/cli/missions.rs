@@ -141,8 +141,9 @@ pub(super) fn soak(a: SoakArgs) -> Res {
     eprintln!("soak: {} random missions ({:?}) on {threads} thread(s)", a.missions, size);
     let r = pool.install(|| soak(&spec));
     println!("missions:          {}", r.missions);
-    println!("collisions:        {}", r.collisions);
-    println!("no-fly incursions: {}", r.no_fly_incursions);
+    println!("collisions:        {}  (referee: rapier, swept steps; scene end-pose check: {})", r.collisions, r.scene_collisions);
+    println!("no-fly incursions: {}  (scene end-pose check: {})", r.no_fly_incursions, r.scene_no_fly_incursions);
+    println!("disagreements:     {} step(s) in {} mission(s) between the two judges", r.disagreements, r.missions_with_disagreements);
     println!("panics:            {}", r.panics);
     println!("stuck:             {}  (boxed in by no-fly cells: {})", r.stuck, r.boxed_in);
     println!("non-finite values: {}", r.nan);

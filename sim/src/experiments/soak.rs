@@ -7,8 +7,10 @@
 //! alone, on any thread count.
 //!
 //! What is counted (per mission, see [`MissionCheck`]):
-//! - collisions / no-fly incursions: `MissionReport::violations` of each kind (the mission
-//!   loop records at most one violation per second of mission time);
+//! - collisions / no-fly incursions: `MissionReport::violations` of each kind, found by the
+//!   referee (rapier's collision pipeline over the swept step; at most one per second); beside
+//!   them the scene's end-pose cross-check (`scene_violations`) and every step on which the two
+//!   judges disagree, with the mission's replay seed;
 //! - panics: the mission panicked (caught with `catch_unwind`);
 //! - errors: `run_world` returned `Err` (a generated world the simulator refused);
 //! - stuck: the drone stayed inside a ball of [`STUCK_RADIUS_M`] for [`STUCK_WINDOW_S`] or more
@@ -101,6 +103,8 @@ pub enum SoakIssue {
     Error,
     /// A problem that a boxed-in drone does not explain (see [`MissionCheck::explained_by_boxed_in`]).
     Unexplained,
+    /// The referee (rapier, swept) and the scene's end-pose check disagree on a step.
+    Disagreement,
 }
 
 /// One example of a problem, enough to reproduce it.
@@ -125,10 +129,18 @@ pub struct SoakExample {
 pub struct SoakReport {
     /// Missions flown.
     pub missions: usize,
-    /// Collision violations recorded.
+    /// Collision violations recorded by the referee (rapier, swept steps).
     pub collisions: usize,
-    /// No-fly violations recorded.
+    /// No-fly violations recorded by the referee.
     pub no_fly_incursions: usize,
+    /// Collision violations the scene's end-pose cross-check recorded.
+    pub scene_collisions: usize,
+    /// No-fly violations the scene's cross-check recorded.
+    pub scene_no_fly_incursions: usize,
+    /// Steps on which the two judges disagreed.
+    pub disagreements: usize,
+    /// Missions with at least one disagreement.
+    pub missions_with_disagreements: usize,
     /// Missions that panicked.
     pub panics: usize,
     /// Missions with a no-progress window (see [`STUCK_WINDOW_S`]).
@@ -169,10 +181,18 @@ impl SoakReport {
 /// What one mission contributed to a soak.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct MissionCheck {
-    /// Collision violations.
+    /// Collision violations (referee).
     pub collisions: usize,
-    /// No-fly violations.
+    /// No-fly violations (referee).
     pub no_fly: usize,
+    /// Collision violations (scene cross-check).
+    pub scene_collisions: usize,
+    /// No-fly violations (scene cross-check).
+    pub scene_no_fly: usize,
+    /// Steps the two judges disagreed on.
+    pub disagreements: usize,
+    /// The first disagreement: time, positions and both verdicts.
+    pub first_disagreement: Option<String>,
     /// Panic message, if it panicked.
     pub panic: Option<String>,
     /// Error message, if it returned an error.
@@ -311,6 +331,14 @@ impl SoakReport {
             r.epochs += c.epochs;
             r.collisions += c.collisions;
             r.no_fly_incursions += c.no_fly;
+            r.scene_collisions += c.scene_collisions;
+            r.scene_no_fly_incursions += c.scene_no_fly;
+            r.disagreements += c.disagreements;
+            if c.disagreements > 0 {
+                r.missions_with_disagreements += 1;
+                let d = format!("{} step(s); first: {}", c.disagreements, c.first_disagreement.clone().unwrap_or_default());
+                example(&mut r, SoakIssue::Disagreement, i, seed, world, kind, d);
+            }
             if c.collisions > 0 {
                 example(&mut r, SoakIssue::Collision, i, seed, world, kind, c.first_violation.clone().unwrap_or_default());
             }
@@ -389,6 +417,19 @@ fn check_report(r: &MissionReport, c: &mut MissionCheck) {
                 Some(format!("{:?} at t = {:.2} s, ({:.2}, {:.2}, {:.2})", v.kind, v.t_s, v.position.x, v.position.y, v.position.z));
         }
     }
+    for v in &r.scene_violations {
+        match v.kind {
+            ViolationKind::Collision => c.scene_collisions += 1,
+            ViolationKind::NoFly(_) => c.scene_no_fly += 1,
+        }
+    }
+    c.disagreements = r.disagreement_count;
+    c.first_disagreement = r.disagreements.first().map(|d| {
+        format!(
+            "t = {:.2} s, ({:.2}, {:.2}, {:.2}) -> ({:.2}, {:.2}, {:.2}): referee {:?}, scene {:?}",
+            d.t_s, d.from.x, d.from.y, d.from.z, d.to.x, d.to.y, d.to.z, d.referee, d.scene
+        )
+    });
     for e in &r.epochs {
         if let Some(why) = &e.fallback {
             c.fallbacks += 1;

@@ -32,6 +32,14 @@
 //! false positive, a report beyond the tolerance, a report of a distractor vehicle, or a
 //! second report of an already-matched target) is an incorrect report.
 //!
+//! # Moving targets
+//! A target with a route (a moving vehicle) is where its route puts it at each time. A report
+//! is judged against where the target was **when the report (or its latest correction) was
+//! made**: the association distance is `|report - target.position_at(report.time_s)|`. A report
+//! that was right when made stays right while the target drives on; a stale position is not
+//! re-scored later (the world model re-issues a report when its track moves, which is a
+//! correction with a new time).
+//!
 //! # Information elements
 //! Each target has [`ELEMENTS_PER_TARGET`] = 3 elements: its class, its colour (the one
 //! attribute the world schema has) and its location. With an associated report, the
@@ -51,7 +59,7 @@
 //! # Metrics
 //! See [`CopMetrics`] for the exact definition of every number and the choices made.
 
-use crate::world::{Colour, EntityOfInterest, Vehicle, VehicleClass, World};
+use crate::world::{Colour, EntityOfInterest, Route, Vehicle, VehicleClass, World};
 use sarbox_planner::Point2;
 use sarbox_planner::geom::{Finite, distance};
 use serde::{Deserialize, Serialize};
@@ -147,7 +155,7 @@ impl CopConfig {
 }
 
 /// One ground-truth target of interest.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Target {
     /// Index of the vehicle in the world's vehicle list (None for hand-made targets).
     pub vehicle: Option<usize>,
@@ -155,8 +163,11 @@ pub struct Target {
     pub class: VehicleClass,
     /// True colour.
     pub colour: Colour,
-    /// True ground position, metres.
+    /// True ground position, metres (at the mission start for a moving target).
     pub position: Point2,
+    /// The route of a moving target (None = it stays at `position`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub route: Option<Route>,
     /// Mission time at which the target appears, seconds.
     pub appears_at_s: f64,
 }
@@ -164,7 +175,7 @@ pub struct Target {
 impl Target {
     /// A hand-made target present from the mission start.
     pub fn new(class: VehicleClass, colour: Colour, position: Point2) -> Self {
-        Self { vehicle: None, class, colour, position, appears_at_s: 0.0 }
+        Self { vehicle: None, class, colour, position, appears_at_s: 0.0, route: None }
     }
     /// The same target appearing at `t_s` instead.
     pub fn appearing_at(self, t_s: f64) -> Self {
@@ -172,7 +183,18 @@ impl Target {
     }
     /// The target for vehicle number `index` of a world.
     pub fn from_vehicle(index: usize, v: &Vehicle) -> Self {
-        Self { vehicle: Some(index), class: v.class, colour: v.colour, position: v.position, appears_at_s: v.appears_at_s }
+        Self {
+            vehicle: Some(index),
+            class: v.class,
+            colour: v.colour,
+            position: v.position,
+            appears_at_s: v.appears_at_s,
+            route: v.route.clone(),
+        }
+    }
+    /// Where the target is at mission time `t_s` (its route's position, or `position`).
+    pub fn position_at(&self, t_s: f64) -> Point2 {
+        self.route.as_ref().map_or(self.position, |r| r.position_at(self.position, t_s))
     }
     /// When the target comes into scope: max(0, appears_at_s).
     pub fn scope_start_s(&self) -> f64 {
@@ -458,7 +480,8 @@ impl Cop {
                 if !t.in_scope_at(t_s) {
                     continue;
                 }
-                let d = distance(&r.position, &t.position);
+                // A report is scored against where the target was when the report was made.
+                let d = distance(&r.position, &t.position_at(r.time_s));
                 if d <= tol {
                     pairs.push((d, li, ti));
                 }

@@ -48,6 +48,22 @@ pub struct Violation {
     pub kind: ViolationKind,
 }
 
+/// A flight step on which the two judges disagree: rapier's swept verdict and the scene's
+/// end-pose verdict (a graze in the middle of a step is seen by rapier only, by design).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Disagreement {
+    /// Mission time at the end of the step, seconds.
+    pub t_s: f64,
+    /// Drone position before the step.
+    pub from: Point3,
+    /// Drone position after the step.
+    pub to: Point3,
+    /// Rapier's verdict (the mission's referee).
+    pub referee: Option<ViolationKind>,
+    /// The scene's verdict at `to`.
+    pub scene: Option<ViolationKind>,
+}
+
 /// One sample of the flown trajectory.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrajectorySample {
@@ -97,6 +113,10 @@ pub trait MissionSink {
     fn reports(&mut self, _reports: &[ModelReport]) {}
     /// The referee recorded an invariant violation.
     fn violation(&mut self, _violation: &Violation) {}
+    /// The scene's cross-check recorded a violation.
+    fn scene_violation(&mut self, _violation: &Violation) {}
+    /// The referee and the scene's cross-check disagree on a step.
+    fn disagreement(&mut self, _d: &Disagreement) {}
     /// A flight step is complete; the mission's state can be read from `mission`.
     fn step(&mut self, _mission: &Mission<'_>) {}
     /// A whole simulated second has passed.
@@ -130,6 +150,14 @@ impl<A: MissionSink, B: MissionSink> MissionSink for (A, B) {
         self.0.violation(v);
         self.1.violation(v);
     }
+    fn scene_violation(&mut self, v: &Violation) {
+        self.0.scene_violation(v);
+        self.1.scene_violation(v);
+    }
+    fn disagreement(&mut self, d: &Disagreement) {
+        self.0.disagreement(d);
+        self.1.disagreement(d);
+    }
     fn step(&mut self, m: &Mission<'_>) {
         self.0.step(m);
         self.1.step(m);
@@ -159,6 +187,12 @@ impl<S: MissionSink + ?Sized> MissionSink for &mut S {
     }
     fn violation(&mut self, v: &Violation) {
         (**self).violation(v);
+    }
+    fn scene_violation(&mut self, v: &Violation) {
+        (**self).scene_violation(v);
+    }
+    fn disagreement(&mut self, d: &Disagreement) {
+        (**self).disagreement(d);
     }
     fn step(&mut self, m: &Mission<'_>) {
         (**self).step(m);

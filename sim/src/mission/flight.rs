@@ -2,8 +2,8 @@
 
 use super::decide::{EpochOutcome, decide_epoch, refuge};
 use super::error::MissionError;
-use super::events::{EndReason, EpochRecord, Frame, MissionSink, Progress, Violation};
-use super::referee::{Referee, SceneReferee};
+use super::events::{Disagreement, EndReason, EpochRecord, Frame, MissionSink, Progress, Violation};
+use super::referee::{RapierReferee, Referee, SceneReferee};
 use super::report::TimingSplit;
 use super::setup::{MissionOptions, MissionSetup};
 use crate::metrics::cop::{Cop, CopMetrics, Report, ReportId};
@@ -27,8 +27,10 @@ pub struct Mission<'a> {
     quad: Quadrotor,
     nav: Navigator,
     camera: Camera,
-    /// The judge of every step (the scene's exact ball tests; another referee plugs in here).
+    /// The judge of every step: rapier's collision pipeline over the swept motion.
     referee: Box<dyn Referee + 'a>,
+    /// The cross-check: the scene's exact ball test at the new pose.
+    scene_check: SceneReferee<'a>,
     wm: WorldModel,
     cop: Cop,
     cop_ids: Vec<Option<ReportId>>,
@@ -46,6 +48,7 @@ pub struct Mission<'a> {
     next_frame: f64,
     next_second: f64,
     last_violation_t: f64,
+    last_scene_violation_t: f64,
     distance_m: f64,
     epochs: usize,
     timing: TimingSplit,
@@ -66,7 +69,8 @@ impl<'a> Mission<'a> {
             quad,
             nav,
             camera: setup.camera.clone(),
-            referee: Box::new(SceneReferee::new(&setup.scene)),
+            referee: Box::new(RapierReferee::new(w, &setup.scene, setup.start)),
+            scene_check: SceneReferee::new(&setup.scene),
             wm: WorldModel::new(setup.prior.clone(), w.interest.clone(), setup.world_model.clone()),
             // The COP scores the world model's reports against the truth the planner never sees.
             cop: setup.cop.clone(),
@@ -85,6 +89,7 @@ impl<'a> Mission<'a> {
             next_frame: 0.0,
             next_second: 1.0,
             last_violation_t: f64::NEG_INFINITY,
+            last_scene_violation_t: f64::NEG_INFINITY,
             distance_m: 0.0,
             epochs: 0,
             timing: TimingSplit::default(),
@@ -233,15 +238,29 @@ impl<'a> Mission<'a> {
         before
     }
 
-    /// Referee: the new pose against obstacles and active no-fly volumes (at most one
-    /// violation recorded per second of mission time).
+    /// Referee: the swept step against obstacles, vehicles and active no-fly volumes (rapier),
+    /// cross-checked by the scene's test of the new pose; a violation is recorded at most once
+    /// per second of mission time and judge, a disagreement every step it happens.
     fn referee(&mut self, before: Point3, sink: &mut dyn MissionSink) {
-        let p = self.quad.position();
-        if let Some(kind) = self.referee.check(before, p, self.t)
-            && self.t - self.last_violation_t >= 1.0
+        let (p, t) = (self.quad.position(), self.t);
+        let t0 = Instant::now();
+        let verdict = self.referee.check(before, p, t);
+        let scene = self.scene_check.check(before, p, t);
+        self.timing.referee_s += t0.elapsed().as_secs_f64();
+        if verdict != scene {
+            sink.disagreement(&Disagreement { t_s: t, from: before, to: p, referee: verdict.clone(), scene: scene.clone() });
+        }
+        if let Some(kind) = verdict
+            && t - self.last_violation_t >= 1.0
         {
-            sink.violation(&Violation { t_s: self.t, position: p, kind });
-            self.last_violation_t = self.t;
+            sink.violation(&Violation { t_s: t, position: p, kind });
+            self.last_violation_t = t;
+        }
+        if let Some(kind) = scene
+            && t - self.last_scene_violation_t >= 1.0
+        {
+            sink.scene_violation(&Violation { t_s: t, position: p, kind });
+            self.last_scene_violation_t = t;
         }
     }
 
@@ -265,7 +284,14 @@ impl<'a> Mission<'a> {
             .collect();
         let t1 = Instant::now();
         self.timing.camera_s += (t1 - t0).as_secs_f64();
-        let in_scope: Vec<Vehicle> = setup.world.vehicles.iter().filter(|v| v.appears_at_s <= t).cloned().collect();
+        // Vehicles where they are at the frame's time.
+        let in_scope: Vec<Vehicle> = setup
+            .world
+            .vehicles
+            .iter()
+            .filter(|v| v.appears_at_s <= t)
+            .map(|v| if v.is_moving() { Vehicle { position: v.position_at(t), yaw_deg: v.yaw_deg_at(t), ..v.clone() } } else { v.clone() })
+            .collect();
         let dets = perception.observe(&self.camera, &setup.scene, &in_scope, t, &mut self.perception_rng);
         let t2 = Instant::now();
         self.timing.perception_s += (t2 - t1).as_secs_f64();

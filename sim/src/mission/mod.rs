@@ -8,7 +8,8 @@
 //!     decide   (flight.rs, decide.rs)  at an epoch event the planner plans (lawnmower fallback);
 //!                                      the next plan step goes to the navigator
 //!     fly      (flight.rs)             the quadrotor follows the navigator's path one step
-//!     referee  (referee.rs)            the new pose against obstacles and active no-fly volumes
+//!     referee  (referee.rs)            rapier: the swept step against obstacles, vehicles and active
+//!                                      no-fly volumes; cross-checked by the scene at the new pose
 //!     sense    (flight.rs)             camera frame: seen cells, noisy detections (sensing/)
 //!     update   (flight.rs)             Bayesian belief update, tracks, COP reports (worldmodel.rs)
 //!   events → MissionSink (events.rs): ReportRecorder builds the MissionReport (report.rs),
@@ -32,10 +33,12 @@ mod setup;
 
 pub use decide::REFUGE_HORIZON_S;
 pub use error::{Fallback, FallbackAction, MissionError, PlanFailure};
-pub use events::{EndReason, EpochRecord, Frame, MissionSink, Progress, ProgressSink, TrajectorySample, Violation, ViolationKind};
+pub use events::{
+    Disagreement, EndReason, EpochRecord, Frame, MissionSink, Progress, ProgressSink, TrajectorySample, Violation, ViolationKind,
+};
 pub use flight::Mission;
-pub use referee::{Referee, SceneReferee};
-pub use report::{MissionReport, ReportRecorder, TimingSplit};
+pub use referee::{RapierReferee, Referee, SceneReferee};
+pub use report::{MAX_DISAGREEMENTS, MissionReport, ReportRecorder, TimingSplit};
 pub use setup::{MissionOptions, MissionSetup, PlanningCost};
 
 use crate::world::World;

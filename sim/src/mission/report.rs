@@ -1,7 +1,7 @@
 //! The record of one mission: [`MissionReport`], built by the [`ReportRecorder`] sink.
 
 use super::Mission;
-use super::events::{EndReason, EpochRecord, Frame, MissionSink, TrajectorySample, Violation};
+use super::events::{Disagreement, EndReason, EpochRecord, Frame, MissionSink, TrajectorySample, Violation};
 use super::setup::MissionOptions;
 use crate::metrics::cop::CopMetrics;
 use crate::sensing::perception::Detection;
@@ -10,11 +10,17 @@ use sarbox_planner::Cell;
 use sarbox_planner::hash::Fnv;
 use serde::{Deserialize, Serialize};
 
+/// Disagreements kept in a report (all are counted).
+pub const MAX_DISAGREEMENTS: usize = 32;
+
 /// Wall-clock split of a run (measurements; never part of deterministic results).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TimingSplit {
     /// Camera coverage and ray casts, seconds.
     pub camera_s: f64,
+    /// The referee (rapier pipeline step and the scene cross-check), seconds.
+    #[serde(default)]
+    pub referee_s: f64,
     /// Perception model, seconds.
     pub perception_s: f64,
     /// World model (belief update and tracks), seconds.
@@ -58,8 +64,17 @@ pub struct MissionReport {
     pub success_curve: Vec<(f64, f64)>,
     /// Cells the navigator found unreachable: (time, cell).
     pub unreachable: Vec<(f64, Cell)>,
-    /// Invariant violations (empty in a correct run).
+    /// Invariant violations found by the referee (rapier, swept steps); empty in a correct run.
     pub violations: Vec<Violation>,
+    /// Violations found by the scene's end-pose cross-check (diagnostic; not in the fingerprint).
+    #[serde(default)]
+    pub scene_violations: Vec<Violation>,
+    /// Steps where the referee and the cross-check disagree, the first [`MAX_DISAGREEMENTS`] (diagnostic).
+    #[serde(default)]
+    pub disagreements: Vec<Disagreement>,
+    /// Steps where they disagree, in all.
+    #[serde(default)]
+    pub disagreement_count: usize,
     /// COP completeness, accuracy, latency and the rest, scored against the ground truth.
     pub cop: CopMetrics,
     /// Wall-clock split (measurement only).
@@ -186,6 +201,9 @@ impl ReportRecorder {
             success_curve: vec![(0.0, 0.0)],
             unreachable: Vec::new(),
             violations: Vec::new(),
+            scene_violations: Vec::new(),
+            disagreements: Vec::new(),
+            disagreement_count: 0,
             cop: mission.cop_metrics(),
             timing: TimingSplit::default(),
         };
@@ -219,6 +237,15 @@ impl MissionSink for ReportRecorder {
     }
     fn violation(&mut self, v: &Violation) {
         self.report.violations.push(v.clone());
+    }
+    fn scene_violation(&mut self, v: &Violation) {
+        self.report.scene_violations.push(v.clone());
+    }
+    fn disagreement(&mut self, d: &Disagreement) {
+        self.report.disagreement_count += 1;
+        if self.report.disagreements.len() < MAX_DISAGREEMENTS {
+            self.report.disagreements.push(d.clone());
+        }
     }
     fn step(&mut self, m: &Mission<'_>) {
         let t = m.time_s();

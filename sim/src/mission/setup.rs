@@ -111,7 +111,11 @@ impl MissionSetup {
         Ok(Self {
             grid: world.grid(),
             prior: world.belief_prior()?,
-            world_model: WorldModelConfig { report_threshold: world.mission.report_threshold, ..WorldModelConfig::default() },
+            world_model: WorldModelConfig {
+                report_threshold: world.mission.report_threshold,
+                target_speed_mps: world.mission.target_speed_mps,
+                ..WorldModelConfig::default()
+            },
             limits,
             start: world.start.position.at_height(world.mission.h_init_m),
             camera,

@@ -376,7 +376,7 @@ fn no_fly_volume(i: usize, z: &world::NoFlyZone) -> Result<NoFlyVolume, SceneErr
 }
 
 /// The parry shape and pose of a rectangle or circle prism (cylinders turned Z-up).
-fn obstacle_shape(p: &Prism) -> (Pose, SharedShape) {
+pub(crate) fn obstacle_shape(p: &Prism) -> (Pose, SharedShape) {
     let zc = (p.z_min + p.z_max) / 2.0;
     let hz = (p.z_max - p.z_min) / 2.0;
     match &p.footprint {

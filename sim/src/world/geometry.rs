@@ -1,5 +1,6 @@
-//! Small 2D geometry used by validation and the belief prior: rotated rectangles,
-//! point-in-polygon, simple-polygon tests and polygon coverage of grid cells.
+//! Small 2D geometry used by validation and the belief prior: rotated rectangles (and
+//! segments against them), point-in-polygon, simple-polygon tests and polygon coverage of
+//! grid cells.
 
 use super::schema::RegionOfInterest;
 use sarbox_planner::{Grid, Point2, Vector2};
@@ -24,6 +25,57 @@ pub fn dist_to_rotated_rect(p: Point2, c: Point2, size: Vector2, yaw_deg: f64) -
     let lx = (co * dx + s * dy).abs() - size.x / 2.0;
     let ly = (-s * dx + co * dy).abs() - size.y / 2.0;
     lx.max(0.0).hypot(ly.max(0.0))
+}
+
+/// The part of the closed segment ab inside the rectangle of `size` centred at `c`, rotated
+/// by `yaw_deg` and grown by `margin_m` on every side (boundary counts as inside), as the
+/// parameter interval [t0, t1] of a + t (b - a), 0 <= t0 <= t1 <= 1; None when they share no
+/// point. Exact up to rounding: the segment is moved into the rectangle's own frame and
+/// clipped against its four sides (Liang-Barsky). Non-finite input gives None.
+pub fn segment_rect_overlap(a: Point2, b: Point2, c: Point2, size: Vector2, yaw_deg: f64, margin_m: f64) -> Option<(f64, f64)> {
+    let hx = size.x / 2.0 + margin_m;
+    let hy = size.y / 2.0 + margin_m;
+    if !(hx.is_finite() && hy.is_finite() && hx >= 0.0 && hy >= 0.0 && yaw_deg.is_finite()) {
+        return None;
+    }
+    let (s, co) = yaw_deg.to_radians().sin_cos();
+    let local = |p: Point2| {
+        let (dx, dy) = (p.x - c.x, p.y - c.y);
+        (co * dx + s * dy, -s * dx + co * dy)
+    };
+    let (ax, ay) = local(a);
+    let (bx, by) = local(b);
+    let (dx, dy) = (bx - ax, by - ay);
+    if ![ax, ay, bx, by, dx, dy].iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    // Each side is a half-plane p t <= q of the segment parameter t.
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for (p, q) in [(-dx, ax + hx), (dx, hx - ax), (-dy, ay + hy), (dy, hy - ay)] {
+        if p == 0.0 {
+            // Parallel to this side: entirely outside it, or no constraint.
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some((t0, t1))
+}
+
+/// True when the closed segment ab shares at least one point with the rotated rectangle
+/// (boundary counts as inside, like [`in_rotated_rect`]); see [`segment_rect_overlap`].
+pub fn segment_hits_rotated_rect(a: Point2, b: Point2, c: Point2, size: Vector2, yaw_deg: f64, margin_m: f64) -> bool {
+    segment_rect_overlap(a, b, c, size, yaw_deg, margin_m).is_some()
 }
 
 /// The four corners of a rotated rectangle, counter-clockwise.

@@ -90,6 +90,7 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
         planning_latency_s: if g.chance(0.2) { Some(g.f(0.0, 1.0)) } else { None },
         report_threshold: g.f(0.6, 0.95),
         expected_targets: None,
+        target_speed_mps: 0.0,
     };
     let quadrotor = QuadrotorSpec {
         max_speed_mps: g.f(4.0, 10.0),
@@ -180,6 +181,7 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
             position,
             yaw_deg: g.f(-180.0, 180.0),
             appears_at_s: if g.chance(0.2) { g.f(0.0, 0.5 * time_limit_s) } else { 0.0 },
+            route: None,
         });
     }
 

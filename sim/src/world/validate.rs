@@ -4,7 +4,7 @@
 //! allocated or computed.
 
 use super::error::Issue;
-use super::geometry::{dist_to_rotated_rect, in_rotated_rect, polygon_problem};
+use super::geometry::{dist_to_rotated_rect, in_rotated_rect, polygon_problem, segment_hits_rotated_rect};
 use super::schema::*;
 use sarbox_planner::geom::{Finite, distance};
 use sarbox_planner::{HeightParams, PlannerConfig, PlannerError, Point2, PomcpConfig, RolloutKind};
@@ -270,6 +270,9 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
             }
             v.finite(format!("{p}.yaw_deg"), veh.yaw_deg);
             v.non_negative(format!("{p}.appears_at_s"), veh.appears_at_s, " s");
+            if let Some(r) = &veh.route {
+                route(&mut v, w, &p, veh.position, r, &good_buildings);
+            }
         }
     }
     if w.interest.is_empty() {
@@ -297,6 +300,82 @@ fn escape_distance(p: Point2, b: &Building) -> f64 {
     let lx = (c * dx + s * dy).abs();
     let ly = (-s * dx + c * dy).abs();
     (b.size.x / 2.0 - lx).min(b.size.y / 2.0 - ly).max(0.0) + dist_to_rotated_rect(p, b.center, b.size, b.yaw_deg)
+}
+
+/// Checks a vehicle's route: waypoints (count, finite, on the map, not in a building),
+/// speed, start time, and every leg (the closing one too for `Loop`) clear of buildings.
+fn route(v: &mut V, w: &World, p: &str, position: Point2, r: &Route, good_buildings: &[usize]) {
+    let rp = format!("{p}.route");
+    let size = w.map.size_m;
+    let n = r.waypoints.len();
+    let mut points_ok = true;
+    if n == 0 {
+        v.err(
+            format!("{rp}.waypoints"),
+            "is empty; a route needs at least one waypoint after the vehicle's position (two points in all), e.g. waypoints: [(x: 50, y: 20)]",
+        );
+        points_ok = false;
+    } else if n > MAX_POLYGON_POINTS {
+        v.err(format!("{rp}.waypoints"), format!("has {n} waypoints; the limit is {MAX_POLYGON_POINTS}: drop some of them"));
+        points_ok = false;
+    } else {
+        let map_ok = size.is_finite() && size > 0.0;
+        for (k, q) in r.waypoints.iter().enumerate() {
+            let wp = format!("{rp}.waypoints[{k}]");
+            if !v.point(&wp, *q) {
+                points_ok = false;
+                continue;
+            }
+            if map_ok && !(q.x >= 0.0 && q.y >= 0.0 && q.x <= size && q.y <= size) {
+                v.err(&wp, format!("({}, {}) is outside the map [0, {size}] x [0, {size}]; move the waypoint onto the map", q.x, q.y));
+            }
+            for &j in good_buildings {
+                let b = &w.buildings[j];
+                if in_rotated_rect(*q, b.center, b.size, b.yaw_deg, 0.0) {
+                    v.err(&wp, format!("({}, {}) is inside buildings[{j}]; move the waypoint out of the building", q.x, q.y));
+                }
+            }
+        }
+    }
+    if !(r.speed_mps.is_finite() && r.speed_mps > 0.0) {
+        v.err(format!("{rp}.speed_mps"), format!("is {} m/s; the driving speed must be a positive finite number of m/s", r.speed_mps));
+    }
+    if !(r.start_s.is_finite() && r.start_s >= 0.0) {
+        v.err(
+            format!("{rp}.start_s"),
+            format!("is {} s; the time the vehicle starts driving must be finite and >= 0 (0 = from the start of the mission)", r.start_s),
+        );
+    }
+    // Legs: only between checked points (a bad position is reported under `position`).
+    if !points_ok || !position.is_finite() {
+        return;
+    }
+    for (i, (a, b)) in r.legs(position).enumerate() {
+        let closing = i == n;
+        // The leg is named by the waypoint it ends at; the closing leg by the last waypoint.
+        let path = format!("{rp}.waypoints[{}]", if closing { n - 1 } else { i });
+        for &j in good_buildings {
+            let bd = &w.buildings[j];
+            // An end inside the building is reported already (under the waypoint or `position`).
+            if in_rotated_rect(a, bd.center, bd.size, bd.yaw_deg, 0.0) || in_rotated_rect(b, bd.center, bd.size, bd.yaw_deg, 0.0) {
+                continue;
+            }
+            if segment_hits_rotated_rect(a, b, bd.center, bd.size, bd.yaw_deg, 0.0) {
+                let msg = if closing {
+                    format!(
+                        "the closing leg from ({}, {}) back to the vehicle's position ({}, {}) crosses buildings[{j}]; route around it (add a waypoint) or use mode: Once",
+                        a.x, a.y, b.x, b.y
+                    )
+                } else {
+                    format!(
+                        "the leg from ({}, {}) to ({}, {}) crosses buildings[{j}]; route around it (add a waypoint)",
+                        a.x, a.y, b.x, b.y
+                    )
+                };
+                v.err(&path, msg);
+            }
+        }
+    }
 }
 
 fn polygon(v: &mut V, path: &str, points: &[Point2]) {
@@ -344,6 +423,10 @@ fn mission(v: &mut V, w: &World) {
     }
     if let Some(e) = m.expected_targets {
         v.positive("mission.expected_targets", e, "");
+    }
+    let ts = m.target_speed_mps;
+    if !(ts.is_finite() && ts >= 0.0) {
+        v.err("mission.target_speed_mps", format!("is {ts} m/s; must be finite and >= 0 (0 = static targets)"));
     }
 }
 
