@@ -126,21 +126,22 @@ fn with_moving_vehicles(n: usize) -> World {
 }
 
 /// The referee: rapier's collision pipeline judging one simulated second (20 steps of 0.05 s) of a
-/// drone crossing the neighbourhood at 10 m/s and 12 m, with 0, 16 and 64 moving vehicles.
+/// drone crossing the neighbourhood at 10 m/s, with 0, 16 and 64 moving vehicles, at the search
+/// height (12 m, above every roof) and, the worst case, at 2 m among the cars.
 fn bench_referee(c: &mut Criterion) {
     use sarbox_sim::physics::rapier_world::RapierWorld;
     let mut g = c.benchmark_group("referee_per_simulated_second");
-    for n in [0, 16, 64] {
+    for (z, n) in [(12.0, 0), (12.0, 16), (12.0, 64), (2.0, 16), (2.0, 64)] {
         let w = with_moving_vehicles(n);
         let scene = Scene::build(&w).unwrap();
-        let mut rapier = RapierWorld::build(&w, &scene, Point3::new(5.0, 5.0, 12.0));
+        let mut rapier = RapierWorld::build(&w, &scene, Point3::new(5.0, 5.0, z));
         let mut t = 0.0_f64;
-        g.bench_function(format!("{n} vehicles"), |b| {
+        g.bench_function(format!("{n} vehicles, drone at {z} m"), |b| {
             b.iter(|| {
                 let mut hits = 0;
                 for _ in 0..20 {
                     let x = |t: f64| 5.0 + (10.0 * t) % 390.0;
-                    let (a, p) = (Point3::new(x(t), 150.0, 12.0), Point3::new(x(t + 0.05), 150.0, 12.0));
+                    let (a, p) = (Point3::new(x(t), 100.0, z), Point3::new(x(t + 0.05), 100.0, z));
                     t += 0.05;
                     hits += usize::from(rapier.judge(a, p, t).obstacle.is_some());
                 }

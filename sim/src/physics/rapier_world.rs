@@ -13,7 +13,8 @@
 //!   (the whole swept volume, so nothing tunnels unseen between poses), which meets obstacles and
 //!   vehicles; and its *centre*, the same segment with radius [`CENTRE_PROBE_M`], which meets the
 //!   no-fly sensors (a volume is entered when the drone's centre is inside it, as in the scene);
-//! - vehicles are kinematic bodies (a box of their class's size) moved along their routes.
+//! - vehicles are kinematic bodies (a box of their class's size) moved along their routes
+//!   whenever the drone's swept body comes down to roof height (above it no vehicle can be touched).
 //!
 //! [`RapierWorld::judge`] steps rapier's `CollisionPipeline` (no dynamics: the kinematic poses are
 //! set, the broad and narrow phases run) and reads the intersection pairs of the two probes; sensor
@@ -84,6 +85,8 @@ pub struct RapierWorld {
     body_radius: Real,
     no_fly: Vec<(ColliderHandle, Option<f64>, Option<f64>)>,
     vehicles: Vec<(RigidBodyHandle, Vehicle)>,
+    /// Height of the tallest vehicle's roof, metres (0 without vehicles).
+    tallest_vehicle_m: f64,
 }
 
 impl std::fmt::Debug for RapierWorld {
@@ -144,6 +147,7 @@ impl RapierWorld {
             tag(h, Tag::Vehicle(i));
             vehicles.push((body, v.clone()));
         }
+        let tallest_vehicle_m = world.vehicles.iter().map(|v| 2.0 * vehicle_half_extents(v.class)[2]).fold(0.0, f64::max);
         let body_radius = (scene.drone_radius_m() - INVARIANT_TOLERANCE_M).max(1e-4) as Real;
         let drone = bodies.insert(RigidBodyBuilder::kinematic_position_based().translation(to_parry::point(start)));
         let drone_body = colliders.insert_with_parent(
@@ -179,6 +183,7 @@ impl RapierWorld {
             body_radius,
             no_fly,
             vehicles,
+            tallest_vehicle_m,
         };
         w.step();
         w
@@ -228,7 +233,11 @@ impl RapierWorld {
     /// Judges one flight step: the drone swept from `from` to `to`, ending at mission time `t_s`
     /// (vehicles where they are at `t_s`, no-fly volumes as active at `t_s`).
     pub fn judge(&mut self, from: Point3, to: Point3, t_s: f64) -> Verdict {
-        self.move_vehicles(t_s);
+        // A drone whose swept body stays above every vehicle's roof cannot touch one: the vehicles'
+        // poses then do not matter, and moving them every step would cost ~0.5 us each.
+        if from.z.min(to.z) - f64::from(self.body_radius) <= self.tallest_vehicle_m {
+            self.move_vehicles(t_s);
+        }
         self.switch_no_fly(t_s);
         // The capsule from `from` to `to` in the drone body's frame (placed at `from`).
         let seg = to_parry::vector(to - from);
