@@ -4,7 +4,7 @@
 
 use rand::{RngExt, SeedableRng};
 use sarbox_planner::geom::{AtHeight, Vector2};
-use sarbox_planner::{PlannerConfig, Point2, Point3, SimRng};
+use sarbox_planner::{Point2, Point3, SimRng};
 use sarbox_sim::mission::{RapierReferee, Referee, SceneReferee, ViolationKind};
 use sarbox_sim::physics::rapier_world::RapierWorld;
 use sarbox_sim::physics::scene::Scene;
@@ -17,23 +17,7 @@ fn bundled(name: &str) -> World {
 }
 
 fn empty() -> World {
-    World {
-        name: "referee-test".into(),
-        description: String::new(),
-        map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
-        start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
-        mission: MissionSpec::default(),
-        buildings: vec![],
-        trees: vec![],
-        no_fly: vec![],
-        vehicles: vec![],
-        interest: vec![],
-        belief: BeliefSpec::Uniform,
-        camera: CameraSpec::default(),
-        perception: PerceptionSpec::default(),
-        quadrotor: QuadrotorSpec::default(),
-        planner: PlannerConfig::default(),
-    }
+    World::bare("referee-test", 100.0, 10)
 }
 
 /// Rapier's and the scene's verdicts on random points agree wherever the point is not within

@@ -1,29 +1,13 @@
 //! Scene queries: balls, rays, sweeps and timed no-fly volumes against hand-built worlds.
 
 use sarbox_planner::geom::Vector2;
-use sarbox_planner::{Airspace, ObstacleRaster, PlannerConfig, Point2, Point3};
+use sarbox_planner::{Airspace, ObstacleRaster, Point2, Point3};
 use sarbox_sim::physics::navigator::rasterize;
 use sarbox_sim::physics::scene::{ObstacleKind, Scene};
 use sarbox_sim::world::*;
 
 fn world() -> World {
-    World {
-        name: "scene-test".into(),
-        description: String::new(),
-        map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
-        start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
-        mission: MissionSpec::default(),
-        buildings: vec![],
-        trees: vec![],
-        no_fly: vec![],
-        vehicles: vec![],
-        interest: vec![],
-        belief: BeliefSpec::Uniform,
-        camera: CameraSpec::default(),
-        perception: PerceptionSpec::default(),
-        quadrotor: QuadrotorSpec::default(),
-        planner: PlannerConfig::default(),
-    }
+    World::bare("scene-test", 100.0, 10)
 }
 
 fn building(cx: f64, cy: f64, w: f64, d: f64, h: f64, yaw_deg: f64) -> Building {

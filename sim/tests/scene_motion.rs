@@ -3,30 +3,14 @@
 
 use proptest::prelude::*;
 use sarbox_planner::geom::Vector2;
-use sarbox_planner::{PlannerConfig, Point2, Point3, Vector3};
+use sarbox_planner::{Point2, Point3, Vector3};
 use sarbox_sim::physics::navigator::{FollowStatus, NavError, NavPath, Navigator, NavigatorConfig, PathFollower, UnreachableReason};
 use sarbox_sim::physics::quadrotor::{Quadrotor, QuadrotorLimits};
 use sarbox_sim::physics::scene::Scene;
 use sarbox_sim::world::*;
 
 fn world() -> World {
-    World {
-        name: "motion-test".into(),
-        description: String::new(),
-        map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
-        start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
-        mission: MissionSpec::default(),
-        buildings: vec![],
-        trees: vec![],
-        no_fly: vec![],
-        vehicles: vec![],
-        interest: vec![],
-        belief: BeliefSpec::Uniform,
-        camera: CameraSpec::default(),
-        perception: PerceptionSpec::default(),
-        quadrotor: sarbox_sim::world::QuadrotorSpec::default(),
-        planner: PlannerConfig::default(),
-    }
+    World::bare("motion-test", 100.0, 10)
 }
 
 fn building(cx: f64, cy: f64, w: f64, d: f64, h: f64) -> Building {

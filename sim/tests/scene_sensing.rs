@@ -3,30 +3,14 @@
 use rand::SeedableRng;
 use sarbox_planner::geom::AtHeight;
 use sarbox_planner::geom::Vector2;
-use sarbox_planner::{Cell, PlannerConfig, Point2, Point3, SimRng};
+use sarbox_planner::{Cell, Point2, Point3, SimRng};
 use sarbox_sim::physics::scene::Scene;
 use sarbox_sim::sensing::camera::{Camera, CoverageSampling, TARGET_SIGHT_HEIGHT_M};
 use sarbox_sim::sensing::perception::PerceptionModel;
 use sarbox_sim::world::{self, *};
 
 fn world() -> World {
-    World {
-        name: "sensing-test".into(),
-        description: String::new(),
-        map: MapSpec { size_m: 100.0, grid_n: 10, origin: None },
-        start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
-        mission: MissionSpec::default(),
-        buildings: vec![],
-        trees: vec![],
-        no_fly: vec![],
-        vehicles: vec![],
-        interest: vec![],
-        belief: BeliefSpec::Uniform,
-        camera: world::CameraSpec::default(),
-        perception: PerceptionSpec::default(),
-        quadrotor: world::QuadrotorSpec::default(),
-        planner: PlannerConfig::default(),
-    }
+    World::bare("sensing-test", 100.0, 10)
 }
 
 fn vehicle(x: f64, y: f64, class: VehicleClass, colour: Colour) -> Vehicle {

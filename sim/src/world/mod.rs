@@ -34,6 +34,34 @@ pub fn ron_pretty(depth: usize) -> ron::ser::PrettyConfig {
 pub const MAX_FILE_BYTES: usize = 64 * 1024 * 1024;
 
 impl World {
+    /// An empty world to build on in code: an `size_m` x `size_m` map cut into `grid_n` x
+    /// `grid_n` cells, the start at (5, 5), no objects, a uniform belief and every spec at its
+    /// default.
+    ///
+    /// ```
+    /// let w = sarbox_sim::world::World::bare("yard", 100.0, 10);
+    /// assert!(w.validate().is_ok());
+    /// ```
+    pub fn bare(name: &str, size_m: f64, grid_n: u16) -> World {
+        World {
+            name: name.to_string(),
+            description: String::new(),
+            map: MapSpec { size_m, grid_n, origin: None },
+            start: Start { position: Point2::new(5.0, 5.0), heading_deg: 0.0 },
+            mission: MissionSpec::default(),
+            buildings: vec![],
+            trees: vec![],
+            no_fly: vec![],
+            vehicles: vec![],
+            interest: vec![],
+            belief: BeliefSpec::Uniform,
+            camera: CameraSpec::default(),
+            perception: PerceptionSpec::default(),
+            quadrotor: QuadrotorSpec::default(),
+            planner: PlannerConfig::default(),
+        }
+    }
+
     /// Parses and validates a world from RON text; `source_name` names it in messages.
     #[allow(clippy::should_implement_trait)]
     pub fn from_str(text: &str, source_name: &str) -> Result<World, WorldError> {
