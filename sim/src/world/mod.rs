@@ -36,10 +36,24 @@ pub const MAX_FILE_BYTES: usize = 64 * 1024 * 1024;
 impl World {
     /// An empty world to build on in code: an `size_m` x `size_m` map cut into `grid_n` x
     /// `grid_n` cells, the start at (5, 5), no objects, a uniform belief and every spec at its
-    /// default.
+    /// default. It has no target yet, so it becomes valid once a vehicle and a matching entity
+    /// of interest are added.
     ///
     /// ```
-    /// let w = sarbox_sim::world::World::bare("yard", 100.0, 10);
+    /// use sarbox_planner::Point2;
+    /// use sarbox_sim::world::{Colour, EntityOfInterest, Vehicle, VehicleClass, World};
+    ///
+    /// let mut w = World::bare("yard", 100.0, 10);
+    /// assert!(w.validate().is_err(), "no target yet");
+    /// w.vehicles.push(Vehicle {
+    ///     class: VehicleClass::Sedan,
+    ///     colour: Colour::Red,
+    ///     position: Point2::new(60.0, 40.0),
+    ///     yaw_deg: 0.0,
+    ///     appears_at_s: 0.0,
+    ///     route: None,
+    /// });
+    /// w.interest.push(EntityOfInterest { class: VehicleClass::Sedan, colour: Colour::Red });
     /// assert!(w.validate().is_ok());
     /// ```
     pub fn bare(name: &str, size_m: f64, grid_n: u16) -> World {
