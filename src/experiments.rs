@@ -9,7 +9,7 @@
 //! | `summary.md` | the tables printed on stdout |
 //! | `summary.csv`, `paired.csv` | per (group, arm) summaries; paired differences against the baseline |
 //! | `curves.csv` | 3D only, with `--curves`: every run's probability of success and completeness over time |
-//! | figures | `sweep` (2D sweep heatmap), `compare` (2D box plots), `cop`, `cop_by_world`, `success` (3D) |
+//! | figures | `sweep` (2D sweep heatmap), `compare` (2D box plots), `cop`, `cop_by_world`, `success` (3D), `frontier` (latency frontier) |
 //!
 //! A shard folder holds only its shard's records and the tables of those; `merge` checks
 //! that every folder has the same spec apart from the shard and the same sarbox version,
@@ -247,6 +247,7 @@ pub fn write_folder(dir: &Path, outcome: &Outcome, opts: WriteOptions) -> Result
         Outcome::Sweep(r) => jsonl(&r.records)?,
         Outcome::Compare2d(r) => jsonl(&r.records)?,
         Outcome::Compare3d(r) => jsonl(&r.records)?,
+        Outcome::Frontier(r) => jsonl(&r.records)?,
     };
     w.write("records.jsonl", records.as_bytes())?;
     w.write("records.csv", outcome.records_csv().as_bytes())?;
@@ -296,6 +297,7 @@ pub fn load_folder(dir: &Path) -> Result<Outcome, FolderError> {
         ExperimentSpec::Sweep(s) => Outcome::Sweep(results(&manifest, s, from_jsonl(&rp, &text)?)),
         ExperimentSpec::Compare2d(s) => Outcome::Compare2d(results(&manifest, s, from_jsonl(&rp, &text)?)),
         ExperimentSpec::Compare3d(s) => Outcome::Compare3d(results(&manifest, s, from_jsonl(&rp, &text)?)),
+        ExperimentSpec::Frontier(s) => Outcome::Frontier(results(&manifest, s, from_jsonl(&rp, &text)?)),
     })
 }
 

@@ -130,6 +130,7 @@ impl RunConfig {
             trajectory_every_s: self.trajectory_every_s,
             belief_snapshots: self.belief_snapshots,
             coverage: self.coverage,
+            planning: None,
         }
     }
     /// Pretty RON, readable back with [`RunConfig::from_str`].
@@ -233,6 +234,18 @@ pub fn summary_text(report: &MissionReport) -> String {
     let _ = writeln!(s, "PoS at end:  {:.3}", report.success_curve.last().map_or(0.0, |p| p.1));
     let _ = writeln!(s, "violations:  {}", report.violations.len());
     let _ = writeln!(s, "planner CPU: {:.3} s", report.planner_time_s());
+    let p = &report.planning;
+    let mut clock = p.clock.cost.to_string();
+    if p.clock.plan_while_flying {
+        clock.push_str(", plan while flying");
+    }
+    if let Some(b) = p.clock.budget_s {
+        clock.push_str(&format!(", anytime budget {b} s"));
+    }
+    let _ = writeln!(s, "planning:    {clock}: {:.1} s charged, {:.1} s hovering for plans", p.charged_s, p.waited_s);
+    if !p.deterministic {
+        let _ = writeln!(s, "note:        a measured planning clock: this run depends on the machine and will not repeat exactly");
+    }
     s
 }
 
@@ -262,7 +275,7 @@ pub fn trajectory_csv(report: &MissionReport) -> String {
 /// One line per decision epoch: time, position, plan length, cells, planner statistics.
 pub fn epochs_csv(report: &MissionReport) -> String {
     let mut s = String::from(
-        "epoch,t_s,x_m,y_m,z_m,steps,cells,first_waypoint_x_m,first_waypoint_y_m,first_waypoint_z_m,iterations,tree_nodes,max_depth,planner_time_s,no_fly_cells,fallback\n",
+        "epoch,t_s,x_m,y_m,z_m,steps,cells,first_waypoint_x_m,first_waypoint_y_m,first_waypoint_z_m,iterations,tree_nodes,max_depth,planner_time_s,no_fly_cells,charge_s,while_flying,fallback\n",
     );
     for (k, e) in report.epochs.iter().enumerate() {
         let cells: Vec<String> = e.cells.iter().map(|c| format!("{}:{}", c.i, c.j)).collect();
@@ -272,7 +285,7 @@ pub fn epochs_csv(report: &MissionReport) -> String {
         let fb = e.fallback.as_ref().map(|f| f.to_string()).unwrap_or_default().replace('"', "'");
         let _ = writeln!(
             s,
-            "{k},{:.3},{:.3},{:.3},{:.3},{},{},{wx},{wy},{wz},{},{},{},{:.6},{},\"{fb}\"",
+            "{k},{:.3},{:.3},{:.3},{:.3},{},{},{wx},{wy},{wz},{},{},{},{:.6},{},{:.6},{},\"{fb}\"",
             e.t_s,
             e.position.x,
             e.position.y,
@@ -283,7 +296,9 @@ pub fn epochs_csv(report: &MissionReport) -> String {
             e.stats.tree_nodes,
             e.stats.max_depth,
             e.stats.time_s,
-            e.stats.no_fly_cells
+            e.stats.no_fly_cells,
+            e.charge_s,
+            e.while_flying
         );
     }
     s

@@ -30,6 +30,7 @@
 /// The sarbox version (one number for the whole workspace), written into every result file.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
+pub mod clock;
 pub mod experiments;
 pub mod grid2d;
 pub mod metrics;

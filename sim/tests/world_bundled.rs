@@ -188,5 +188,5 @@ fn documentation_example_loads() {
     let w = World::from_str(&doc[start..end], "docs/world-format.md").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(w.targets().count(), 1);
     assert_eq!(w.no_fly.len(), 2);
-    assert_eq!(w.mission.planning_latency_s, Some(0.2));
+    assert_eq!(w.mission.planning_cost, sarbox_sim::clock::PlanningCost::Flat(0.2));
 }

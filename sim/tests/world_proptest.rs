@@ -207,7 +207,7 @@ prop_compose! {
             start: Start { position: start, heading_deg: 0.0 },
             mission: MissionSpec {
                 time_limit_s: m.0, h_init_m: m.1, dh_m: m.2, h_max_m: m.3, tau: m.4, samples_per_side: m.5,
-                sim_dt_s: m.6, planning_latency_s: m.7, report_threshold: m.8, expected_targets: None, target_speed_mps: 0.0,
+                sim_dt_s: m.6, planning_latency_s: m.7, report_threshold: m.8, expected_targets: None, target_speed_mps: 0.0, ..MissionSpec::default()
             },
             buildings: buildings.into_iter().map(|(center, size, height_m, yaw_deg)| Building { center, size: size.coords, height_m, yaw_deg }).collect(),
             trees: trees.into_iter().map(|(position, a, b, c, d)| Tree { position, trunk_radius_m: a, trunk_height_m: b, canopy_radius_m: c, canopy_height_m: d }).collect(),

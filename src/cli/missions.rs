@@ -35,6 +35,7 @@ pub(super) fn run(a: RunArgs) -> Res {
     if let Some(n) = a.iterations {
         cfg.world.planner.pomcp.iterations = n;
     }
+    a.clock.apply(&mut cfg.world);
     cfg.sarbox_version = sarbox::VERSION.to_string();
     cfg.world.validate().input()?;
     cfg.world.planner_config().validate().map_err(|e| anyhow!("planner: {e}")).input()?;

@@ -8,7 +8,9 @@ mod studies;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use sarbox::runfolder::RunFolderError;
 use sarbox_planner::PlannerKind;
+use sarbox_sim::clock::PlanningCost;
 use sarbox_sim::experiments::Shard;
+use sarbox_sim::experiments::frontier::FrontierArm;
 use sarbox_sim::grid2d::BeliefKind;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -58,6 +60,7 @@ Examples:
   sarbox plot /tmp/run1                      redraw the figures of a run folder
   sarbox compare --sim 2d --seeds 30 --jobs 2
   sarbox compare --sim 3d --seeds 4 --jobs 2 --out /tmp/c3d
+  sarbox frontier --jobs 2                   Shrinking vs MCTS as planning gets slower (docs/real-time.md)
 ";
 
 /// Plan and evaluate UAV search missions: Shrinking POMCP and its baselines, flown in a 2D
@@ -147,6 +150,20 @@ records.jsonl/.csv, summary.md/.csv, paired.csv, curves.csv (with
 --curves) and the figures cop.png/.svg (the paper's COP box plots, pooled over worlds),
 cop_by_world.png/.svg and success.png/.svg (mean probability of success over time).")]
     Compare(CompareArgs),
+    /// The latency frontier: 3D missions with the planning cost swept from free to seconds per search.
+    #[command(after_help = "\
+Examples:
+  sarbox frontier --jobs 2                               the README's frontier: 4 worlds x 20 seeds x 7 costs
+  sarbox frontier --worlds one_peak --seeds 5 --costs 0,1,4 --arms shrinking,mcts,mcts+pwf
+  sarbox frontier --shard 0/4 --out /tmp/f-0             one of 4 shards; then `sarbox merge`
+
+Every planner call is charged per_call + (COST / reference-iterations) x its search iterations
+of mission time, during which the drone hovers with its camera on. Shrinking plans a whole
+action sequence per call, MCTS one move; `+pwf` arms plan the next search while flying the
+last leg. Lawnmower and Greedy do no search and fly once per seed. Writes DIR/experiment.ron,
+records.jsonl/.csv, summary.md (latency and completeness per cost point, paired Shrinking −
+MCTS differences and the break-even), summary.csv, paired.csv and frontier.png/.svg.")]
+    Frontier(FrontierArgs),
     /// Join shard folders of one sweep or comparison (2D or 3D) into the same tables and figures.
     #[command(
         after_help = "Example:\n  for k in 0 1 2; do sarbox compare --shard $k/3 --out /tmp/cmp-$k; done\n  sarbox merge /tmp/cmp-0 /tmp/cmp-1 /tmp/cmp-2 --out /tmp/cmp"
@@ -178,8 +195,10 @@ pub(crate) struct RunArgs {
     #[arg(long, short)]
     pub(crate) seed: Option<u64>,
     /// Search iterations per decision epoch for shrinking/mcts (default: the world's).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "planning_budget")]
     pub(crate) iterations: Option<u32>,
+    #[command(flatten)]
+    pub(crate) clock: ClockArgs,
     /// Run folder to write (default runs/<world>-<planner>-<seed>-<UTC time>/).
     #[arg(long, short)]
     pub(crate) out: Option<PathBuf>,
@@ -309,6 +328,51 @@ pub(crate) struct CompareArgs {
     /// 3D only: do not draw the figures.
     #[arg(long)]
     pub(crate) no_figures: bool,
+    #[command(flatten)]
+    pub(crate) clock: ClockArgs,
+}
+
+/// The planning-cost clock flags of `run` and `compare --sim 3d` (written into every world).
+#[derive(Args, Debug, Default)]
+pub(crate) struct ClockArgs {
+    /// What a planner call costs in mission time (the drone hovers while it thinks): free,
+    /// flat:S, modelled:PER_ITERATION_S[,PER_CALL_S], measured:SCALE (real CPU time x SCALE; not
+    /// deterministic) or a platform: this-machine, companion, python-paper (default: the world's
+    /// mission.planning_cost, usually free). See docs/real-time.md.
+    #[arg(long, value_parser = parse_planning_cost)]
+    pub(crate) planning_cost: Option<PlanningCost>,
+    /// Start the next search while the drone flies the last leg of the current plan, from the
+    /// predicted pose (default: the world's mission.plan_while_flying).
+    #[arg(long)]
+    pub(crate) plan_while_flying: bool,
+    /// Anytime budget: search seconds per planner call under the planning-cost clock, instead of
+    /// an iteration count (a modelled clock turns it into iterations; a measured one into wall time).
+    #[arg(long, value_name = "SECONDS")]
+    pub(crate) planning_budget: Option<f64>,
+}
+
+impl ClockArgs {
+    /// True when any clock flag is given.
+    pub(crate) fn any(&self) -> bool {
+        self.planning_cost.is_some() || self.plan_while_flying || self.planning_budget.is_some()
+    }
+    /// Writes the set flags into a world's mission section.
+    pub(crate) fn apply(&self, w: &mut sarbox_sim::world::World) {
+        if let Some(c) = &self.planning_cost {
+            w.mission.planning_cost = c.clone();
+            w.mission.planning_latency_s = None;
+        }
+        if self.plan_while_flying {
+            w.mission.plan_while_flying = true;
+        }
+        if let Some(b) = self.planning_budget {
+            w.mission.planning_budget_s = Some(b);
+        }
+    }
+}
+
+pub(crate) fn parse_planning_cost(s: &str) -> Result<PlanningCost, String> {
+    PlanningCost::parse(s).map_err(|e| e.to_string())
 }
 
 #[derive(Args, Debug)]
@@ -328,6 +392,53 @@ pub(crate) struct SoakArgs {
     /// Examples kept per kind of problem.
     #[arg(long, default_value_t = 5)]
     pub(crate) examples: usize,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct FrontierArgs {
+    /// A FrontierSpec in RON, or a frontier folder's experiment.ron; flags below override it.
+    #[arg(long)]
+    pub(crate) spec: Option<PathBuf>,
+    /// Worlds, comma-separated bundled names or files (default one_peak,three_peaks,uniform,neighborhood).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) worlds: Vec<String>,
+    /// Arms, comma-separated: a planner, `+pwf` to plan while flying (default
+    /// shrinking,shrinking+pwf,mcts,mcts+pwf,lawnmower,greedy).
+    #[arg(long, value_delimiter = ',', value_parser = parse_arm)]
+    pub(crate) arms: Vec<FrontierArm>,
+    /// Cost points: mission seconds one search of --reference-iterations costs, ascending
+    /// (default 0,0.25,0.5,1,2,4,8).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub(crate) costs: Vec<f64>,
+    /// Iterations of the search a cost point prices (default 3000, the paper's).
+    #[arg(long)]
+    pub(crate) reference_iterations: Option<u32>,
+    /// Seconds every planner call costs on top of its iterations (default 0).
+    #[arg(long, value_name = "SECONDS")]
+    pub(crate) per_call: Option<f64>,
+    /// Seeds per (world, arm, cost point) (default 20).
+    #[arg(long)]
+    pub(crate) seeds: Option<u32>,
+    /// Seed of seed number 0 (default 0).
+    #[arg(long)]
+    pub(crate) seed_base: Option<u64>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, short)]
+    pub(crate) jobs: Option<usize>,
+    /// Run only shard K of N (0-based) of the deterministic job list, e.g. 0/3.
+    #[arg(long, value_parser = parse_shard)]
+    pub(crate) shard: Option<Shard>,
+    /// Output folder (default runs/frontier-<UTC time>[-shardKofN]/).
+    #[arg(long, short)]
+    pub(crate) out: Option<PathBuf>,
+    /// Do not draw the figure.
+    #[arg(long)]
+    pub(crate) no_figures: bool,
+}
+
+pub(crate) fn parse_arm(s: &str) -> Result<FrontierArm, String> {
+    FrontierArm::parse(s)
+        .ok_or_else(|| format!("unknown arm `{s}`; expected a planner (shrinking, mcts, lawnmower, greedy), optionally with +pwf"))
 }
 
 #[derive(Args, Debug)]
@@ -364,6 +475,7 @@ pub fn main() -> ExitCode {
         Cmd::Soak(a) => missions::soak(a),
         Cmd::Sweep(a) => studies::sweep(a),
         Cmd::Compare(a) => studies::compare(a),
+        Cmd::Frontier(a) => studies::frontier(a),
         Cmd::Merge(a) => studies::merge(a),
     };
     match res {

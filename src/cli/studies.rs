@@ -6,6 +6,7 @@ use anyhow::{Context as _, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use sarbox::experiments::{self, WriteOptions};
 use sarbox::runfolder::{self, RunFolderWriter};
+use sarbox_sim::experiments::frontier::FrontierSpec;
 use sarbox_sim::experiments::grid2d::{Compare2dSpec, SweepSpec};
 use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride};
 use sarbox_sim::experiments::{ExperimentError, ExperimentSpec, JobDone, Outcome};
@@ -89,8 +90,10 @@ pub(super) fn compare(a: CompareArgs) -> Res {
     if c.sim == SimArg::ThreeD {
         return compare3d(&a, opts);
     }
-    let only3d: Vec<&str> =
-        [(!a.worlds.is_empty(), "--worlds"), (a.curves, "--curves")].into_iter().filter_map(|(set, f)| set.then_some(f)).collect();
+    let only3d: Vec<&str> = [(!a.worlds.is_empty(), "--worlds"), (a.curves, "--curves"), (a.clock.any(), "the planning-clock flags")]
+        .into_iter()
+        .filter_map(|(set, f)| set.then_some(f))
+        .collect();
     if !only3d.is_empty() {
         return Err(Fail::Input(anyhow!("{} only apply to `--sim 3d` (the 2D comparison uses --beliefs)", only3d.join(", "))));
     }
@@ -142,7 +145,13 @@ fn compare3d(a: &CompareArgs, opts: WriteOptions) -> Res {
         spec.seed_base = s;
     }
     if let Some(n) = c.iterations {
+        if a.clock.planning_budget.is_some() {
+            return Err(Fail::Input(anyhow!("--iterations and --planning-budget both set the search budget; give one")));
+        }
         spec.overrides.push(PlannerOverride { iterations: Some(n), ..PlannerOverride::default() });
+    }
+    for (_, w) in &mut spec.worlds {
+        a.clock.apply(w);
     }
     if c.shard.is_some() {
         spec.shard = c.shard;
@@ -154,9 +163,13 @@ fn compare3d(a: &CompareArgs, opts: WriteOptions) -> Res {
 
 /// Validates, runs on a pool of `--jobs` threads with a progress bar, and writes the folder.
 fn run_experiment(spec: ExperimentSpec, c: &ExpCommon, opts: WriteOptions) -> Res {
+    run_spec(spec, c.jobs, c.out.clone(), opts)
+}
+
+fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, opts: WriteOptions) -> Res {
     spec.validate().input()?;
-    let (pool, threads) = pool_of(c.jobs)?;
-    let out = c.out.clone().unwrap_or_else(|| default_out(spec.kind(), spec.shard()));
+    let (pool, threads) = pool_of(jobs)?;
+    let out = out.unwrap_or_else(|| default_out(spec.kind(), spec.shard()));
     // Fail on a bad --out before spending the compute.
     drop(RunFolderWriter::create_with_marker(&out, "experiment.ron").map_err(folder_fail)?);
 
@@ -203,6 +216,45 @@ fn finish(out: &Path, outcome: &Outcome, opts: WriteOptions) -> Res {
         println!("figure: {}", f.display());
     }
     Ok(())
+}
+
+pub(super) fn frontier(a: FrontierArgs) -> Res {
+    let mut spec: FrontierSpec = match &a.spec {
+        Some(p) => experiments::read_spec(p, |s| match s {
+            ExperimentSpec::Frontier(s) => Some(s),
+            _ => None,
+        })
+        .map_err(spec_fail)?,
+        None => {
+            let names: Vec<String> = experiments::DEFAULT_WORLDS.iter().map(|s| s.to_string()).collect();
+            FrontierSpec::new(experiments::load_worlds(&names).input()?, 20)
+        }
+    };
+    if !a.worlds.is_empty() {
+        spec.worlds = experiments::load_worlds(&a.worlds).input()?;
+    }
+    if !a.arms.is_empty() {
+        spec.arms = a.arms.clone();
+    }
+    if !a.costs.is_empty() {
+        spec.costs_s = a.costs.clone();
+    }
+    if let Some(n) = a.reference_iterations {
+        spec.reference_iterations = n;
+    }
+    if let Some(s) = a.per_call {
+        spec.per_call_s = s;
+    }
+    if let Some(s) = a.seeds {
+        spec.seeds = s;
+    }
+    if let Some(s) = a.seed_base {
+        spec.seed_base = s;
+    }
+    if a.shard.is_some() {
+        spec.shard = a.shard;
+    }
+    run_spec(ExperimentSpec::Frontier(spec), a.jobs, a.out.clone(), WriteOptions { curves_csv: false, no_figures: a.no_figures })
 }
 
 pub(super) fn merge(a: MergeArgs) -> Res {

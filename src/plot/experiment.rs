@@ -382,5 +382,6 @@ pub fn experiment_figures(dir: &Path, outcome: &Outcome) -> Result<Vec<PathBuf>,
         Outcome::Sweep(r) => sweep_figure(&dir.join("sweep"), &r.spec.table(&r.records)),
         Outcome::Compare2d(r) => compare2d_figure(&dir.join("compare"), r),
         Outcome::Compare3d(r) => compare3d_figures(dir, r),
+        Outcome::Frontier(r) => super::frontier_figure(&dir.join("frontier"), r),
     }
 }

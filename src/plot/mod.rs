@@ -82,9 +82,11 @@ macro_rules! render_both {
 }
 
 pub mod experiment;
+pub mod frontier;
 pub mod run;
 
 pub use experiment::*;
+pub use frontier::*;
 pub use run::*;
 
 // ------------------------------------------------------------------------------------------

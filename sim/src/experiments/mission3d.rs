@@ -122,6 +122,10 @@ pub struct Compare3dSpec {
     pub coverage: CoverageSampling,
 }
 
+fn yes() -> bool {
+    true
+}
+
 fn default_baseline() -> PlannerKind {
     PlannerKind::Lawnmower
 }
@@ -224,7 +228,9 @@ impl Compare3dSpec {
                 let Some(cfg) = self.config(wi, p) else { continue };
                 let field = format!("planner {} on world {label}", p.name());
                 cfg.validate().map_err(|e| err(field.clone(), e.to_string()))?;
-                if cfg.pomcp.max_time_ms.is_some() {
+                // A measured clock opts into machine-dependent results (flagged in every output).
+                let measured = self.worlds[wi].1.planning_clock().is_ok_and(|c| !c.is_deterministic());
+                if cfg.pomcp.max_time_ms.is_some() && !measured {
                     return Err(err(
                         field,
                         "pomcp.max_time_ms is set: a wall-time budget makes runs machine-dependent; use an iteration budget",
@@ -366,6 +372,15 @@ pub struct Run3dRecord {
     pub violations: usize,
     /// Planner CPU time over all epochs, seconds (a measurement: differs between runs of the same job).
     pub planner_time_s: f64,
+    /// Mission seconds the planning-cost clock charged.
+    #[serde(default)]
+    pub planning_charged_s: f64,
+    /// Mission seconds the drone hovered waiting for plans.
+    #[serde(default)]
+    pub planning_waited_s: f64,
+    /// False when the run used a measured planning clock (machine-dependent).
+    #[serde(default = "yes")]
+    pub deterministic: bool,
     /// [`MissionReport::fingerprint`] of the run (same run, same value).
     pub fingerprint: u64,
     /// The run's curves, when the spec keeps them.
@@ -400,6 +415,9 @@ impl Run3dRecord {
             unreachable: r.unreachable.len(),
             violations: r.violations.len(),
             planner_time_s: r.planner_time_s(),
+            planning_charged_s: r.planning.charged_s,
+            planning_waited_s: r.planning.waited_s,
+            deterministic: r.planning.deterministic,
             fingerprint: r.fingerprint(),
             curves: keep_curves.then(|| RunCurves { success: r.success_curve.clone(), completeness: c.completeness_series.clone() }),
         }
@@ -440,7 +458,7 @@ impl Comparable for Run3dRecord {
 }
 
 /// The 3D metrics, in table order.
-pub const METRICS_3D: [MetricDef<Run3dRecord>; 11] = [
+pub const METRICS_3D: [MetricDef<Run3dRecord>; 12] = [
     MetricDef::new("completeness", "COP completeness", Bounds::Unit, Better::Higher, 2, true, true, |r| r.completeness),
     MetricDef::new("completeness_time_mean", "COP completeness (time mean)", Bounds::Unit, Better::Higher, 2, false, false, |r| {
         r.completeness_time_mean
@@ -457,6 +475,9 @@ pub const METRICS_3D: [MetricDef<Run3dRecord>; 11] = [
     MetricDef::new("duration_s", "Mission time (s)", Bounds::NonNegative, Better::Neither, 0, false, true, |r| Some(r.duration_s)),
     MetricDef::new("distance_m", "Distance (m)", Bounds::NonNegative, Better::Neither, 0, true, true, |r| Some(r.distance_m)),
     MetricDef::new("epochs", "Epochs", Bounds::NonNegative, Better::Neither, 1, true, false, |r| Some(r.epochs as f64)),
+    MetricDef::new("planning_waited_s", "Hovering for plans (s)", Bounds::NonNegative, Better::Lower, 1, false, false, |r| {
+        Some(r.planning_waited_s)
+    }),
     MetricDef::new("planner_time_s", "Planner CPU (s)", Bounds::NonNegative, Better::Lower, 2, true, false, |r: &Run3dRecord| {
         Some(r.planner_time_s)
     })
@@ -484,12 +505,12 @@ pub fn mean_success_curve(runs: &[&Run3dRecord], limit_s: f64) -> Vec<(f64, f64)
 pub fn records_csv(records: &[Run3dRecord]) -> String {
     use super::table::{csv_field, opt};
     let mut s = String::from(
-        "job,world,planner,seed_index,seed,targets,completeness,completeness_time_mean,accuracy,reports,latency_mean_s,never_reported,found_share,time_to_find_all_s,end,duration_s,distance_m,epochs,fallback_epochs,unreachable,violations,planner_time_s,fingerprint\n",
+        "job,world,planner,seed_index,seed,targets,completeness,completeness_time_mean,accuracy,reports,latency_mean_s,never_reported,found_share,time_to_find_all_s,end,duration_s,distance_m,epochs,fallback_epochs,unreachable,violations,planner_time_s,planning_charged_s,planning_waited_s,fingerprint\n",
     );
     for r in records {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:?},{:.3},{:.3},{},{},{},{},{:.6},{:016x}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:?},{:.3},{:.3},{},{},{},{},{:.6},{:.3},{:.3},{:016x}",
             r.job,
             csv_field(&r.world),
             r.planner.name(),
@@ -512,6 +533,8 @@ pub fn records_csv(records: &[Run3dRecord]) -> String {
             r.unreachable,
             r.violations,
             r.planner_time_s,
+            r.planning_charged_s,
+            r.planning_waited_s,
             r.fingerprint
         );
     }

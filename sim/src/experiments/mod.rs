@@ -1,7 +1,7 @@
 //! Experiments: one engine, several job lists.
 //!
 //! ```text
-//! spec (SweepSpec | Compare2dSpec | Compare3dSpec | SoakSpec)
+//! spec (SweepSpec | Compare2dSpec | Compare3dSpec | FrontierSpec | SoakSpec)
 //!   --jobs()-->  ordered job list (the whole experiment; a shard keeps index % N == K)
 //!   --engine::run-->  records in job order, parallel on rayon, one progress callback
 //!   --merge-->  shards joined (same spec and version; a repeated job must match)
@@ -16,6 +16,7 @@
 //! [`ExperimentSpec`] / [`Outcome`] pair is what an experiment folder holds.
 
 pub mod engine;
+pub mod frontier;
 pub mod grid2d;
 pub mod mission3d;
 pub mod soak;
@@ -26,6 +27,7 @@ pub use engine::{JobDone, MergeError, Record, Results, Shard, Spec};
 pub use table::Comparison;
 
 use crate::mission::MissionError;
+use frontier::{FrontierRecord, FrontierSpec};
 use grid2d::{Compare2dSpec, Run2dRecord};
 use mission3d::{Compare3dSpec, Run3dRecord};
 use sarbox_planner::PlannerError;
@@ -87,6 +89,8 @@ pub enum ExperimentSpec {
     Compare2d(Compare2dSpec),
     /// The closed-loop 3D comparison on COP metrics.
     Compare3d(Compare3dSpec),
+    /// The latency frontier: 3D missions under a modelled planning-cost clock.
+    Frontier(FrontierSpec),
 }
 
 /// An experiment's results: its exact spec, version and records.
@@ -98,15 +102,18 @@ pub enum Outcome {
     Compare2d(Results<Compare2dSpec, Run2dRecord>),
     /// A 3D comparison.
     Compare3d(Results<Compare3dSpec, Run3dRecord>),
+    /// A latency frontier.
+    Frontier(Results<FrontierSpec, FrontierRecord>),
 }
 
 impl ExperimentSpec {
-    /// `"sweep"`, `"compare2d"` or `"compare3d"`.
+    /// `"sweep"`, `"compare2d"`, `"compare3d"` or `"frontier"`.
     pub fn kind(&self) -> &'static str {
         match self {
             ExperimentSpec::Sweep(_) => "sweep",
             ExperimentSpec::Compare2d(_) => "compare2d",
             ExperimentSpec::Compare3d(_) => "compare3d",
+            ExperimentSpec::Frontier(_) => "frontier",
         }
     }
     /// The shard this spec runs.
@@ -115,6 +122,7 @@ impl ExperimentSpec {
             ExperimentSpec::Sweep(s) => s.shard,
             ExperimentSpec::Compare2d(s) => s.shard,
             ExperimentSpec::Compare3d(s) => s.shard,
+            ExperimentSpec::Frontier(s) => s.shard,
         }
     }
     /// The same spec with another shard.
@@ -123,6 +131,7 @@ impl ExperimentSpec {
             ExperimentSpec::Sweep(s) => ExperimentSpec::Sweep(s.with_shard(shard)),
             ExperimentSpec::Compare2d(s) => ExperimentSpec::Compare2d(s.with_shard(shard)),
             ExperimentSpec::Compare3d(s) => ExperimentSpec::Compare3d(s.with_shard(shard)),
+            ExperimentSpec::Frontier(s) => ExperimentSpec::Frontier(s.with_shard(shard)),
         }
     }
     /// Number of jobs of the whole, unsharded experiment.
@@ -132,6 +141,7 @@ impl ExperimentSpec {
             ExperimentSpec::Sweep(s) => s.job_list().len(),
             ExperimentSpec::Compare2d(s) => s.job_list().len(),
             ExperimentSpec::Compare3d(s) => s.job_list().len(),
+            ExperimentSpec::Frontier(s) => s.job_list().len(),
         }
     }
     /// Number of jobs this spec runs (its shard only).
@@ -146,6 +156,7 @@ impl ExperimentSpec {
             ExperimentSpec::Sweep(s) => s.validate(),
             ExperimentSpec::Compare2d(s) => s.validate(),
             ExperimentSpec::Compare3d(s) => s.validate(),
+            ExperimentSpec::Frontier(s) => s.validate(),
         }
     }
     /// Runs the experiment (its shard) on the current rayon pool.
@@ -154,6 +165,7 @@ impl ExperimentSpec {
             ExperimentSpec::Sweep(s) => Outcome::Sweep(Results::new(s.clone(), grid2d::run(s, progress)?)),
             ExperimentSpec::Compare2d(s) => Outcome::Compare2d(Results::new(s.clone(), grid2d::run(s, progress)?)),
             ExperimentSpec::Compare3d(s) => Outcome::Compare3d(Results::new(s.clone(), mission3d::run(s, progress)?)),
+            ExperimentSpec::Frontier(s) => Outcome::Frontier(Results::new(s.clone(), frontier::run(s, progress)?)),
         })
     }
 }
@@ -165,6 +177,7 @@ impl Outcome {
             Outcome::Sweep(r) => ExperimentSpec::Sweep(r.spec.clone()),
             Outcome::Compare2d(r) => ExperimentSpec::Compare2d(r.spec.clone()),
             Outcome::Compare3d(r) => ExperimentSpec::Compare3d(r.spec.clone()),
+            Outcome::Frontier(r) => ExperimentSpec::Frontier(r.spec.clone()),
         }
     }
     /// The sarbox version of the records.
@@ -173,6 +186,7 @@ impl Outcome {
             Outcome::Sweep(r) => &r.version,
             Outcome::Compare2d(r) => &r.version,
             Outcome::Compare3d(r) => &r.version,
+            Outcome::Frontier(r) => &r.version,
         }
     }
     /// Number of records.
@@ -181,6 +195,7 @@ impl Outcome {
             Outcome::Sweep(r) => r.records.len(),
             Outcome::Compare2d(r) => r.records.len(),
             Outcome::Compare3d(r) => r.records.len(),
+            Outcome::Frontier(r) => r.records.len(),
         }
     }
     /// True without records.
@@ -193,6 +208,7 @@ impl Outcome {
             Outcome::Sweep(r) => r.spec.table(&r.records).table,
             Outcome::Compare2d(r) => r.spec.table(&r.records),
             Outcome::Compare3d(r) => r.spec.table(&r.records),
+            Outcome::Frontier(r) => r.spec.table(&r.records),
         }
     }
     /// The Markdown summary (the sweep in the paper's layout, then its full table).
@@ -208,12 +224,18 @@ impl Outcome {
                 r.spec.table(&r.records).to_markdown("Planner")
             ),
             Outcome::Compare3d(r) => format!(
-                "3D closed-loop comparison (sarbox {}, {}, seed {}..); latency counts a never-reported target at the time limit.\n\n{}",
+                "3D closed-loop comparison (sarbox {}, {}, seed {}..); latency counts a never-reported target at the time limit.{}\n\n{}",
                 r.version,
                 n(r.spec.seeds),
                 r.spec.seed_base,
+                if r.records.iter().any(|x| !x.deterministic) {
+                    " **Measured planning clock: these runs depend on the machine and will not repeat exactly.**"
+                } else {
+                    ""
+                },
                 r.spec.table(&r.records).to_markdown("Planner")
             ),
+            Outcome::Frontier(r) => r.spec.markdown(&r.version, &r.records),
         }
     }
     /// Every record as CSV (header included).
@@ -222,6 +244,7 @@ impl Outcome {
             Outcome::Sweep(r) => grid2d::records_csv(&r.records),
             Outcome::Compare2d(r) => grid2d::records_csv(&r.records),
             Outcome::Compare3d(r) => mission3d::records_csv(&r.records),
+            Outcome::Frontier(r) => frontier::records_csv(&r.records),
         }
     }
     /// The outcome with every wall-clock measurement zeroed (what must be equal across thread counts).
@@ -233,6 +256,7 @@ impl Outcome {
             Outcome::Sweep(r) => Outcome::Sweep(strip(r)),
             Outcome::Compare2d(r) => Outcome::Compare2d(strip(r)),
             Outcome::Compare3d(r) => Outcome::Compare3d(strip(r)),
+            Outcome::Frontier(r) => Outcome::Frontier(strip(r)),
         }
     }
     /// Joins the outcomes of shards of one experiment (see [`engine::merge`]).
@@ -254,6 +278,7 @@ impl Outcome {
             Outcome::Sweep(_) => join!(Sweep),
             Outcome::Compare2d(_) => join!(Compare2d),
             Outcome::Compare3d(_) => join!(Compare3d),
+            Outcome::Frontier(_) => join!(Frontier),
         })
     }
 }

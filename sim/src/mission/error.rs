@@ -1,5 +1,6 @@
 //! Why a mission cannot be flown (bad input), and why a decision epoch fell back to another plan.
 
+use crate::clock::ClockError;
 use crate::metrics::cop::CopError;
 use crate::physics::navigator::NavError;
 use crate::physics::quadrotor::QuadrotorError;
@@ -40,6 +41,9 @@ pub enum MissionError {
     /// The planner refused its configuration.
     #[error("planner: {0}")]
     Planner(#[from] PlannerError),
+    /// The planning-cost clock is unusable (cost, platform or anytime budget).
+    #[error("planning clock: {0}")]
+    Clock(#[from] ClockError),
 }
 
 /// Why the planner's own plan was not flown in a decision epoch.

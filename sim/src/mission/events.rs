@@ -26,6 +26,13 @@ pub struct EpochRecord {
     pub stats: PlanStats,
     /// Set when the planner's plan was not flown (its failure and what was done instead).
     pub fallback: Option<Fallback>,
+    /// Mission seconds the planning-cost clock charged for the call.
+    #[serde(default)]
+    pub charge_s: f64,
+    /// Planned while flying: `position` is the predicted pose (the end of the leg being
+    /// flown) and the plan was ready at `t_s + charge_s`, or on arrival if that was later.
+    #[serde(default)]
+    pub while_flying: bool,
 }
 
 /// What a recorded invariant violation was.

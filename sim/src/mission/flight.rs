@@ -6,6 +6,7 @@ use super::events::{Disagreement, EndReason, EpochRecord, Frame, MissionSink, Pr
 use super::referee::{RapierReferee, Referee, SceneReferee};
 use super::report::TimingSplit;
 use super::setup::{MissionOptions, MissionSetup};
+use crate::clock::PlanningClock;
 use crate::metrics::cop::{Cop, CopMetrics, Report, ReportId};
 use crate::physics::navigator::{FollowStatus, NavError, Navigator, PathFollower};
 use crate::physics::quadrotor::Quadrotor;
@@ -43,6 +44,12 @@ pub struct Mission<'a> {
     unreachable: Vec<Cell>,
     airspace_version: u64,
     hover_until: f64,
+    /// The planning-cost clock of this run.
+    clock: PlanningClock,
+    /// A plan computed while flying the last leg, and when it is ready.
+    pending: Option<(Vec<PlanStep>, f64)>,
+    charged_s: f64,
+    waited_s: f64,
     t: f64,
     step_no: u64,
     next_frame: f64,
@@ -84,6 +91,10 @@ impl<'a> Mission<'a> {
             unreachable: Vec::new(),
             airspace_version: setup.scene.version_at(0.0),
             hover_until: 0.0,
+            clock: opts.planning.clone().unwrap_or_else(|| setup.planning.clone()),
+            pending: None,
+            charged_s: 0.0,
+            waited_s: 0.0,
             t: 0.0,
             step_no: 0,
             next_frame: 0.0,
@@ -133,13 +144,32 @@ impl<'a> Mission<'a> {
     }
 
     /// Decide: at a decision epoch (the last plan is flown out, or a waypoint proved
-    /// unreachable) ask the planner; then hand the next plan step to the navigator.
+    /// unreachable) ask the planner — or take the plan computed while flying — then hand the
+    /// next plan step to the navigator.
     fn decide(&mut self, sink: &mut dyn MissionSink) {
         if self.follower.is_some() || self.t < self.hover_until {
             return;
         }
         if self.queue.is_empty() {
-            self.epoch(sink);
+            match self.pending.take() {
+                Some((steps, ready_at)) => {
+                    self.queue.extend(steps);
+                    if ready_at > self.t {
+                        // The leg was shorter than the search: wait for the rest of it.
+                        self.waited_s += ready_at - self.t;
+                        self.hover_until = ready_at;
+                    }
+                }
+                None => {
+                    let position = self.quad.position();
+                    if let Some((steps, charge)) = self.epoch(position, None, sink) {
+                        self.queue.extend(steps);
+                        // The planning cost: the drone hovers while the planner thinks.
+                        self.waited_s += charge;
+                        self.hover_until = self.hover_until.max(self.t + charge);
+                    }
+                }
+            }
         }
         if self.t >= self.hover_until
             && let Some(step) = self.queue.pop_front()
@@ -148,7 +178,16 @@ impl<'a> Mission<'a> {
             let res = self.nav.plan(&self.setup.scene, self.quad.position(), step.waypoint, self.t);
             self.timing.navigator_s += t0.elapsed().as_secs_f64();
             match res {
-                Ok(path) => self.follower = Some((PathFollower::new(&path), step.cell)),
+                Ok(path) => {
+                    self.follower = Some((PathFollower::new(&path), step.cell));
+                    if self.clock.plan_while_flying && self.queue.is_empty() {
+                        // The last leg of the plan: search the next one from where it ends.
+                        let (t, cell) = (self.t, step.cell);
+                        if let Some((steps, charge)) = self.epoch(step.waypoint, Some(cell), sink) {
+                            self.pending = Some((steps, t + charge));
+                        }
+                    }
+                }
                 Err(NavError::Unreachable { .. }) | Err(NavError::BadInput { .. }) => {
                     self.unreachable.push(step.cell);
                     sink.unreachable(self.t, step.cell);
@@ -158,8 +197,11 @@ impl<'a> Mission<'a> {
         }
     }
 
-    /// One decision epoch: the planner (or its fallback) plans, the plan joins the queue.
-    fn epoch(&mut self, sink: &mut dyn MissionSink) {
+    /// One decision epoch from `position`: the planner (or its fallback) plans; returns the
+    /// plan's steps and the clock's charge. `arriving` is the cell of the leg being flown when
+    /// planning while flying (counted as visited; no fallback hover or step-aside then, since
+    /// the drone is not waiting: a failed search simply leaves the next epoch to arrival).
+    fn epoch(&mut self, position: Point3, arriving: Option<Cell>, sink: &mut dyn MissionSink) -> Option<(Vec<PlanStep>, f64)> {
         let scene = &self.setup.scene;
         // Cells found unreachable under one set of active volumes may be reachable under the
         // next: forget them when the airspace changes.
@@ -168,30 +210,41 @@ impl<'a> Mission<'a> {
             self.airspace_version = version;
             self.unreachable.clear();
         }
+        let predicted_visits;
+        let visited: &[bool] = match arriving {
+            Some(cell) => {
+                let mut v = self.visited.clone();
+                v[self.setup.grid.index(cell)] = true;
+                predicted_visits = v;
+                &predicted_visits
+            }
+            None => &self.visited,
+        };
         let t0 = Instant::now();
         let obs = sarbox_planner::Observation {
             time_s: self.t,
-            position: self.quad.position(),
+            position,
             belief: &self.wm.belief,
-            visited: &self.visited,
+            visited,
             targets_remaining: self.setup.expected_targets.saturating_sub(self.wm.reported_count()).max(1),
             unreachable: &self.unreachable,
             airspace: scene,
         };
         let outcome = decide_epoch(&mut *self.planner, &mut self.fallback, &obs, &mut self.planner_rng);
-        self.timing.planner_s += t0.elapsed().as_secs_f64();
-        let (cells, waypoints, stats, fallback) = match outcome {
+        let wall_s = t0.elapsed().as_secs_f64();
+        self.timing.planner_s += wall_s;
+        let (cells, waypoints, stats, fallback, steps) = match outcome {
             EpochOutcome::Planned { plan, fallback } => {
                 let cells = plan.steps.iter().map(|s| s.cell).collect();
                 let waypoints = plan.steps.iter().map(|s| s.waypoint).collect();
-                self.queue.extend(plan.steps);
                 let fallback = fallback.map(|reason| super::Fallback { reason, action: super::FallbackAction::Lawnmower });
-                (cells, waypoints, plan.stats, fallback)
+                (cells, waypoints, plan.stats, fallback, Some(plan.steps))
             }
+            EpochOutcome::Failed { .. } if arriving.is_some() => return None,
             EpochOutcome::Failed { reason } => {
                 // Nothing can be planned (boxed in). Hover a second and ask again — but first
                 // step aside if a no-fly volume is about to open over the drone.
-                let escape = refuge(scene, &mut self.nav, &self.setup.grid, self.quad.position(), self.t);
+                let escape = refuge(scene, &mut self.nav, &self.setup.grid, position, self.t);
                 let action = match escape {
                     Some(step) => {
                         self.queue.push_back(step);
@@ -204,13 +257,14 @@ impl<'a> Mission<'a> {
                 };
                 self.unreachable.clear();
                 let waypoints = escape.map(|p| p.waypoint).into_iter().collect();
-                (vec![], waypoints, Default::default(), Some(super::Fallback { reason, action }))
+                (vec![], waypoints, Default::default(), Some(super::Fallback { reason, action }), None)
             }
         };
+        let charge_s = self.clock.charge_s(stats.iterations, wall_s);
+        self.charged_s += charge_s;
         self.epochs += 1;
-        sink.epoch(&EpochRecord { t_s: self.t, position: self.quad.position(), cells, waypoints, stats, fallback });
-        // The planning cost: the drone hovers while the planner thinks.
-        self.hover_until = self.hover_until.max(self.t + self.setup.planning_cost.charge_s());
+        sink.epoch(&EpochRecord { t_s: self.t, position, cells, waypoints, stats, fallback, charge_s, while_flying: arriving.is_some() });
+        Some((steps.unwrap_or_default(), charge_s))
     }
 
     /// Fly: one quadrotor step along the navigator's path (or hover); returns the pose before.
@@ -363,6 +417,18 @@ impl<'a> Mission<'a> {
     /// Wall-clock split so far (a measurement, never part of a result).
     pub fn timing(&self) -> TimingSplit {
         self.timing
+    }
+    /// The planning-cost clock of this run.
+    pub fn planning_clock(&self) -> &PlanningClock {
+        &self.clock
+    }
+    /// Mission seconds charged for planner calls so far.
+    pub fn planning_charged_s(&self) -> f64 {
+        self.charged_s
+    }
+    /// Mission seconds the drone has hovered waiting for plans so far.
+    pub fn planning_waited_s(&self) -> f64 {
+        self.waited_s
     }
     /// The planner's name.
     pub fn planner_name(&self) -> &str {

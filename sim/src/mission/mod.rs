@@ -31,6 +31,7 @@ mod referee;
 mod report;
 mod setup;
 
+pub use crate::clock::{PlanningClock, PlanningCost};
 pub use decide::REFUGE_HORIZON_S;
 pub use error::{Fallback, FallbackAction, MissionError, PlanFailure};
 pub use events::{
@@ -38,8 +39,8 @@ pub use events::{
 };
 pub use flight::Mission;
 pub use referee::{RapierReferee, Referee, SceneReferee};
-pub use report::{MAX_DISAGREEMENTS, MissionReport, ReportRecorder, TimingSplit};
-pub use setup::{MissionOptions, MissionSetup, PlanningCost};
+pub use report::{MAX_DISAGREEMENTS, MissionReport, PlanningSummary, ReportRecorder, TimingSplit};
+pub use setup::{MissionOptions, MissionSetup};
 
 use crate::world::World;
 use sarbox_planner::{Planner, PlannerKind};

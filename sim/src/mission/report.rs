@@ -3,6 +3,7 @@
 use super::Mission;
 use super::events::{Disagreement, EndReason, EpochRecord, Frame, MissionSink, TrajectorySample, Violation};
 use super::setup::MissionOptions;
+use crate::clock::PlanningClock;
 use crate::metrics::cop::CopMetrics;
 use crate::sensing::perception::Detection;
 use crate::worldmodel::ModelReport;
@@ -31,6 +32,27 @@ pub struct TimingSplit {
     pub planner_s: f64,
     /// Everything, seconds.
     pub total_s: f64,
+}
+
+/// The planning-cost clock of a mission and what it cost.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanningSummary {
+    /// The clock (cost with platform names resolved, plan-while-flying, anytime budget).
+    pub clock: PlanningClock,
+    /// False when the results depend on the machine (a measured clock): repeating the run
+    /// gives other numbers.
+    pub deterministic: bool,
+    /// Mission seconds charged for planner calls, in all.
+    pub charged_s: f64,
+    /// Mission seconds the drone hovered waiting for a plan (the charge not hidden behind flight).
+    pub waited_s: f64,
+}
+
+impl Default for PlanningSummary {
+    /// A free clock (what reports written before the clock existed flew).
+    fn default() -> Self {
+        Self { clock: PlanningClock::default(), deterministic: true, charged_s: 0.0, waited_s: 0.0 }
+    }
 }
 
 /// Everything one mission produced: a plain serialisable value.
@@ -77,6 +99,9 @@ pub struct MissionReport {
     pub disagreement_count: usize,
     /// COP completeness, accuracy, latency and the rest, scored against the ground truth.
     pub cop: CopMetrics,
+    /// The planning-cost clock and what it cost the mission.
+    #[serde(default)]
+    pub planning: PlanningSummary,
     /// Wall-clock split (measurement only).
     pub timing: TimingSplit,
 }
@@ -91,7 +116,8 @@ impl MissionReport {
     ///
     /// Fixed order: world, planner, seed, end, duration, distance, expected targets, trajectory
     /// (t, x, y, z, yaw as f64 bits), epochs (t, position, cells, waypoints, iterations, tree
-    /// nodes, depth, no-fly cells, fallback), detections, reports, belief snapshots, success
+    /// nodes, depth, no-fly cells, fallback; the clock's charge and plan-while-flying flag when
+    /// either is set), detections, reports, belief snapshots, success
     /// curve, unreachable cells, violations, COP metrics (their `Debug` text, which prints every
     /// f64 exactly). Excluded: `timing` and `PlanStats::time_s` (wall-clock measurements).
     pub fn fingerprint(&self) -> u64 {
@@ -126,6 +152,11 @@ impl MissionReport {
             h.u64(e.stats.max_depth as u64);
             h.u64(e.stats.no_fly_cells as u64);
             h.str(&e.fallback.as_ref().map_or_else(|| "-".to_string(), |f| f.to_string()));
+            // Only when the clock charged something, so free-clock fingerprints stay as they were.
+            if e.charge_s != 0.0 || e.while_flying {
+                h.f64(e.charge_s);
+                h.u64(u64::from(e.while_flying));
+            }
         }
         h.u64(r.detections.len() as u64);
         for d in &r.detections {
@@ -205,6 +236,12 @@ impl ReportRecorder {
             disagreements: Vec::new(),
             disagreement_count: 0,
             cop: mission.cop_metrics(),
+            planning: PlanningSummary {
+                clock: mission.planning_clock().clone(),
+                deterministic: mission.planning_clock().is_deterministic(),
+                charged_s: 0.0,
+                waited_s: 0.0,
+            },
             timing: TimingSplit::default(),
         };
         Self {
@@ -269,6 +306,8 @@ impl MissionSink for ReportRecorder {
         r.belief_snapshots.push((m.time_s(), m.belief().values().to_vec()));
         r.success_curve.push((m.time_s(), m.probability_of_success()));
         r.cop = m.cop_metrics();
+        r.planning.charged_s = m.planning_charged_s();
+        r.planning.waited_s = m.planning_waited_s();
         r.timing = m.timing();
     }
 }

@@ -5,6 +5,7 @@ use super::error::MissionError;
 use super::flight::Mission;
 use super::report::{MissionReport, ReportRecorder};
 use super::{EndReason, MissionSink};
+use crate::clock::PlanningClock;
 use crate::metrics::cop::Cop;
 use crate::physics::navigator::NavigatorConfig;
 use crate::physics::quadrotor::QuadrotorLimits;
@@ -29,30 +30,15 @@ pub struct MissionOptions {
     pub belief_snapshots: usize,
     /// Camera ground-coverage sampling.
     pub coverage: CoverageSampling,
+    /// The planning-cost clock of this run instead of the world's (None = the world's).
+    /// Its anytime budget applies to planners built by [`MissionSetup::planner_with_clock`].
+    #[serde(default)]
+    pub planning: Option<PlanningClock>,
 }
 
 impl Default for MissionOptions {
     fn default() -> Self {
-        Self { seed: 0, trajectory_every_s: 0.5, belief_snapshots: 4, coverage: CoverageSampling::default() }
-    }
-}
-
-/// What a planner call costs in mission time: the drone hovers (camera on) while it thinks.
-///
-/// Today one flat charge per call (the world's `mission.planning_latency_s`); the
-/// planning-cost clock of the real-time evaluation adds charges computed from the plan.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum PlanningCost {
-    /// The same charge for every call, seconds (0 = free).
-    Flat(f64),
-}
-
-impl PlanningCost {
-    /// Mission seconds the drone hovers after a planner call.
-    pub fn charge_s(&self) -> f64 {
-        match *self {
-            PlanningCost::Flat(s) => s,
-        }
+        Self { seed: 0, trajectory_every_s: 0.5, belief_snapshots: 4, coverage: CoverageSampling::default(), planning: None }
     }
 }
 
@@ -86,7 +72,7 @@ pub struct MissionSetup {
     pub(super) cop: Cop,
     pub(super) expected_targets: usize,
     pub(super) navigator: NavigatorConfig,
-    pub(super) planning_cost: PlanningCost,
+    pub(super) planning: PlanningClock,
     pub(super) fallback: PlannerConfig,
     distances: Arc<DistanceCache>,
 }
@@ -124,7 +110,7 @@ impl MissionSetup {
             cop: Cop::for_world(world)?,
             expected_targets: world.targets().count(),
             navigator: NavigatorConfig::default(),
-            planning_cost: PlanningCost::Flat(world.mission.planning_latency_s.unwrap_or(0.0)),
+            planning: world.planning_clock()?,
             fallback: PlannerConfig { kind: PlannerKind::Lawnmower, height: world.height_params(), ..world.planner_config() },
             distances: Arc::new(DistanceCache::new()),
             scene,
@@ -165,6 +151,19 @@ impl MissionSetup {
     /// on the raster and lattice, so a config with other values simply gets its own tables).
     pub fn planner_with(&self, cfg: &PlannerConfig) -> Result<Box<dyn Planner + Send>, MissionError> {
         Ok(build_planner_sharing(cfg, &self.grid, &self.distances)?)
+    }
+
+    /// [`planner_with`](Self::planner_with), with the anytime budget of `clock` (a run's own
+    /// clock) in place of the config's iteration count.
+    pub fn planner_with_clock(&self, cfg: &PlannerConfig, clock: &PlanningClock) -> Result<Box<dyn Planner + Send>, MissionError> {
+        let mut cfg = cfg.clone();
+        clock.apply_budget(&mut cfg)?;
+        self.planner_with(&cfg)
+    }
+
+    /// The world's planning-cost clock (cost resolved, plan-while-flying, anytime budget).
+    pub fn planning_clock(&self) -> &PlanningClock {
+        &self.planning
     }
 
     /// A mission of this world flown by `planner`, ready to [`step`](Mission::step).

@@ -167,9 +167,26 @@ impl World {
         }
     }
 
-    /// The planner configuration with `height` taken from the mission section.
+    /// The planner configuration with `height` taken from the mission section and the anytime
+    /// budget (`mission.planning_budget_s`), if any, in place of the iteration count.
     pub fn planner_config(&self) -> PlannerConfig {
-        PlannerConfig { height: self.height_params(), ..self.planner.clone() }
+        let mut cfg = PlannerConfig { height: self.height_params(), ..self.planner.clone() };
+        // An anytime budget replaces the iteration count (validation has checked it converts).
+        if let Ok(clock) = self.planning_clock() {
+            let _ = clock.apply_budget(&mut cfg);
+        }
+        cfg
+    }
+
+    /// The mission's planning-cost clock: `mission.planning_cost` (or the old
+    /// `planning_latency_s` as a flat charge), plan-while-flying and the anytime budget.
+    pub fn planning_clock(&self) -> Result<crate::clock::PlanningClock, crate::clock::ClockError> {
+        let m = &self.mission;
+        let cost = match (m.planning_latency_s, &m.planning_cost) {
+            (Some(s), PlanningCost::Free) => PlanningCost::Flat(s),
+            (_, c) => c.clone(),
+        };
+        crate::clock::PlanningClock::new(&cost, m.plan_while_flying, m.planning_budget_s)
     }
 
     /// Prior mass of the belief: `mission.expected_targets`, or the number of targets (at least 1).

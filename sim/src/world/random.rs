@@ -91,7 +91,11 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
         report_threshold: g.f(0.6, 0.95),
         expected_targets: None,
         target_speed_mps: 0.0,
+        ..MissionSpec::default()
     };
+    // Half the worlds with a planning latency also plan while flying (decided from the draw
+    // already made, so the generator's stream, and every other world, is unchanged).
+    let mission = MissionSpec { plan_while_flying: mission.planning_latency_s.is_some_and(|l| l > 0.5), ..mission };
     let quadrotor = QuadrotorSpec {
         max_speed_mps: g.f(4.0, 10.0),
         max_accel_mps2: g.f(2.0, 5.0),

@@ -5,6 +5,7 @@
 //! degrees (x east, y north, z up). 2D points are [`Point2`] written in struct
 //! form, `(x: 10, y: 20)`, the same form the planner's [`Peak`] uses.
 
+pub use crate::clock::PlanningCost;
 use sarbox_planner::geom::{Point2, Vector2, distance};
 use sarbox_planner::{Peak, PlannerConfig};
 use serde::{Deserialize, Serialize};
@@ -138,7 +139,15 @@ pub struct MissionSpec {
     pub samples_per_side: usize,
     /// Fixed simulation step, seconds.
     pub sim_dt_s: f64,
-    /// Modelled planner latency charged to the mission clock per planner call, seconds (None = 0).
+    /// The planning-cost clock: what each planner call costs in mission time while the drone
+    /// hovers (default `Free`; see [`crate::clock`]).
+    pub planning_cost: PlanningCost,
+    /// Start the next search while the drone flies the last leg of the current plan.
+    pub plan_while_flying: bool,
+    /// Anytime budget: search seconds per planner call, converted by the planning-cost clock
+    /// (None = the planner's iteration count).
+    pub planning_budget_s: Option<f64>,
+    /// Old spelling of `planning_cost: Flat(s)`, seconds per call (cannot be set with `planning_cost`).
     pub planning_latency_s: Option<f64>,
     /// Posterior probability at which a detection becomes a COP report.
     pub report_threshold: f64,
@@ -158,6 +167,9 @@ impl Default for MissionSpec {
             tau: 3,
             samples_per_side: 5,
             sim_dt_s: 0.05,
+            planning_cost: PlanningCost::Free,
+            plan_while_flying: false,
+            planning_budget_s: None,
             planning_latency_s: None,
             report_threshold: 0.8,
             expected_targets: None,

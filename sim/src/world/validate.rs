@@ -417,6 +417,19 @@ fn mission(v: &mut V, w: &World) {
     }
     if let Some(l) = m.planning_latency_s {
         v.non_negative("mission.planning_latency_s", l, " s");
+        if m.planning_cost != crate::clock::PlanningCost::Free {
+            v.err("mission.planning_latency_s", "is the old spelling of planning_cost: Flat(s); set only planning_cost");
+        }
+    }
+    match m.planning_cost.validate() {
+        Err(e) => v.err("mission.planning_cost", e.to_string()),
+        Ok(()) => {
+            if let Some(b) = m.planning_budget_s
+                && let Err(e) = crate::clock::PlanningClock::new(&m.planning_cost, m.plan_while_flying, Some(b))
+            {
+                v.err("mission.planning_budget_s", e.to_string());
+            }
+        }
     }
     if !(m.report_threshold.is_finite() && m.report_threshold > 0.0 && m.report_threshold <= 1.0) {
         v.err("mission.report_threshold", format!("is {}; must be in (0, 1]", m.report_threshold));

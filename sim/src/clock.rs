@@ -1,0 +1,366 @@
+//! The planning-cost clock: what a planner call costs in mission time.
+//!
+//! A real drone hovers (camera on) while its planner thinks, so a planner that thinks longer
+//! or more often loses mission time. The simulator has no wall clock of its own, so the
+//! cost of each call is charged from a model:
+//!
+//! ```text
+//! PlanningCost::Free                           0 (the planner is infinitely fast)
+//! PlanningCost::Flat(s)                        s per call, whatever the planner did
+//! PlanningCost::Modelled { per_iteration_s,    per_call_s + per_iteration_s x search iterations
+//!                          per_call_s }        (from the plan's own statistics; deterministic)
+//! PlanningCost::Platform("companion")          Modelled, with a named profile of [`PLATFORMS`]
+//! PlanningCost::Measured { scale }             scale x the call's real CPU time (NOT deterministic)
+//! ```
+//!
+//! `Modelled` is the one to test the paper's real-time claim with: Lawnmower and Greedy (no
+//! search iterations) pay `per_call_s`, a 3000-iteration POMCP search pays what 3000
+//! iterations cost on the stated platform, and Shrinking, which plans a whole action
+//! sequence per call, pays it less often than MCTS, which plans one move per call. `Flat`
+//! charges every planner the same per call, so it penalises the planner that makes many
+//! cheap calls; it is kept for old world files and cannot support or refute the claim.
+//!
+//! Two more choices belong to the clock ([`PlanningClock`]):
+//! - **Plan while flying**: the next search starts when the drone begins the last leg of the
+//!   current plan, from the predicted pose (that leg's waypoint) and the belief of that moment;
+//!   the drone waits only for the part of the charge the leg did not cover.
+//! - **Anytime budget** (`budget_s`): a search time per call instead of an iteration count.
+//!   Under a modelled clock it buys `(budget_s - per_call_s) / per_iteration_s` iterations
+//!   (deterministic); under a measured clock it is a real wall-time budget of
+//!   `budget_s / scale` (not deterministic).
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// How the mission clock charges planner calls, as written in a world's `mission.planning_cost`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+pub enum PlanningCost {
+    /// Planner calls take no mission time.
+    #[default]
+    Free,
+    /// The same charge for every call, seconds (cannot test the real-time claim: see the module doc).
+    Flat(f64),
+    /// Charged from the plan's statistics: `per_call_s + per_iteration_s x iterations`.
+    Modelled {
+        /// Seconds per search iteration (one POMCP simulation).
+        per_iteration_s: f64,
+        /// Seconds per call, whatever the planner (belief copy, height adjustment, tree set-up).
+        per_call_s: f64,
+    },
+    /// A named platform profile of [`PLATFORMS`] (a `Modelled` charge).
+    Platform(String),
+    /// The call's real CPU time on this machine times `scale` (a slower platform: scale > 1).
+    /// Not deterministic: results depend on the machine and its load.
+    Measured {
+        /// Platform factor applied to the measured time.
+        scale: f64,
+    },
+}
+
+/// A named platform: what one search iteration and one call cost there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Platform {
+    /// Name used in world files and on the command line.
+    pub name: &'static str,
+    /// Seconds per search iteration.
+    pub per_iteration_s: f64,
+    /// Seconds per planner call.
+    pub per_call_s: f64,
+    /// Where the figures come from.
+    pub source: &'static str,
+}
+
+/// Seconds per search iteration of sarbox's Shrinking/MCTS on the bundled 3D worlds on the
+/// development machine (one core of a 2-core cloud VM), as measured by
+/// `cargo run --release -p sarbox-bench --bin planning_cost`: total planner time over total
+/// iterations of every POMCP epoch on the four bundled worlds (1.5 µs; the median epoch 0.9 µs,
+/// the first epochs of a world also fill the shortest-path cache).
+pub const THIS_MACHINE_PER_ITERATION_S: f64 = 1.5e-6;
+
+/// The platform profiles, fastest first. `docs/real-time.md` explains each figure.
+pub const PLATFORMS: [Platform; 3] = [
+    Platform {
+        name: "this-machine",
+        per_iteration_s: THIS_MACHINE_PER_ITERATION_S,
+        per_call_s: 0.0,
+        source: "sarbox on one core of the development machine (bench: planning_cost)",
+    },
+    Platform {
+        name: "companion",
+        per_iteration_s: 5.0 * THIS_MACHINE_PER_ITERATION_S,
+        per_call_s: 0.002,
+        source: "an embedded companion computer (Raspberry-Pi-4 / Jetson class): assumed 5x slower per core than this-machine, plus 2 ms per call for messaging",
+    },
+    Platform {
+        name: "python-paper",
+        per_iteration_s: 2e-4,
+        per_call_s: 0.01,
+        source: "the paper's Python planner: 0.1-0.3 ms per simulation on the paper's 2D problem as measured with a reference implementation (issue 11; not re-measured here), midpoint taken; 10 ms per call",
+    },
+];
+
+/// The profile named `name`, if any.
+pub fn platform(name: &str) -> Option<&'static Platform> {
+    PLATFORMS.iter().find(|p| p.name == name)
+}
+
+/// Why a planning-cost setting is unusable.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ClockError {
+    /// No platform of that name.
+    #[error("no platform named {name:?}; the platforms are {known}")]
+    UnknownPlatform {
+        /// The name given.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
+    /// A number is out of range.
+    #[error("{field} is {value}; {why}")]
+    Value {
+        /// Which number.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        why: &'static str,
+    },
+    /// An anytime budget under a clock that cannot convert it.
+    #[error("an anytime budget needs a clock that says what an iteration costs (Modelled, a Platform or Measured), not {0}")]
+    BudgetWithoutModel(String),
+    /// A `--planning-cost` value that does not parse.
+    #[error("{0:?} is not a planning cost; use free, flat:S, modelled:PER_ITERATION_S[,PER_CALL_S], measured:SCALE or a platform ({1})")]
+    Syntax(String, String),
+}
+
+fn known_platforms() -> String {
+    PLATFORMS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+}
+
+impl PlanningCost {
+    /// Checks the numbers and the platform name.
+    pub fn validate(&self) -> Result<(), ClockError> {
+        fn non_neg(field: &'static str, value: f64) -> Result<(), ClockError> {
+            if value.is_finite() && value >= 0.0 { Ok(()) } else { Err(ClockError::Value { field, value, why: "must be finite and >= 0" }) }
+        }
+        match self {
+            PlanningCost::Free => Ok(()),
+            PlanningCost::Flat(s) => non_neg("Flat", *s),
+            PlanningCost::Modelled { per_iteration_s, per_call_s } => {
+                non_neg("per_iteration_s", *per_iteration_s)?;
+                non_neg("per_call_s", *per_call_s)
+            }
+            PlanningCost::Platform(name) => {
+                platform(name).map(|_| ()).ok_or_else(|| ClockError::UnknownPlatform { name: name.clone(), known: known_platforms() })
+            }
+            PlanningCost::Measured { scale } => {
+                if scale.is_finite() && *scale > 0.0 {
+                    Ok(())
+                } else {
+                    Err(ClockError::Value { field: "scale", value: *scale, why: "must be finite and > 0" })
+                }
+            }
+        }
+    }
+
+    /// The same cost with a platform name replaced by its `Modelled` figures.
+    pub fn resolved(&self) -> Result<PlanningCost, ClockError> {
+        self.validate()?;
+        Ok(match self {
+            PlanningCost::Platform(name) => {
+                let p = platform(name).expect("validated");
+                PlanningCost::Modelled { per_iteration_s: p.per_iteration_s, per_call_s: p.per_call_s }
+            }
+            other => other.clone(),
+        })
+    }
+
+    /// False when the charge depends on the machine (a measured clock).
+    pub fn is_deterministic(&self) -> bool {
+        !matches!(self, PlanningCost::Measured { .. })
+    }
+
+    /// Parses the command-line form: `free`, `flat:S`, `modelled:PER_ITERATION_S[,PER_CALL_S]`,
+    /// `measured:SCALE` or a platform name.
+    pub fn parse(s: &str) -> Result<PlanningCost, ClockError> {
+        let bad = || ClockError::Syntax(s.to_string(), known_platforms());
+        let num = |t: &str| t.trim().parse::<f64>().map_err(|_| bad());
+        let t = s.trim();
+        let cost = if t.eq_ignore_ascii_case("free") {
+            PlanningCost::Free
+        } else if let Some(v) = t.strip_prefix("flat:") {
+            PlanningCost::Flat(num(v)?)
+        } else if let Some(v) = t.strip_prefix("modelled:").or_else(|| t.strip_prefix("modeled:")) {
+            let mut parts = v.split(',');
+            let per_iteration_s = num(parts.next().ok_or_else(bad)?)?;
+            let per_call_s = parts.next().map(num).transpose()?.unwrap_or(0.0);
+            if parts.next().is_some() {
+                return Err(bad());
+            }
+            PlanningCost::Modelled { per_iteration_s, per_call_s }
+        } else if let Some(v) = t.strip_prefix("measured:") {
+            PlanningCost::Measured { scale: num(v)? }
+        } else if platform(t).is_some() {
+            PlanningCost::Platform(t.to_string())
+        } else {
+            return Err(bad());
+        };
+        cost.validate()?;
+        Ok(cost)
+    }
+}
+
+impl fmt::Display for PlanningCost {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlanningCost::Free => write!(f, "free"),
+            PlanningCost::Flat(s) => write!(f, "flat:{s}"),
+            PlanningCost::Modelled { per_iteration_s, per_call_s } => write!(f, "modelled:{per_iteration_s},{per_call_s}"),
+            PlanningCost::Platform(n) => write!(f, "{n}"),
+            PlanningCost::Measured { scale } => write!(f, "measured:{scale}"),
+        }
+    }
+}
+
+/// The planning clock of one mission: the (resolved) cost, plan-while-flying and the budget.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanningClock {
+    /// The charge per call, platform names resolved.
+    pub cost: PlanningCost,
+    /// Start the next search when the drone begins the last leg of the current plan.
+    pub plan_while_flying: bool,
+    /// Anytime budget: search seconds per call instead of an iteration count.
+    pub budget_s: Option<f64>,
+}
+
+impl Default for PlanningClock {
+    fn default() -> Self {
+        Self { cost: PlanningCost::Free, plan_while_flying: false, budget_s: None }
+    }
+}
+
+/// What an anytime budget turns into for the search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SearchBudget {
+    /// This many iterations (a modelled clock: deterministic).
+    Iterations(u32),
+    /// A real wall-time budget, milliseconds (a measured clock: not deterministic).
+    WallMs(f64),
+}
+
+impl PlanningClock {
+    /// A clock with this cost, platform names resolved; checks the budget against the cost.
+    pub fn new(cost: &PlanningCost, plan_while_flying: bool, budget_s: Option<f64>) -> Result<Self, ClockError> {
+        let clock = Self { cost: cost.resolved()?, plan_while_flying, budget_s };
+        clock.search_budget()?;
+        Ok(clock)
+    }
+
+    /// Mission seconds a call costs: from the plan's `iterations`, or from its measured wall time.
+    pub fn charge_s(&self, iterations: u32, wall_s: f64) -> f64 {
+        match self.cost {
+            PlanningCost::Free | PlanningCost::Platform(_) => 0.0,
+            PlanningCost::Flat(s) => s,
+            PlanningCost::Modelled { per_iteration_s, per_call_s } => per_call_s + per_iteration_s * f64::from(iterations),
+            PlanningCost::Measured { scale } => scale * wall_s,
+        }
+    }
+
+    /// False when a mission with this clock depends on the machine (measured cost or a wall-time budget).
+    pub fn is_deterministic(&self) -> bool {
+        self.cost.is_deterministic()
+    }
+
+    /// The search budget the anytime setting stands for (None without one).
+    pub fn search_budget(&self) -> Result<Option<SearchBudget>, ClockError> {
+        let Some(b) = self.budget_s else { return Ok(None) };
+        if !(b.is_finite() && b > 0.0) {
+            return Err(ClockError::Value { field: "planning_budget_s", value: b, why: "must be finite and > 0" });
+        }
+        match self.cost {
+            PlanningCost::Modelled { per_iteration_s, per_call_s } if per_iteration_s > 0.0 => {
+                // At least one iteration, so a tight budget still yields a plan (and costs it).
+                let n = ((b - per_call_s) / per_iteration_s).floor().clamp(1.0, f64::from(u32::MAX));
+                Ok(Some(SearchBudget::Iterations(n as u32)))
+            }
+            PlanningCost::Measured { scale } => Ok(Some(SearchBudget::WallMs(1000.0 * b / scale))),
+            ref other => Err(ClockError::BudgetWithoutModel(other.to_string())),
+        }
+    }
+
+    /// Writes the anytime budget into a planner config (no change without a budget).
+    pub fn apply_budget(&self, cfg: &mut sarbox_planner::PlannerConfig) -> Result<(), ClockError> {
+        match self.search_budget()? {
+            None => {}
+            Some(SearchBudget::Iterations(n)) => {
+                cfg.pomcp.iterations = n;
+                cfg.pomcp.max_time_ms = None;
+            }
+            Some(SearchBudget::WallMs(ms)) => {
+                cfg.pomcp.iterations = 0;
+                cfg.pomcp.max_time_ms = Some(ms);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modelled_charge_counts_iterations_so_baselines_pay_only_the_call() {
+        let c = PlanningClock::new(&PlanningCost::Modelled { per_iteration_s: 1e-4, per_call_s: 0.01 }, false, None).unwrap();
+        assert!((c.charge_s(3000, 99.0) - 0.31).abs() < 1e-12);
+        assert_eq!(c.charge_s(0, 99.0), 0.01);
+        assert!(c.is_deterministic());
+    }
+
+    #[test]
+    fn platform_names_resolve_to_their_profile() {
+        let c = PlanningClock::new(&PlanningCost::Platform("python-paper".into()), false, None).unwrap();
+        let p = platform("python-paper").unwrap();
+        assert_eq!(c.cost, PlanningCost::Modelled { per_iteration_s: p.per_iteration_s, per_call_s: p.per_call_s });
+        let e = PlanningCost::Platform("cray".into()).validate().unwrap_err().to_string();
+        assert!(e.contains("cray") && e.contains("companion"), "{e}");
+    }
+
+    #[test]
+    fn measured_clock_scales_wall_time_and_is_flagged() {
+        let c = PlanningClock::new(&PlanningCost::Measured { scale: 4.0 }, false, None).unwrap();
+        assert_eq!(c.charge_s(3000, 0.25), 1.0);
+        assert!(!c.is_deterministic());
+    }
+
+    #[test]
+    fn anytime_budget_buys_iterations_under_a_model() {
+        let m = PlanningCost::Modelled { per_iteration_s: 1e-3, per_call_s: 0.1 };
+        let c = PlanningClock::new(&m, false, Some(0.6)).unwrap();
+        assert_eq!(c.search_budget().unwrap(), Some(SearchBudget::Iterations(500)));
+        let mut cfg = sarbox_planner::PlannerConfig::default();
+        c.apply_budget(&mut cfg).unwrap();
+        assert_eq!(cfg.pomcp.iterations, 500);
+        // The budget then costs what it bought.
+        assert!((c.charge_s(500, 0.0) - 0.6).abs() < 1e-9);
+        // A budget below the call cost still runs one iteration.
+        let tight = PlanningClock::new(&m, false, Some(0.05)).unwrap();
+        assert_eq!(tight.search_budget().unwrap(), Some(SearchBudget::Iterations(1)));
+        let w = PlanningClock::new(&PlanningCost::Measured { scale: 2.0 }, false, Some(0.5)).unwrap();
+        assert_eq!(w.search_budget().unwrap(), Some(SearchBudget::WallMs(250.0)));
+        assert!(matches!(PlanningClock::new(&PlanningCost::Free, false, Some(1.0)), Err(ClockError::BudgetWithoutModel(_))));
+        assert!(PlanningClock::new(&PlanningCost::Flat(0.2), false, Some(1.0)).is_err());
+    }
+
+    #[test]
+    fn command_line_forms_parse_and_print_back() {
+        for s in ["free", "flat:0.5", "modelled:0.0001,0.01", "measured:3", "companion"] {
+            let c = PlanningCost::parse(s).unwrap();
+            assert_eq!(PlanningCost::parse(&c.to_string()).unwrap(), c, "{s}");
+        }
+        assert_eq!(PlanningCost::parse("modelled:2e-4").unwrap(), PlanningCost::Modelled { per_iteration_s: 2e-4, per_call_s: 0.0 });
+        for bad in ["", "fast", "flat:", "flat:-1", "modelled:1,2,3", "measured:0", "measured:x"] {
+            assert!(PlanningCost::parse(bad).is_err(), "{bad:?} parsed");
+        }
+    }
+}

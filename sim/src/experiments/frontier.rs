@@ -1,0 +1,637 @@
+//! The latency frontier: whole 3D missions under a modelled planning-cost clock, swept from
+//! free planning to seconds per decision, to find when Shrinking's fewer planner calls pay off.
+//!
+//! The x axis is the cost of one search of `reference_iterations` iterations (the paper's
+//! 3000): point `c` charges every planner call `per_call_s + (c / reference_iterations) x
+//! iterations` of mission time, during which the drone hovers with its camera on
+//! ([`crate::clock`]). Shrinking plans a whole action sequence per call, MCTS one move, so at
+//! the same cost per search MCTS pays more often; with plan-while-flying (`+pwf` arms) the
+//! search overlaps the last leg of the previous plan and only the part the leg does not
+//! cover is lost. Lawnmower and Greedy do no search: their charge is `per_call_s` at every
+//! point, so they fly once per seed and stand for every point.
+//!
+//! Jobs: world, then arm, then cost point (searching arms only), then seed. Pairs match the
+//! same world and seed; rows pool the worlds at each cost point.
+
+use super::engine::{self, Experiment, Record, Shard, Spec, check_seeds_and_shard};
+use super::mission3d::Run3dRecord;
+use super::table::{Better, Comparable, Comparison, MetricDef, fmt_paired, fmt_summary};
+use super::{ExperimentError, JobDone};
+use crate::clock::{PlanningClock, PlanningCost};
+use crate::metrics::stats::{Bounds, Paired, Summary, paired_bounded};
+use crate::mission::{MissionOptions, MissionSetup};
+use crate::sensing::camera::CoverageSampling;
+use crate::world::World;
+use sarbox_planner::PlannerKind;
+use sarbox_planner::hash::Fnv;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+
+/// One arm of the frontier: a planner, planning on the spot or while flying.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FrontierArm {
+    /// The planner.
+    pub planner: PlannerKind,
+    /// Start the next search while flying the last leg.
+    #[serde(default)]
+    pub plan_while_flying: bool,
+}
+
+impl FrontierArm {
+    /// A planner planning on the spot.
+    pub const fn on_the_spot(planner: PlannerKind) -> Self {
+        Self { planner, plan_while_flying: false }
+    }
+    /// A planner planning while flying.
+    pub const fn while_flying(planner: PlannerKind) -> Self {
+        Self { planner, plan_while_flying: true }
+    }
+    /// `shrinking`, `mcts+pwf`, ...: the arm's label in tables and files.
+    pub fn label(&self) -> String {
+        format!("{}{}", self.planner.name(), if self.plan_while_flying { "+pwf" } else { "" })
+    }
+    /// Parses a label (`mcts+pwf`).
+    pub fn parse(s: &str) -> Option<Self> {
+        let (name, pwf) = match s.strip_suffix("+pwf") {
+            Some(n) => (n, true),
+            None => (s, false),
+        };
+        PlannerKind::from_name(name).map(|planner| Self { planner, plan_while_flying: pwf })
+    }
+    /// True when the planner searches (its charge depends on the cost point).
+    pub fn searches(&self) -> bool {
+        matches!(self.planner, PlannerKind::Shrinking | PlannerKind::Mcts)
+    }
+}
+
+/// The frontier's default arms: Shrinking and MCTS on the spot and while flying, Lawnmower, Greedy.
+pub const DEFAULT_ARMS: [FrontierArm; 6] = [
+    FrontierArm::on_the_spot(PlannerKind::Shrinking),
+    FrontierArm::while_flying(PlannerKind::Shrinking),
+    FrontierArm::on_the_spot(PlannerKind::Mcts),
+    FrontierArm::while_flying(PlannerKind::Mcts),
+    FrontierArm::on_the_spot(PlannerKind::Lawnmower),
+    FrontierArm::on_the_spot(PlannerKind::Greedy),
+];
+
+/// The default cost points, seconds per search of `reference_iterations` iterations.
+pub const DEFAULT_COSTS_S: [f64; 7] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
+
+/// The latency-frontier experiment: which worlds, arms, cost points and seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrontierSpec {
+    /// Worlds with their labels (unique).
+    pub worlds: Vec<(String, World)>,
+    /// Arms, in table order.
+    pub arms: Vec<FrontierArm>,
+    /// Cost points: seconds one search of `reference_iterations` iterations costs, ascending.
+    pub costs_s: Vec<f64>,
+    /// Iterations of the search the cost points price (the paper's 3000).
+    pub reference_iterations: u32,
+    /// Seconds every call costs whatever the planner (0: only search iterations cost).
+    pub per_call_s: f64,
+    /// Seeds per (world, arm, cost point).
+    pub seeds: u32,
+    /// Seed of seed number 0; seed number s uses `seed_base + s` (wrapping).
+    #[serde(default)]
+    pub seed_base: u64,
+    /// Run only this shard of the job list.
+    #[serde(default)]
+    pub shard: Option<Shard>,
+    /// Camera ground-coverage sampling of every mission.
+    #[serde(default)]
+    pub coverage: CoverageSampling,
+}
+
+/// One job: an arm on a world at one cost point (None for arms that do not search) and seed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrontierJob {
+    /// Index into `spec.worlds`.
+    pub world: usize,
+    /// Index into `spec.arms`.
+    pub arm: usize,
+    /// Index into `spec.costs_s` (None: the arm's charge does not depend on it).
+    pub cost: Option<usize>,
+    /// Seed number.
+    pub seed_index: u32,
+    /// The run's seed.
+    pub seed: u64,
+}
+
+impl FrontierSpec {
+    /// The default frontier over these worlds: [`DEFAULT_ARMS`], [`DEFAULT_COSTS_S`], 3000
+    /// reference iterations, no per-call cost.
+    pub fn new(worlds: Vec<(String, World)>, seeds: u32) -> Self {
+        Self {
+            worlds,
+            arms: DEFAULT_ARMS.to_vec(),
+            costs_s: DEFAULT_COSTS_S.to_vec(),
+            reference_iterations: 3000,
+            per_call_s: 0.0,
+            seeds,
+            seed_base: 0,
+            shard: None,
+            coverage: CoverageSampling::default(),
+        }
+    }
+
+    /// Every job in order: world, arm, cost point (searching arms), seed.
+    pub fn job_list(&self) -> Vec<FrontierJob> {
+        let mut out = Vec::new();
+        for world in 0..self.worlds.len() {
+            for (arm, a) in self.arms.iter().enumerate() {
+                let costs: Vec<Option<usize>> = if a.searches() { (0..self.costs_s.len()).map(Some).collect() } else { vec![None] };
+                for cost in costs {
+                    for s in 0..self.seeds {
+                        out.push(FrontierJob { world, arm, cost, seed_index: s, seed: self.seed_base.wrapping_add(u64::from(s)) });
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The planning clock of a job.
+    pub fn clock(&self, job: &FrontierJob) -> PlanningClock {
+        let per_iteration_s = job.cost.map_or(0.0, |k| self.costs_s[k] / f64::from(self.reference_iterations));
+        PlanningClock {
+            cost: PlanningCost::Modelled { per_iteration_s, per_call_s: self.per_call_s },
+            plan_while_flying: self.arms[job.arm].plan_while_flying,
+            budget_s: None,
+        }
+    }
+
+    /// Checks the spec, naming the bad field.
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        fn err(field: impl Into<String>, why: impl Into<String>) -> ExperimentError {
+            ExperimentError::spec(field, why)
+        }
+        if self.worlds.is_empty() {
+            return Err(err("worlds", "needs at least one world"));
+        }
+        if self.arms.is_empty() {
+            return Err(err("arms", "needs at least one arm"));
+        }
+        for (i, a) in self.arms.iter().enumerate() {
+            if self.arms[..i].contains(a) {
+                return Err(err("arms", format!("{} is listed twice", a.label())));
+            }
+        }
+        if self.costs_s.is_empty() {
+            return Err(err("costs_s", "needs at least one cost point"));
+        }
+        for (i, c) in self.costs_s.iter().enumerate() {
+            if !(c.is_finite() && *c >= 0.0) {
+                return Err(err(format!("costs_s[{i}]"), format!("is {c}; must be finite and >= 0 s")));
+            }
+            if i > 0 && *c <= self.costs_s[i - 1] {
+                return Err(err("costs_s", "must be strictly ascending"));
+            }
+        }
+        if self.reference_iterations == 0 {
+            return Err(err("reference_iterations", "must be at least 1"));
+        }
+        if !(self.per_call_s.is_finite() && self.per_call_s >= 0.0) {
+            return Err(err("per_call_s", format!("is {}; must be finite and >= 0 s", self.per_call_s)));
+        }
+        check_seeds_and_shard(self.seeds, self.shard)?;
+        for (i, (label, w)) in self.worlds.iter().enumerate() {
+            if label.is_empty() {
+                return Err(err(format!("worlds[{i}]"), "the label is empty"));
+            }
+            if self.worlds[..i].iter().any(|(l, _)| l == label) {
+                return Err(err(format!("worlds[{i}]"), format!("label {label:?} is used twice; labels must be unique")));
+            }
+            w.validate().map_err(|e| err(format!("worlds[{i}] ({label})"), e.to_string()))?;
+            for a in &self.arms {
+                let mut cfg = w.planner_config();
+                cfg.kind = a.planner;
+                cfg.validate().map_err(|e| err(format!("planner {} on world {label}", a.label()), e.to_string()))?;
+                if cfg.pomcp.max_time_ms.is_some() {
+                    return Err(err(
+                        format!("planner {} on world {label}", a.label()),
+                        "a wall-time budget has no place under a modelled clock",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Label of cost point `k`: `0.5 s`.
+    pub fn cost_label(&self, k: usize) -> String {
+        format!("{} s", self.costs_s[k])
+    }
+
+    /// Every record viewed at every cost point (records of arms that do not search appear at each).
+    fn rows(&self, records: &[FrontierRecord]) -> Vec<FrontierRow> {
+        let mut out = Vec::new();
+        for k in 0..self.costs_s.len() {
+            for r in records.iter().filter(|r| r.cost.is_none_or(|c| c == k)) {
+                out.push(FrontierRow { group: self.cost_label(k), record: r.clone() });
+            }
+        }
+        out
+    }
+
+    /// The comparison table: one group per cost point (worlds pooled), arms against `mcts`
+    /// (or the first arm when MCTS is not flown).
+    pub fn table(&self, records: &[FrontierRecord]) -> Comparison {
+        let groups: Vec<String> = (0..self.costs_s.len()).map(|k| self.cost_label(k)).collect();
+        let arms: Vec<String> = self.arms.iter().map(FrontierArm::label).collect();
+        let baseline = if arms.iter().any(|a| a == "mcts") { "mcts".to_string() } else { arms[0].clone() };
+        let mut t = Comparison::build(&self.rows(records), &groups, &arms, Some(&baseline), &FRONTIER_METRICS);
+        // Every cost point is its own question: pooling them would mix costs.
+        t.groups.retain(|g| g != super::table::ALL_GROUPS);
+        t.rows.retain(|r| r.group != super::table::ALL_GROUPS);
+        t.paired.retain(|r| r.group != super::table::ALL_GROUPS);
+        t
+    }
+
+    /// The frontier of the paired difference `a − b` of `metric` over the cost points.
+    pub fn paired_curve(&self, records: &[FrontierRecord], a: &str, b: &str, metric: &str) -> Vec<(f64, Paired)> {
+        let Some(m) = FRONTIER_METRICS.iter().find(|m| m.name == metric) else { return Vec::new() };
+        let rows = self.rows(records);
+        (0..self.costs_s.len())
+            .filter_map(|k| {
+                let g = self.cost_label(k);
+                let of = |arm: &str| rows.iter().filter(|r| r.group == g && r.record.arm == arm).collect::<Vec<_>>();
+                let (xa, xb) = (of(a), of(b));
+                if xa.is_empty() || xb.is_empty() {
+                    return None;
+                }
+                let pairs: Vec<(f64, f64)> = xa
+                    .iter()
+                    .filter_map(|r| {
+                        xb.iter()
+                            .find(|q| q.pair_key() == r.pair_key())
+                            .map(|q| ((m.value)(r).unwrap_or(f64::NAN), (m.value)(q).unwrap_or(f64::NAN)))
+                    })
+                    .collect();
+                let (x, y): (Vec<f64>, Vec<f64>) = pairs.into_iter().unzip();
+                Some((self.costs_s[k], paired_bounded(&x, &y, m.bounds)))
+            })
+            .collect()
+    }
+
+    /// The summary of `metric` for `arm` at every cost point (worlds pooled).
+    pub fn arm_curve(&self, records: &[FrontierRecord], arm: &str, metric: &str) -> Vec<(f64, Summary)> {
+        let Some(m) = FRONTIER_METRICS.iter().find(|m| m.name == metric) else { return Vec::new() };
+        let rows = self.rows(records);
+        (0..self.costs_s.len())
+            .filter_map(|k| {
+                let g = self.cost_label(k);
+                let v: Vec<Option<f64>> = rows.iter().filter(|r| r.group == g && r.record.arm == arm).map(|r| (m.value)(r)).collect();
+                Summary::of_options(&v, m.bounds).map(|s| (self.costs_s[k], s))
+            })
+            .collect()
+    }
+
+    /// The Markdown report: per metric a table of every arm's mean [95% CI] at each cost point
+    /// with the paired differences Shrinking − MCTS (on the spot and while flying), then where
+    /// the differences change sign.
+    pub fn markdown(&self, version: &str, records: &[FrontierRecord]) -> String {
+        let mut s = String::new();
+        let worlds: Vec<&str> = self.worlds.iter().map(|w| w.0.as_str()).collect();
+        let _ = writeln!(
+            s,
+            "Latency frontier (sarbox {version}; worlds {}; {} seed(s) per world, arm and cost point, seed {}..). \
+             Cost = mission seconds one {}-iteration search costs (modelled clock: per iteration cost/{}, per call {} s); \
+             the drone hovers, camera on, while it plans. Lawnmower and Greedy do no search. \
+             Pairs: same world and seed. Latency counts a never-reported target at the time limit.\n",
+            worlds.join(", "),
+            self.seeds,
+            self.seed_base,
+            self.reference_iterations,
+            self.reference_iterations,
+            self.per_call_s
+        );
+        let arms: Vec<String> = self.arms.iter().map(FrontierArm::label).collect();
+        let pairs = self.headline_pairs();
+        for name in ["latency_mean_s", "completeness"] {
+            let m = FRONTIER_METRICS.iter().find(|m| m.name == name).expect("known metric");
+            let _ = writeln!(s, "### {} against planning cost (worlds pooled)\n", m.label);
+            let _ = write!(s, "| Cost per search (s) |");
+            for a in &arms {
+                let _ = write!(s, " {a} |");
+            }
+            for (a, b) in &pairs {
+                let _ = write!(s, " Δ {a} − {b} |");
+            }
+            s.push_str("\n|---:|");
+            s.push_str(&"---:|".repeat(arms.len() + pairs.len()));
+            s.push('\n');
+            let curves: Vec<Vec<(f64, Summary)>> = arms.iter().map(|a| self.arm_curve(records, a, name)).collect();
+            let diffs: Vec<Vec<(f64, Paired)>> = pairs.iter().map(|(a, b)| self.paired_curve(records, a, b, name)).collect();
+            for (k, c) in self.costs_s.iter().enumerate() {
+                let _ = write!(s, "| {c} |");
+                for curve in &curves {
+                    let cell =
+                        curve.iter().find(|(x, _)| x == c).map_or("–".to_string(), |(_, sm)| fmt_summary(Some(sm), m.precision, sm.n));
+                    let _ = write!(s, " {cell} |");
+                }
+                for d in &diffs {
+                    let cell = d.iter().find(|(x, _)| x == c).map_or("–".to_string(), |(_, p)| fmt_paired(p, m.precision));
+                    let _ = write!(s, " {cell} |");
+                }
+                let _ = k;
+                s.push('\n');
+            }
+            s.push('\n');
+            for ((a, b), d) in pairs.iter().zip(&diffs) {
+                let _ = writeln!(s, "- {a} − {b}: {}", describe_break_even(&break_even(d, m.better), m.better, m.label));
+            }
+            s.push('\n');
+        }
+        s.push_str("Δ = mean paired difference [95% CI] (higher / lower / equal pairs); * = the CI excludes 0.\n");
+        s
+    }
+
+    /// The paired differences the report leads with: Shrinking against MCTS, on the spot and
+    /// while flying, when both arms are flown.
+    pub fn headline_pairs(&self) -> Vec<(String, String)> {
+        let arms: Vec<String> = self.arms.iter().map(FrontierArm::label).collect();
+        [("shrinking", "mcts"), ("shrinking+pwf", "mcts+pwf"), ("shrinking", "mcts+pwf")]
+            .into_iter()
+            .filter(|(a, b)| arms.iter().any(|x| x == a) && arms.iter().any(|x| x == b))
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect()
+    }
+
+    /// Sets every world up once, ready to fly jobs.
+    pub fn prepare(&self) -> Result<FrontierRun<'_>, ExperimentError> {
+        self.validate()?;
+        let setups = self
+            .worlds
+            .iter()
+            .enumerate()
+            .map(|(i, (label, w))| {
+                MissionSetup::new(w).map_err(|e| ExperimentError::Mission { job: i, label: format!("world {label}"), source: Box::new(e) })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(FrontierRun { spec: self, setups })
+    }
+}
+
+/// Where a paired difference `a − b` changes from "b better" to "a better" over the cost points.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BreakEven {
+    /// `a` is better (mean difference on its better side) at every cost point.
+    AlwaysBetter,
+    /// `a` is never better at any cost point.
+    NeverBetter,
+    /// The mean difference crosses to `a`'s side between two cost points: the linear
+    /// interpolation of the crossing, and the first cost point whose CI excludes 0 on `a`'s side.
+    At {
+        /// Interpolated cost of the crossing, seconds.
+        cost_s: f64,
+        /// The cost points around it.
+        between: (f64, f64),
+        /// First cost point from which `a` is significantly better (None: at none).
+        significant_from: Option<f64>,
+    },
+    /// `a` is better at the cheap cost points and loses that between two points (interpolated).
+    Until {
+        /// Interpolated cost of the crossing, seconds.
+        cost_s: f64,
+        /// The cost points around it.
+        between: (f64, f64),
+    },
+    /// The sign changes more than once: no single break-even.
+    Mixed,
+}
+
+/// The break-even of a paired curve (metric direction `better`).
+pub fn break_even(curve: &[(f64, Paired)], better: Better) -> BreakEven {
+    let sign = match better {
+        Better::Lower => -1.0,
+        _ => 1.0,
+    };
+    // Positive = a better.
+    let pts: Vec<(f64, f64, &Paired)> = curve.iter().filter_map(|(c, p)| p.mean_diff.map(|d| (*c, sign * d, p))).collect();
+    if pts.is_empty() {
+        return BreakEven::NeverBetter;
+    }
+    let better_at: Vec<bool> = pts.iter().map(|p| p.1 > 0.0).collect();
+    if better_at.iter().all(|b| *b) {
+        return BreakEven::AlwaysBetter;
+    }
+    if better_at.iter().all(|b| !*b) {
+        return BreakEven::NeverBetter;
+    }
+    let changes = better_at.windows(2).filter(|w| w[0] != w[1]).count();
+    if changes != 1 {
+        return BreakEven::Mixed;
+    }
+    let k = better_at.windows(2).position(|w| w[0] != w[1]).expect("one change") + 1;
+    let (c0, d0, _) = pts[k - 1];
+    let (c1, d1, _) = pts[k];
+    let cost_s = c0 + (c1 - c0) * (-d0) / (d1 - d0);
+    if better_at[0] {
+        return BreakEven::Until { cost_s, between: (c0, c1) };
+    }
+    let significant_from = pts.iter().find(|p| p.2.ci95.is_some_and(|ci| if sign > 0.0 { ci.lo > 0.0 } else { ci.hi < 0.0 }));
+    BreakEven::At { cost_s, between: (c0, c1), significant_from: significant_from.map(|p| p.0) }
+}
+
+fn describe_break_even(b: &BreakEven, better: Better, label: &str) -> String {
+    let side = match better {
+        Better::Lower => "lower",
+        _ => "higher",
+    };
+    match b {
+        BreakEven::AlwaysBetter => format!("the first arm has the {side} mean {label} at every cost point"),
+        BreakEven::NeverBetter => format!("the first arm never has the {side} mean {label} in the swept range"),
+        BreakEven::Until { cost_s, between } => format!(
+            "the first arm has the {side} mean {label} only below ≈ {cost_s:.2} s per search (the sign changes between {} and {} s)",
+            between.0, between.1
+        ),
+        BreakEven::Mixed => format!("the sign of the mean {label} difference changes more than once: no single break-even"),
+        BreakEven::At { cost_s, between, significant_from } => format!(
+            "break-even at ≈ {cost_s:.2} s per search (the mean difference changes sign between {} and {} s; linear interpolation); {}",
+            between.0,
+            between.1,
+            match significant_from {
+                Some(c) => format!(
+                    "the first arm is significantly {} (CI excludes 0) from {c} s",
+                    if side == "lower" { "lower" } else { "higher" }
+                ),
+                None => "the difference is significant at no cost point".to_string(),
+            }
+        ),
+    }
+}
+
+impl Spec for FrontierSpec {
+    fn shard(&self) -> Option<Shard> {
+        self.shard
+    }
+    fn with_shard(&self, shard: Option<Shard>) -> Self {
+        Self { shard, ..self.clone() }
+    }
+}
+
+/// A frontier with its worlds set up.
+pub struct FrontierRun<'a> {
+    spec: &'a FrontierSpec,
+    setups: Vec<MissionSetup>,
+}
+
+impl Experiment for FrontierRun<'_> {
+    type Job = FrontierJob;
+    type Record = FrontierRecord;
+    fn jobs(&self) -> Vec<FrontierJob> {
+        self.spec.job_list()
+    }
+    fn run_job(&self, index: usize, job: &FrontierJob) -> Result<FrontierRecord, ExperimentError> {
+        let spec = self.spec;
+        let (label, world) = spec.worlds.get(job.world).ok_or_else(|| ExperimentError::spec("job.world", "out of range"))?;
+        let arm = *spec.arms.get(job.arm).ok_or_else(|| ExperimentError::spec("job.arm", "out of range"))?;
+        let err = |e| ExperimentError::Mission {
+            job: index,
+            label: format!("{} on {label}, seed {}", arm.label(), job.seed),
+            source: Box::new(e),
+        };
+        let setup = &self.setups[job.world];
+        let mut cfg = world.planner_config();
+        cfg.kind = arm.planner;
+        let mut planner = setup.planner_with(&cfg).map_err(err)?;
+        let opts = MissionOptions { seed: job.seed, coverage: spec.coverage, planning: Some(spec.clock(job)), ..MissionOptions::default() };
+        let report = setup.fly(planner.as_mut(), &opts, &mut ()).map_err(err)?;
+        let job3d = super::mission3d::Job3d { world: job.world, planner: arm.planner, seed_index: job.seed_index, seed: job.seed };
+        let mut run = Run3dRecord::from_report(index, &job3d, label, &report, false);
+        run.arm = arm.label();
+        Ok(FrontierRecord { job: index, cost: job.cost, cost_s: job.cost.map(|k| spec.costs_s[k]), arm: arm.label(), run })
+    }
+}
+
+/// Runs the frontier (its shard) in parallel on the current rayon pool; records in job order.
+pub fn run(spec: &FrontierSpec, progress: &(dyn Fn(&JobDone) + Sync)) -> Result<Vec<FrontierRecord>, ExperimentError> {
+    engine::run(&spec.prepare()?, spec.shard, progress)
+}
+
+/// One frontier run: the 3D record with its arm and cost point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrontierRecord {
+    /// Global job index.
+    pub job: usize,
+    /// Cost point index (None: an arm that does not search, standing for every point).
+    pub cost: Option<usize>,
+    /// Cost per reference search, seconds (None as above).
+    pub cost_s: Option<f64>,
+    /// Arm label.
+    pub arm: String,
+    /// The mission's record.
+    pub run: Run3dRecord,
+}
+
+impl Record for FrontierRecord {
+    fn job(&self) -> usize {
+        self.job
+    }
+    fn fingerprint(&self) -> u64 {
+        self.run.fingerprint
+    }
+    fn describe(&self) -> String {
+        match self.cost_s {
+            Some(c) => format!("{} on {} at {c} s, seed {}", self.arm, self.run.world, self.run.seed),
+            None => format!("{} on {}, seed {}", self.arm, self.run.world, self.run.seed),
+        }
+    }
+    fn without_timing(&self) -> Self {
+        Self { run: self.run.without_timing(), ..self.clone() }
+    }
+}
+
+/// A record seen at one cost point (the table's group).
+#[derive(Clone, Debug)]
+pub struct FrontierRow {
+    group: String,
+    record: FrontierRecord,
+}
+
+impl Comparable for FrontierRow {
+    fn group(&self) -> &str {
+        &self.group
+    }
+    fn arm(&self) -> &str {
+        &self.record.arm
+    }
+    fn pair_key(&self) -> u64 {
+        // Worlds are pooled within a cost point: a pair is the same world and seed.
+        let mut h = Fnv::new();
+        h.str(&self.record.run.world);
+        h.u64(self.record.run.seed);
+        h.finish()
+    }
+    fn success(&self) -> bool {
+        self.record.run.time_to_find_all_s.is_some()
+    }
+    fn violations(&self) -> usize {
+        self.record.run.violations
+    }
+}
+
+/// The frontier's metrics, in table order.
+pub const FRONTIER_METRICS: [MetricDef<FrontierRow>; 6] = [
+    MetricDef::new("latency_mean_s", "COP latency (s)", Bounds::NonNegative, Better::Lower, 0, true, true, |r| r.record.run.latency_mean_s),
+    MetricDef::new("completeness", "COP completeness", Bounds::Unit, Better::Higher, 2, true, true, |r| r.record.run.completeness),
+    MetricDef::new("accuracy", "COP accuracy", Bounds::Unit, Better::Higher, 2, false, true, |r| r.record.run.accuracy),
+    MetricDef::new("planning_waited_s", "Hovering for plans (s)", Bounds::NonNegative, Better::Lower, 1, true, true, |r| {
+        Some(r.record.run.planning_waited_s)
+    }),
+    MetricDef::new("epochs", "Epochs", Bounds::NonNegative, Better::Neither, 1, true, false, |r| Some(r.record.run.epochs as f64)),
+    MetricDef::new("distance_m", "Distance (m)", Bounds::NonNegative, Better::Neither, 0, false, false, |r| Some(r.record.run.distance_m)),
+];
+
+/// Every run as CSV (header included): the 3D record's columns with arm and cost point first.
+pub fn records_csv(records: &[FrontierRecord]) -> String {
+    use super::table::opt;
+    let runs: Vec<Run3dRecord> = records.iter().map(|r| r.run.clone()).collect();
+    let inner = super::mission3d::records_csv(&runs);
+    let mut lines = inner.lines();
+    let mut s = format!("arm,cost_s,{}\n", lines.next().unwrap_or_default());
+    for (r, line) in records.iter().zip(lines) {
+        let _ = writeln!(s, "{},{},{line}", r.arm, opt(r.cost_s, 6));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::stats::paired;
+
+    fn curve(points: &[(f64, &[f64])]) -> Vec<(f64, Paired)> {
+        points.iter().map(|(c, d)| (*c, paired(d, &vec![0.0; d.len()]))).collect()
+    }
+
+    #[test]
+    fn break_even_interpolates_the_sign_change_of_a_lower_is_better_metric() {
+        // a − b latency: +10 at 0 s (a worse), −10 at 1 s (a better): crossing at 0.5 s.
+        let c = curve(&[(0.0, &[9.0, 10.0, 11.0]), (1.0, &[-9.0, -10.0, -11.0]), (2.0, &[-20.0, -21.0, -19.0])]);
+        match break_even(&c, Better::Lower) {
+            BreakEven::At { cost_s, between, significant_from } => {
+                assert!((cost_s - 0.5).abs() < 1e-12);
+                assert_eq!(between, (0.0, 1.0));
+                assert_eq!(significant_from, Some(1.0));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(break_even(&c, Better::Higher), BreakEven::Until { cost_s: 0.5, between: (0.0, 1.0) });
+        let mixed = curve(&[(0.0, &[1.0, 2.0]), (1.0, &[-1.0, -2.0]), (2.0, &[1.0, 3.0])]);
+        assert_eq!(break_even(&mixed, Better::Lower), BreakEven::Mixed);
+        let always = curve(&[(0.0, &[-1.0, -2.0]), (1.0, &[-3.0, -1.0])]);
+        assert_eq!(break_even(&always, Better::Lower), BreakEven::AlwaysBetter);
+        assert_eq!(break_even(&always, Better::Higher), BreakEven::NeverBetter);
+    }
+
+    #[test]
+    fn arm_labels_round_trip() {
+        for a in DEFAULT_ARMS {
+            assert_eq!(FrontierArm::parse(&a.label()), Some(a));
+        }
+        assert_eq!(FrontierArm::parse("nope+pwf"), None);
+    }
+}
