@@ -104,6 +104,9 @@ pub struct SpecFile3d {
     /// Camera coverage sampling.
     #[serde(default)]
     pub coverage: CoverageSampling,
+    /// Perception models (default the worlds' own).
+    #[serde(default)]
+    pub perceptions: Vec<sarbox_sim::world::PerceptionProfile>,
 }
 
 fn all_planners() -> Vec<PlannerKind> {
@@ -154,6 +157,9 @@ impl SpecFile3d {
         s.shard = self.shard;
         s.overrides = self.overrides.clone();
         s.coverage = self.coverage;
+        if !self.perceptions.is_empty() {
+            s.perceptions = self.perceptions.clone();
+        }
         Ok(s)
     }
 }

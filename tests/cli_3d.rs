@@ -182,3 +182,40 @@ fn spec_file_with_world_names() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad.ron:1:"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn perceptions_flag_runs_the_planner_by_perception_grid() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = sarbox(
+        tmp.path(),
+        &[
+            "compare",
+            "--sim",
+            "3d",
+            "--worlds",
+            "small",
+            "--seeds",
+            "2",
+            "--planners",
+            "shrinking,lawnmower",
+            "--perceptions",
+            "strong,open-vocabulary",
+            "--no-figures",
+            "--out",
+            "p",
+            "--jobs",
+            "2",
+        ],
+    );
+    ok(&out);
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.contains("| shrinking · open-vocabulary | 2 |") && md.contains("### Planner × perception"), "{md}");
+    assert_eq!(result_json(&tmp.path().join("p")).records.len(), 8);
+    let bad = sarbox(tmp.path(), &["compare", "--sim", "3d", "--perceptions", "yolo"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown perception `yolo`"));
+    // `run --perception` writes the profile's numbers into the resolved world.
+    ok(&sarbox(tmp.path(), &["run", "small", "--perception", "open-vocabulary", "--no-figures", "--out", "r"]));
+    let config = std::fs::read_to_string(tmp.path().join("r/config.ron")).unwrap();
+    assert!(config.contains("class_confusion: 0.2") && config.contains("false_positives_per_frame: 0.1"), "{config}");
+}

@@ -220,6 +220,7 @@ fn run(job: usize, world: &str, planner: PlannerKind, seed: u64, compl: Option<f
         world: world.into(),
         planner,
         arm: planner.name().into(),
+        perception: Default::default(),
         seed_index: seed as u32,
         seed,
         targets: 4,
@@ -349,4 +350,34 @@ fn progress_sees_every_run_and_does_not_change_the_result() {
     assert_eq!(calls.load(Ordering::Relaxed), 2);
     assert!(with.iter().all(|r| r.job % 2 == 1));
     assert_eq!(strip(&with), strip(&run3d(&spec, &|_| {}).unwrap()));
+}
+
+#[test]
+fn perception_models_multiply_the_arms_and_change_what_is_seen() {
+    use sarbox_sim::world::PerceptionProfile;
+    let mut spec = tiny();
+    spec.perceptions = vec![PerceptionProfile::Strong, PerceptionProfile::OpenVocabulary];
+    let jobs = spec.job_list();
+    assert_eq!(jobs.len(), 2 * 2 * 2, "planners x perceptions x seeds");
+    assert_eq!(
+        spec.arm_labels(),
+        ["shrinking · strong", "shrinking · open-vocabulary", "lawnmower · strong", "lawnmower · open-vocabulary"]
+    );
+    let rs = run3d(&spec, &|_| {}).unwrap();
+    assert!(rs.iter().zip(&jobs).all(|(r, j)| r.perception == j.perception && r.arm == spec.arm_label(j.planner, j.perception)));
+    // The open-vocabulary detector's false positives and confusions reach the world model:
+    // the same planner and seeds fly differently.
+    let fp = |arm: &str| rs.iter().filter(|r| r.arm == arm).map(|r| r.fingerprint).collect::<Vec<_>>();
+    assert_ne!(fp("shrinking · strong"), fp("shrinking · open-vocabulary"));
+    let t = spec.table(&rs);
+    assert_eq!(t.baseline.as_deref(), Some("lawnmower · strong"));
+    let md = spec.perception_markdown(&rs);
+    assert!(md.contains("### Planner × perception") && md.contains("| Δ planner (shrinking − lawnmower) |"), "{md}");
+    assert!(md.contains("The paper's comparison, shrinking · strong − lawnmower · open-vocabulary"), "{md}");
+    // One perception model: labels and jobs as before (so old specs and results keep their meaning).
+    assert_eq!(tiny().arm_labels(), ["shrinking", "lawnmower"]);
+    assert!(tiny().perception_markdown(&rs).is_empty());
+    let mut twice = tiny();
+    twice.perceptions = vec![PerceptionProfile::Strong, PerceptionProfile::Strong];
+    assert!(twice.validate().unwrap_err().to_string().contains("listed twice"));
 }

@@ -36,6 +36,9 @@ pub(super) fn run(a: RunArgs) -> Res {
         cfg.world.planner.pomcp.iterations = n;
     }
     a.clock.apply(&mut cfg.world);
+    if let Some(p) = a.perception {
+        cfg.world.perception = p.spec(&cfg.world.perception);
+    }
     cfg.sarbox_version = sarbox::VERSION.to_string();
     cfg.world.validate().input()?;
     cfg.world.planner_config().validate().map_err(|e| anyhow!("planner: {e}")).input()?;

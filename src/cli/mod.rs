@@ -12,6 +12,7 @@ use sarbox_sim::clock::PlanningCost;
 use sarbox_sim::experiments::Shard;
 use sarbox_sim::experiments::frontier::FrontierArm;
 use sarbox_sim::grid2d::BeliefKind;
+use sarbox_sim::world::PerceptionProfile;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -199,6 +200,9 @@ pub(crate) struct RunArgs {
     pub(crate) iterations: Option<u32>,
     #[command(flatten)]
     pub(crate) clock: ClockArgs,
+    /// Perception model: world (the world's own), strong or open-vocabulary (docs/world-format.md).
+    #[arg(long, value_parser = parse_perception)]
+    pub(crate) perception: Option<PerceptionProfile>,
     /// Run folder to write (default runs/<world>-<planner>-<seed>-<UTC time>/).
     #[arg(long, short)]
     pub(crate) out: Option<PathBuf>,
@@ -330,6 +334,11 @@ pub(crate) struct CompareArgs {
     pub(crate) no_figures: bool,
     #[command(flatten)]
     pub(crate) clock: ClockArgs,
+    /// 3D only: perception models, comma-separated: world (each world's own), strong,
+    /// open-vocabulary; with two or more every (planner, perception) pair is an arm and the
+    /// summary splits the differences into planner and perception parts (default world).
+    #[arg(long, value_delimiter = ',', value_parser = parse_perception)]
+    pub(crate) perceptions: Vec<PerceptionProfile>,
 }
 
 /// The planning-cost clock flags of `run` and `compare --sim 3d` (written into every world).
@@ -369,6 +378,10 @@ impl ClockArgs {
             w.mission.planning_budget_s = Some(b);
         }
     }
+}
+
+pub(crate) fn parse_perception(s: &str) -> Result<PerceptionProfile, String> {
+    PerceptionProfile::from_name(s).ok_or_else(|| format!("unknown perception `{s}`; expected world, strong or open-vocabulary"))
 }
 
 pub(crate) fn parse_planning_cost(s: &str) -> Result<PlanningCost, String> {

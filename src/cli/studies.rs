@@ -90,10 +90,15 @@ pub(super) fn compare(a: CompareArgs) -> Res {
     if c.sim == SimArg::ThreeD {
         return compare3d(&a, opts);
     }
-    let only3d: Vec<&str> = [(!a.worlds.is_empty(), "--worlds"), (a.curves, "--curves"), (a.clock.any(), "the planning-clock flags")]
-        .into_iter()
-        .filter_map(|(set, f)| set.then_some(f))
-        .collect();
+    let only3d: Vec<&str> = [
+        (!a.worlds.is_empty(), "--worlds"),
+        (a.curves, "--curves"),
+        (a.clock.any(), "the planning-clock flags"),
+        (!a.perceptions.is_empty(), "--perceptions"),
+    ]
+    .into_iter()
+    .filter_map(|(set, f)| set.then_some(f))
+    .collect();
     if !only3d.is_empty() {
         return Err(Fail::Input(anyhow!("{} only apply to `--sim 3d` (the 2D comparison uses --beliefs)", only3d.join(", "))));
     }
@@ -152,6 +157,9 @@ fn compare3d(a: &CompareArgs, opts: WriteOptions) -> Res {
     }
     for (_, w) in &mut spec.worlds {
         a.clock.apply(w);
+    }
+    if !a.perceptions.is_empty() {
+        spec.perceptions = a.perceptions.clone();
     }
     if c.shard.is_some() {
         spec.shard = c.shard;

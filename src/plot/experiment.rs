@@ -228,7 +228,12 @@ pub fn metric_panel<R: Comparable>(records: &[R], m: &MetricDef<R>, groups: &[(S
 
 /// A planner's human-readable name for legends (arm labels that are not planners stay as they are).
 fn arm_label(arm: &str) -> String {
-    sarbox_planner::PlannerKind::from_name(arm).map_or_else(|| arm.to_string(), |p| p.label().to_string())
+    let (planner, rest) = arm.split_once(" · ").map_or((arm, None), |(p, r)| (p, Some(r)));
+    let name = sarbox_planner::PlannerKind::from_name(planner).map_or_else(|| planner.to_string(), |p| p.label().to_string());
+    match rest {
+        Some(r) => format!("{name} · {r}"),
+        None => name,
+    }
 }
 
 fn metric<'a, R>(defs: &'a [MetricDef<R>], name: &str) -> Option<&'a MetricDef<R>> {
@@ -262,7 +267,7 @@ pub fn compare2d_figure(
 const COP_METRICS: [&str; 3] = ["completeness", "accuracy", "latency_mean_s"];
 
 fn cop_panels(r: &Results<Compare3dSpec, Run3dRecord>, groups: &[(String, String)]) -> Vec<BoxPanel> {
-    let arms: Vec<String> = r.spec.planners.iter().map(|p| p.name().to_string()).collect();
+    let arms = r.spec.arm_labels();
     COP_METRICS.iter().filter_map(|n| metric(&METRICS_3D, n)).map(|m| metric_panel(&r.records, m, groups, &arms)).collect()
 }
 
@@ -297,16 +302,18 @@ where
             .label_style(font(13))
             .axis_desc_style(font(14))
             .draw()?;
-        for (si, p) in result.spec.planners.iter().enumerate() {
+        let pairs = result.spec.planners.iter().flat_map(|&p| result.spec.perceptions.iter().map(move |&q| (p, q)));
+        for (si, (p, q)) in pairs.enumerate() {
             let c = SERIES[si % SERIES.len()];
-            let runs: Vec<&Run3dRecord> = result.records.iter().filter(|r| r.planner == *p && r.world == *label).collect();
+            let arm = result.spec.arm_label(p, q);
+            let runs: Vec<&Run3dRecord> = result.records.iter().filter(|r| r.arm == arm && r.world == *label).collect();
             let curve = mean_success_curve(&runs, tmax);
             if curve.is_empty() {
                 continue;
             }
             chart
                 .draw_series(LineSeries::new(curve.into_iter().map(|(t, v)| (t, v.clamp(0.0, 1.0))), c.stroke_width(3)))?
-                .label(p.label())
+                .label(if result.spec.perceptions.len() > 1 { format!("{} · {}", p.label(), q.name()) } else { p.label().to_string() })
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
         }
         if k == 0 {
@@ -346,9 +353,9 @@ pub fn compare3d_figures(dir: &Path, result: &Results<Compare3dSpec, Run3dRecord
     let per = |w: &str| {
         result
             .spec
-            .planners
+            .arm_labels()
             .iter()
-            .map(|p| result.records.iter().filter(|r| r.planner == *p && (w == ALL_GROUPS || r.world == w)).count())
+            .map(|a| result.records.iter().filter(|r| r.arm == *a && (w == ALL_GROUPS || r.world == w)).count())
             .max()
             .unwrap_or(0)
     };
@@ -366,7 +373,7 @@ pub fn compare3d_figures(dir: &Path, result: &Results<Compare3dSpec, Run3dRecord
     if worlds.len() > 1 {
         let groups: Vec<(String, String)> = worlds.iter().map(|w| (w.to_string(), w.to_string())).collect();
         let panels = cop_panels(result, &groups);
-        let w = (110 * groups.len() as u32 * result.spec.planners.len().max(1) as u32 + 200).clamp(1000, 3000);
+        let w = (110 * groups.len() as u32 * result.spec.arm_labels().len().max(1) as u32 + 200).clamp(1000, 3000);
         let h = 60 + 450 * panels.len() as u32;
         out.extend(render_both!(&dir.join("cop_by_world"), (w, h), draw_box_rows(&format!("{title}, per world"), &panels))?);
     }

@@ -499,7 +499,13 @@ impl Experiment for FrontierRun<'_> {
         let mut planner = setup.planner_with(&cfg).map_err(err)?;
         let opts = MissionOptions { seed: job.seed, coverage: spec.coverage, planning: Some(spec.clock(job)), ..MissionOptions::default() };
         let report = setup.fly(planner.as_mut(), &opts, &mut ()).map_err(err)?;
-        let job3d = super::mission3d::Job3d { world: job.world, planner: arm.planner, seed_index: job.seed_index, seed: job.seed };
+        let job3d = super::mission3d::Job3d {
+            world: job.world,
+            planner: arm.planner,
+            perception: Default::default(),
+            seed_index: job.seed_index,
+            seed: job.seed,
+        };
         let mut run = Run3dRecord::from_report(index, &job3d, label, &report, false);
         run.arm = arm.label();
         Ok(FrontierRecord { job: index, cost: job.cost, cost_s: job.cost.map(|k| spec.costs_s[k]), arm: arm.label(), run })

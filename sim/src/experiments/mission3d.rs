@@ -1,6 +1,6 @@
 //! The closed-loop 3D comparison on the engine: planners x worlds x seeds, whole missions.
 //!
-//! Jobs: world, then planner, then seed ([`Compare3dSpec::job_list`]). Each world is set up
+//! Jobs: world, then planner, then perception model, then seed ([`Compare3dSpec::job_list`]). Each world is set up
 //! once ([`MissionSetup`]: scene, grid, prior, sensors, the planners' shortest-path cache)
 //! and shared by every job on it.
 //!
@@ -30,7 +30,7 @@ use super::{ExperimentError, JobDone};
 use crate::metrics::stats::Bounds;
 use crate::mission::{EndReason, MissionOptions, MissionReport, MissionSetup};
 use crate::sensing::camera::CoverageSampling;
-use crate::world::World;
+use crate::world::{PerceptionProfile, World};
 use sarbox_planner::{PlannerConfig, PlannerKind};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -120,6 +120,14 @@ pub struct Compare3dSpec {
     /// Camera ground-coverage sampling of every mission.
     #[serde(default)]
     pub coverage: CoverageSampling,
+    /// Perception models every planner flies with (default: the world's own). With more than
+    /// one, each (planner, perception) pair is an arm, labelled `planner · perception`.
+    #[serde(default = "world_perception")]
+    pub perceptions: Vec<PerceptionProfile>,
+}
+
+fn world_perception() -> Vec<PerceptionProfile> {
+    vec![PerceptionProfile::World]
 }
 
 fn yes() -> bool {
@@ -137,6 +145,9 @@ pub struct Job3d {
     pub world: usize,
     /// Planner.
     pub planner: PlannerKind,
+    /// Perception model.
+    #[serde(default)]
+    pub perception: PerceptionProfile,
     /// Seed number (0-based, without `seed_base`).
     pub seed_index: u32,
     /// The run's seed.
@@ -156,20 +167,35 @@ impl Compare3dSpec {
             overrides: Vec::new(),
             keep_curves: false,
             coverage: CoverageSampling::default(),
+            perceptions: world_perception(),
         }
     }
 
-    /// Every job in order: world, then planner, then seed (a job's index is its position).
+    /// Every job in order: world, then planner, then perception, then seed (a job's index is
+    /// its position).
     pub fn job_list(&self) -> Vec<Job3d> {
-        let mut out = Vec::with_capacity(self.worlds.len() * self.planners.len() * self.seeds as usize);
+        let mut out = Vec::with_capacity(self.worlds.len() * self.planners.len() * self.perceptions.len() * self.seeds as usize);
         for w in 0..self.worlds.len() {
             for &planner in &self.planners {
-                for s in 0..self.seeds {
-                    out.push(Job3d { world: w, planner, seed_index: s, seed: self.seed_base.wrapping_add(u64::from(s)) });
+                for &perception in &self.perceptions {
+                    for s in 0..self.seeds {
+                        out.push(Job3d { world: w, planner, perception, seed_index: s, seed: self.seed_base.wrapping_add(u64::from(s)) });
+                    }
                 }
             }
         }
         out
+    }
+
+    /// The arm label of a planner flying with a perception model: the planner's name, with
+    /// ` · perception` when the spec compares several.
+    pub fn arm_label(&self, planner: PlannerKind, perception: PerceptionProfile) -> String {
+        if self.perceptions.len() > 1 { format!("{} · {}", planner.name(), perception.name()) } else { planner.name().to_string() }
+    }
+
+    /// Every arm label in table order (planner, then perception).
+    pub fn arm_labels(&self) -> Vec<String> {
+        self.planners.iter().flat_map(|&p| self.perceptions.iter().map(move |&q| (p, q))).map(|(p, q)| self.arm_label(p, q)).collect()
     }
 
     /// The planner config of `planner` on world number `world` (world config, kind, overrides).
@@ -207,6 +233,14 @@ impl Compare3dSpec {
             }
         }
         check_seeds_and_shard(self.seeds, self.shard)?;
+        if self.perceptions.is_empty() {
+            return Err(err("perceptions", "needs at least one perception model (World = the world's own)"));
+        }
+        for (i, p) in self.perceptions.iter().enumerate() {
+            if self.perceptions[..i].contains(p) {
+                return Err(err("perceptions", format!("{} is listed twice", p.name())));
+            }
+        }
         for (i, (label, w)) in self.worlds.iter().enumerate() {
             if label.is_empty() {
                 return Err(err(format!("worlds[{i}]"), "the label is empty"));
@@ -244,21 +278,122 @@ impl Compare3dSpec {
     /// The comparison table of these records (per world, pooled over worlds when there are several).
     pub fn table(&self, records: &[Run3dRecord]) -> Comparison {
         let groups: Vec<String> = self.worlds.iter().map(|(l, _)| l.clone()).collect();
-        let arms: Vec<String> = self.planners.iter().map(|p| p.name().to_string()).collect();
-        Comparison::build(records, &groups, &arms, Some(self.baseline.name()), &METRICS_3D)
+        let baseline = self.arm_label(self.baseline, self.perceptions.first().copied().unwrap_or_default());
+        Comparison::build(records, &groups, &self.arm_labels(), Some(&baseline), &METRICS_3D)
+    }
+
+    /// With two or more perception models, the planner × perception decomposition (worlds
+    /// pooled, pairs = same world and seed): every arm's mean, the planner effect within each
+    /// perception, the perception effect within each planner, and the paper's comparison
+    /// (each planner with the first perception against the baseline with the second) split
+    /// into its planner and perception parts. Empty otherwise.
+    pub fn perception_markdown(&self, records: &[Run3dRecord]) -> String {
+        use super::table::{fmt_paired, fmt_summary};
+        use crate::metrics::stats::{Summary, paired_bounded};
+        let mut s = String::new();
+        if self.perceptions.len() < 2 || !self.planners.contains(&self.baseline) {
+            return s;
+        }
+        let (pa, pb) = (self.perceptions[0], self.perceptions[1]);
+        let base = self.baseline;
+        let arm = |p: PlannerKind, q: PerceptionProfile| self.arm_label(p, q);
+        let runs = |a: &str| records.iter().filter(|r| r.arm == a).collect::<Vec<_>>();
+        let pair = |a: &str, b: &str, m: &MetricDef<Run3dRecord>| {
+            let (ra, rb) = (runs(a), runs(b));
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            for r in &ra {
+                if let Some(q) = rb.iter().find(|q| q.world == r.world && q.seed == r.seed) {
+                    x.push((m.value)(r).unwrap_or(f64::NAN));
+                    y.push((m.value)(q).unwrap_or(f64::NAN));
+                }
+            }
+            paired_bounded(&x, &y, m.bounds)
+        };
+        let _ = writeln!(
+            s,
+            "### Planner × perception (worlds pooled; pairs = same world and seed)
+"
+        );
+        for name in ["accuracy", "completeness", "latency_mean_s"] {
+            let Some(m) = METRICS_3D.iter().find(|m| m.name == name) else { continue };
+            let _ = writeln!(
+                s,
+                "**{}**
+",
+                m.label
+            );
+            let _ = writeln!(
+                s,
+                "| planner | {} | {} | Δ perception ({} − {}) |
+|---|---:|---:|---:|",
+                pa.name(),
+                pb.name(),
+                pa.name(),
+                pb.name()
+            );
+            for &p in &self.planners {
+                let cell = |q| {
+                    let v: Vec<Option<f64>> = runs(&arm(p, q)).iter().map(|r| (m.value)(r)).collect();
+                    fmt_summary(Summary::of_options(&v, m.bounds).as_ref(), m.precision, v.len())
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} |",
+                    p.name(),
+                    cell(pa),
+                    cell(pb),
+                    fmt_paired(&pair(&arm(p, pa), &arm(p, pb), m), m.precision)
+                );
+            }
+            for &p in self.planners.iter().filter(|p| **p != base) {
+                let d = |q| fmt_paired(&pair(&arm(p, q), &arm(base, q), m), m.precision);
+                let _ = writeln!(s, "| Δ planner ({} − {}) | {} | {} | |", p.name(), base.name(), d(pa), d(pb));
+            }
+            s.push('\n');
+            for &p in self.planners.iter().filter(|p| **p != base) {
+                let total = pair(&arm(p, pa), &arm(base, pb), m);
+                let planner_at_a = pair(&arm(p, pa), &arm(base, pa), m);
+                let planner_at_b = pair(&arm(p, pb), &arm(base, pb), m);
+                let _ = write!(s, "- The paper's comparison, {} − {}: {}", arm(p, pa), arm(base, pb), fmt_paired(&total, m.precision));
+                match (total.mean_diff, planner_at_a.mean_diff, planner_at_b.mean_diff) {
+                    (Some(t), Some(x), Some(y)) if total.excludes_zero() && t != 0.0 => {
+                        let (lo, hi) = ((x / t).min(y / t), (x / t).max(y / t));
+                        let _ = writeln!(
+                            s,
+                            "; the planner accounts for {:.0}% to {:.0}% of it (its effect under {} or under {} perception; the rest is perception and their interaction).",
+                            100.0 * lo,
+                            100.0 * hi,
+                            pb.name(),
+                            pa.name()
+                        );
+                    }
+                    _ => {
+                        let _ = writeln!(s, "; no confidence interval excludes 0 (or there is none), so no share is given.");
+                    }
+                }
+            }
+            s.push('\n');
+        }
+        s
     }
 
     /// Sets every world up once (scene, prior, caches) for [`run`] or [`Compare3dRun::fly`].
     pub fn prepare(&self) -> Result<Compare3dRun<'_>, ExperimentError> {
         self.validate()?;
-        let setups = self
-            .worlds
-            .iter()
-            .enumerate()
-            .map(|(i, (label, w))| {
-                MissionSetup::new(w).map_err(|e| ExperimentError::Mission { job: i, label: format!("world {label}"), source: Box::new(e) })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        // One setup per (world, perception): the perception model is part of the setup.
+        let mut setups = Vec::with_capacity(self.worlds.len() * self.perceptions.len());
+        for (i, (label, w)) in self.worlds.iter().enumerate() {
+            for p in &self.perceptions {
+                let mut world = w.clone();
+                world.perception = p.spec(&w.perception);
+                let setup = MissionSetup::new(&world).map_err(|e| ExperimentError::Mission {
+                    job: i,
+                    label: format!("world {label} ({} perception)", p.name()),
+                    source: Box::new(e),
+                })?;
+                setups.push(setup);
+            }
+        }
         Ok(Compare3dRun { spec: self, setups })
     }
 }
@@ -289,8 +424,15 @@ impl Compare3dRun<'_> {
             label: format!("{} on {label}, seed {}", job.planner.name(), job.seed),
             source: Box::new(e),
         };
-        let setup =
-            self.setups.get(job.world).ok_or_else(|| ExperimentError::spec("job.world", format!("{} is out of range", job.world)))?;
+        let k = spec
+            .perceptions
+            .iter()
+            .position(|p| *p == job.perception)
+            .ok_or_else(|| ExperimentError::spec("job.perception", "not in the spec"))?;
+        let setup = self
+            .setups
+            .get(job.world * spec.perceptions.len() + k)
+            .ok_or_else(|| ExperimentError::spec("job.world", format!("{} is out of range", job.world)))?;
         let cfg = spec.config(job.world, job.planner).ok_or_else(|| ExperimentError::spec("job.world", "out of range"))?;
         let mut planner = setup.planner_with(&cfg).map_err(err)?;
         setup.fly(planner.as_mut(), &spec.mission_options(job.seed), &mut ()).map_err(err)
@@ -305,7 +447,9 @@ impl Experiment for Compare3dRun<'_> {
     }
     fn run_job(&self, index: usize, job: &Job3d) -> Result<Run3dRecord, ExperimentError> {
         let r = self.fly(index, job)?;
-        Ok(Run3dRecord::from_report(index, job, &self.spec.worlds[job.world].0, &r, self.spec.keep_curves))
+        let mut rec = Run3dRecord::from_report(index, job, &self.spec.worlds[job.world].0, &r, self.spec.keep_curves);
+        rec.arm = self.spec.arm_label(job.planner, job.perception);
+        Ok(rec)
     }
 }
 
@@ -332,8 +476,11 @@ pub struct Run3dRecord {
     pub world: String,
     /// Planner.
     pub planner: PlannerKind,
-    /// Planner name (the arm label).
+    /// The arm label: the planner's name (with ` · perception` when several are compared).
     pub arm: String,
+    /// Perception model flown.
+    #[serde(default)]
+    pub perception: PerceptionProfile,
     /// Seed number.
     pub seed_index: u32,
     /// The run's seed.
@@ -396,6 +543,7 @@ impl Run3dRecord {
             world: world.to_string(),
             planner: job.planner,
             arm: job.planner.name().to_string(),
+            perception: job.perception,
             seed_index: job.seed_index,
             seed: job.seed,
             targets: c.targets,

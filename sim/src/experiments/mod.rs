@@ -228,12 +228,18 @@ impl Outcome {
                 r.version,
                 n(r.spec.seeds),
                 r.spec.seed_base,
-                if r.records.iter().any(|x| !x.deterministic) {
-                    " **Measured planning clock: these runs depend on the machine and will not repeat exactly.**"
-                } else {
-                    ""
+                {
+                    let mut note = String::new();
+                    if r.spec.perceptions != [crate::world::PerceptionProfile::World] {
+                        let names: Vec<&str> = r.spec.perceptions.iter().map(|p| p.name()).collect();
+                        note.push_str(&format!(" Perception: {}.", names.join(", ")));
+                    }
+                    if r.records.iter().any(|x| !x.deterministic) {
+                        note.push_str(" **Measured planning clock: these runs depend on the machine and will not repeat exactly.**");
+                    }
+                    note
                 },
-                r.spec.table(&r.records).to_markdown("Planner")
+                r.spec.table(&r.records).to_markdown("Planner") + &r.spec.perception_markdown(&r.records)
             ),
             Outcome::Frontier(r) => r.spec.markdown(&r.version, &r.records),
         }
