@@ -22,7 +22,12 @@
 //!    track whose appearance or position changes re-issues (corrects) its report.
 //!
 //! A reported track's cell is set to 0 in the belief: that target is found, and the
-//! planner looks for the rest.
+//! planner looks for the rest. Its later detections are explained by it: they join its track
+//! but raise no cell (otherwise a look that falls across a cell edge would mark the next cell
+//! occupied at ~1, and the planner would circle the found target for the rest of the mission).
+//! A new track that drifts within `assoc_radius_m` of a reported one is the same target seen
+//! twice (`Track::duplicate_of`): it is never reported, so one target is not counted twice
+//! and the mission does not end with a target still unfound.
 
 use crate::sensing::perception::Detection;
 use crate::world::{Colour, EntityOfInterest, VehicleClass};
@@ -67,9 +72,16 @@ pub struct Track {
     /// Mission time of the track's last detection, seconds.
     #[serde(default)]
     pub last_seen_s: f64,
+    /// The reported track this one turned out to duplicate (it is never reported itself).
+    #[serde(default)]
+    pub duplicate_of: Option<usize>,
 }
 
 impl Track {
+    /// True when the track's target is found: reported, or a duplicate of a reported track.
+    pub fn is_found(&self) -> bool {
+        self.reported.is_some() || self.duplicate_of.is_some()
+    }
     /// Existence probability.
     pub fn probability(&self) -> f64 {
         1.0 / (1.0 + (-self.log_odds).exp())
@@ -231,35 +243,15 @@ impl WorldModel {
         }
         self.last_frame_s = Some(time_s);
         let grid = *self.belief.grid();
-        let of_interest: Vec<&Detection> = detections.iter().filter(|d| self.looks_like_interest(d.class, d.colour)).collect();
-        let hit_cells: Vec<Cell> = of_interest.iter().filter_map(|d| grid.cell_of(d.position_estimate)).collect();
-        // Chance a seen cell shows a look-alike detection without a target in it: false
-        // positives spread over the seen cells, plus a confused distractor (bounded guess:
-        // one distractor per cell, confused into the one class-and-colour of interest).
         let n_seen = seen.len().max(1) as f64;
-        let n_classes = VehicleClass::ALL.len() as f64;
-        let n_colours = Colour::ALL.len() as f64;
-        let confusion = (noise.class_confusion / (n_classes - 1.0)) * (noise.colour_confusion / (n_colours - 1.0))
-            + noise.class_confusion / (n_classes - 1.0) * 0.1
-            + noise.colour_confusion / (n_colours - 1.0) * 0.1;
-        let pfa = (noise.false_positives_per_frame / n_seen / (n_classes * n_colours) + confusion).clamp(1e-6, 0.5);
-        for &(cell, pd) in seen {
-            let k = grid.index(cell);
-            self.miss[k] *= 1.0 - pd.clamp(0.0, 1.0);
-            if !hit_cells.contains(&cell) {
-                self.belief.observe_empty(cell, pd);
-            }
-        }
-        for d in &of_interest {
-            if let Some(c) = grid.cell_of(d.position_estimate) {
-                let pd = seen.iter().find(|s| s.0 == c).map(|s| s.1).unwrap_or(0.5).max(0.05);
-                self.belief.observe_detection(c, pd, pfa);
-            }
-        }
         // Track association and existence update: every detection, any appearance.
         let pfa_any = (noise.false_positives_per_frame / n_seen).clamp(1e-6, 0.5);
         let mut touched = vec![false; self.tracks.len()];
-        for d in detections {
+        // A detection that joins a track already reported (or a duplicate of one) shows a target
+        // that is found: it must not raise the belief where it falls, or the found target would
+        // keep a cell next to its own at ~1 and draw the planner back for the rest of the mission.
+        let mut explained = vec![false; detections.len()];
+        for (di, d) in detections.iter().enumerate() {
             let near = self
                 .tracks
                 .iter()
@@ -277,6 +269,7 @@ impl WorldModel {
             let llr = (pd / pfa_any).ln();
             match near {
                 Some((k, _)) => {
+                    explained[di] = self.tracks[k].is_found();
                     let t = &mut self.tracks[k];
                     t.hits += 1;
                     t.last_seen_s = time_s;
@@ -310,9 +303,39 @@ impl WorldModel {
                         p_interest: 0.0,
                         reported: None,
                         last_seen_s: time_s,
+                        duplicate_of: None,
                     });
                     touched.push(true);
                 }
+            }
+        }
+        let of_interest: Vec<&Detection> = detections
+            .iter()
+            .zip(&explained)
+            .filter(|(d, e)| !**e && self.looks_like_interest(d.class, d.colour))
+            .map(|(d, _)| d)
+            .collect();
+        let hit_cells: Vec<Cell> = of_interest.iter().filter_map(|d| grid.cell_of(d.position_estimate)).collect();
+        // Chance a seen cell shows a look-alike detection without a target in it: false
+        // positives spread over the seen cells, plus a confused distractor (bounded guess:
+        // one distractor per cell, confused into the one class-and-colour of interest).
+        let n_classes = VehicleClass::ALL.len() as f64;
+        let n_colours = Colour::ALL.len() as f64;
+        let confusion = (noise.class_confusion / (n_classes - 1.0)) * (noise.colour_confusion / (n_colours - 1.0))
+            + noise.class_confusion / (n_classes - 1.0) * 0.1
+            + noise.colour_confusion / (n_colours - 1.0) * 0.1;
+        let pfa = (noise.false_positives_per_frame / n_seen / (n_classes * n_colours) + confusion).clamp(1e-6, 0.5);
+        for &(cell, pd) in seen {
+            let k = grid.index(cell);
+            self.miss[k] *= 1.0 - pd.clamp(0.0, 1.0);
+            if !hit_cells.contains(&cell) {
+                self.belief.observe_empty(cell, pd);
+            }
+        }
+        for d in &of_interest {
+            if let Some(c) = grid.cell_of(d.position_estimate) {
+                let pd = seen.iter().find(|s| s.0 == c).map(|s| s.1).unwrap_or(0.5).max(0.05);
+                self.belief.observe_detection(c, pd, pfa);
             }
         }
         // A track in view and not detected this frame loses evidence.
@@ -327,8 +350,20 @@ impl WorldModel {
             }
         }
         let mut out = Vec::new();
-        for (k, t) in self.tracks.iter_mut().enumerate() {
-            if !touched[k] && t.reported.is_none() {
+        // Reported tracks (id, current position), for the duplicate test below.
+        let mut found: Vec<(usize, Point2)> =
+            self.tracks.iter().enumerate().filter(|(_, t)| t.reported.is_some()).map(|(k, t)| (k, t.position)).collect();
+        for (k, &touched_now) in touched.iter().enumerate() {
+            // A second track on a reported target (a detection that fell just outside the
+            // association radius started it, and it has since drifted onto the reported one) is
+            // not a new target: reporting it would count one target twice and end the mission
+            // early with a target still unfound.
+            if self.tracks[k].reported.is_none() && self.tracks[k].duplicate_of.is_none() {
+                let pos = self.tracks[k].position;
+                self.tracks[k].duplicate_of = found.iter().find(|(_, q)| distance(q, &pos) <= self.cfg.assoc_radius_m).map(|(u, _)| *u);
+            }
+            let t = &mut self.tracks[k];
+            if t.duplicate_of.is_some() || (!touched_now && t.reported.is_none()) {
                 continue; // nothing new to decide
             }
             let post = t.appearance_posterior(noise.class_confusion, noise.colour_confusion);
@@ -345,6 +380,9 @@ impl WorldModel {
                 Some((c, col, pos)) => c != class || col != colour || distance(&pos, &t.position) > self.cfg.correction_distance_m,
             };
             if issue {
+                if t.reported.is_none() {
+                    found.push((k, t.position));
+                }
                 t.reported = Some((class, colour, t.position));
                 out.push(ModelReport { track: k, time_s, class, colour, position: t.position, confidence: t.p_interest });
                 if let Some(c) = grid.cell_of(t.position) {
