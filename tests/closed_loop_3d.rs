@@ -152,8 +152,8 @@ fn the_result_round_trips_through_json_with_its_spec_and_version() {
 
 /// Moving targets (`worlds/moving.ron`: two red sedans driving the street grid among driving and
 /// parked distractors, the world model's prediction step at 2.5 m/s): Shrinking against the
-/// Lawnmower on 12 paired seeds. Measured over 20 seeds (README): completeness +0.35
-/// [+0.20, +0.50], latency −105 s [−130, −80]; Greedy, which follows the street belief from
+/// Lawnmower on 12 paired seeds. Measured over 20 seeds (README): completeness +0.30
+/// [+0.16, +0.44], latency −89 s [−109, −69]; Greedy, which follows the street belief from
 /// cell to cell, is ahead of both there.
 #[test]
 fn with_moving_targets_shrinking_is_more_complete_and_sooner_than_lawnmower() {
@@ -170,5 +170,55 @@ fn with_moving_targets_shrinking_is_more_complete_and_sooner_than_lawnmower() {
     let d = |m: &str| p.metrics.iter().find(|(n, _)| n == m).map(|(_, d)| *d).expect("metric");
     let (c, l) = (d("completeness").ci95.expect("completeness CI"), d("latency_mean_s").ci95.expect("latency CI"));
     assert!(c.lo > 0.0, "Shrinking's completeness is not significantly higher: [{:.2}, {:.2}]", c.lo, c.hi);
+    assert!(l.hi < 0.0, "Shrinking's latency is not significantly lower: [{:.0}, {:.0}]", l.lo, l.hi);
+}
+
+/// Bundled world `name` with `seeds` seeds of Shrinking (and `others`), iterations overridden.
+fn fly(name: &str, planners: &[PlannerKind], seeds: u32, iterations: Option<u32>) -> (Compare3dSpec, Vec<Run3dRecord>) {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds");
+    let world = World::load(dir.join(format!("{name}.ron"))).unwrap_or_else(|e| panic!("bundled world {name}: {e}"));
+    let mut spec = Compare3dSpec::new(vec![(name.into(), world)], seeds);
+    spec.planners = planners.to_vec();
+    spec.overrides.push(PlannerOverride { iterations, ..Default::default() });
+    let records = run(&spec, &|_| {}).expect("valid spec");
+    assert!(records.iter().all(|r| r.violations == 0), "{name}: the referee saw a violation");
+    (spec, records)
+}
+
+/// Issue 11 (a): two belief peaks ~450 m apart, one target under each. With the sampled-target
+/// reading of the A* rollout Shrinking found the first target and then wandered (both found
+/// in 9 of 20 seeds at 300 iterations, 15 of 20 at 3000): each particle's leaf value jumps
+/// with the peak its target was drawn in, while two moves differ by one step of discount, so
+/// the argmax-Q chain through thinly visited deep nodes was noise. The default leaf value is
+/// now that A* value in expectation over the belief (`RolloutKind::ExpectedAStar`). Measured
+/// over 20 seeds: both found in 20 of 20 (3000 iterations) and 19 of 20 (300).
+#[test]
+fn on_two_distant_peaks_shrinking_finds_both_targets_in_most_seeds() {
+    const N: u32 = 16;
+    for iterations in [None, Some(300)] {
+        let (_, records) = fly("two_peaks", &[PlannerKind::Shrinking], N, iterations);
+        let both = records.iter().filter(|r| r.completeness == Some(1.0)).count();
+        let first = records.iter().filter(|r| r.completeness.is_some_and(|c| c > 0.0)).count();
+        println!("two_peaks, iterations {iterations:?}: both targets in {both} of {N} seeds, at least one in {first}");
+        assert!(both * 4 >= N as usize * 3, "iterations {iterations:?}: both targets found in only {both} of {N} seeds");
+    }
+}
+
+/// Issue 11 (b): a 1 km town, N = 40, towers above h_init downtown, the targets ~800 m from
+/// take-off. Shrinking is at least level with Lawnmower on completeness (paired) and reports
+/// sooner. Measured over 20 seeds: completeness +0.19 [+0.09, +0.29], latency −75 s [−107, −43].
+#[test]
+fn on_a_1_km_map_shrinking_is_at_least_level_with_lawnmower() {
+    let (spec, records) = fly("large", &[PlannerKind::Shrinking, PlannerKind::Lawnmower], 12, None);
+    let table = spec.table(&records);
+    println!("{}", table.to_markdown("Planner"));
+    let p = table.paired_row("large", "shrinking").expect("paired row");
+    let d = |m: &str| p.metrics.iter().find(|(n, _)| n == m).map(|(_, d)| *d).expect("metric");
+    let c = d("completeness");
+    assert!(c.mean_diff.is_some_and(|m| m >= 0.0), "Shrinking is behind Lawnmower on completeness: {c:?}");
+    if let Some(ci) = c.ci95 {
+        assert!(ci.hi >= 0.0, "completeness significantly lower: [{:.2}, {:.2}]", ci.lo, ci.hi);
+    }
+    let l = d("latency_mean_s").ci95.expect("latency CI");
     assert!(l.hi < 0.0, "Shrinking's latency is not significantly lower: [{:.0}, {:.0}]", l.lo, l.hi);
 }

@@ -48,9 +48,15 @@ impl PlannerKind {
 /// Leaf evaluation used by the POMCP planners.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum RolloutKind {
-    /// The paper's: shortest path length L on the fine raster to the nearest sampled target's
-    /// cell, valued f(L) = gamma^(L / cell size).
+    /// A reading of the paper's A* rollout: shortest path length L on the fine raster to the
+    /// nearest target cell this particle drew, valued f(L) = gamma^(L / cell size).
     AStar,
+    /// The same A* value in expectation over the belief (the default reading):
+    /// E[gamma^(L / cell size)] for the nearest remaining target, each target distributed as the
+    /// belief outside the cells the simulation entered, instead of the one target cell the
+    /// particle happens to hold. Same value as [`RolloutKind::AStar`] on average, without the
+    /// particle's draw as noise.
+    ExpectedAStar,
     /// Follow the highest-belief unvisited neighbour for `depth` steps, collecting real rewards.
     Greedy {
         /// Rollout length in moves.
@@ -58,6 +64,23 @@ pub enum RolloutKind {
     },
     /// Uniformly random legal moves to the search horizon (classic POMCP).
     Random,
+    /// The paper's rollout text read literally: one uniformly random legal move, valued
+    /// f(L) = gamma^(L / cell size) for the A* path from the current position to the next cell's
+    /// valid position, then uniformly random moves until terminal (every target captured) or the
+    /// search horizon, collecting the model's rewards (captures and alpha-weighted tokens).
+    NextCell,
+}
+
+/// Which belief the first-visit token R_token and Shrinking's sparsity test P(b) <= P_eps read.
+/// The paper leaves it open; both are readings of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BeliefReading {
+    /// The belief of this decision epoch (after every look so far), normalised: sarbox's default.
+    #[default]
+    Current,
+    /// The belief the planner saw at its first decision epoch, normalised once: a cell keeps the
+    /// token and the sparsity it had at the start of the mission.
+    Initial,
 }
 
 /// Everything that configures a planner.
@@ -76,6 +99,8 @@ pub struct PlannerConfig {
     pub max_level: usize,
     /// Leaf evaluation.
     pub rollout: RolloutKind,
+    /// Which belief the token and the sparsity test read.
+    pub token_belief: BeliefReading,
     /// Probability that entering a target's cell captures it, inside the search model.
     pub p_detect: f64,
     /// Pixel size of the fine obstacle raster used by the rollout, metres.
@@ -92,7 +117,8 @@ impl Default for PlannerConfig {
             alpha: 1.0,
             p_eps: 0.005,
             max_level: 10,
-            rollout: RolloutKind::AStar,
+            rollout: RolloutKind::ExpectedAStar,
+            token_belief: BeliefReading::Current,
             p_detect: 1.0,
             raster_m: 1.0,
             height: HeightParams::default(),

@@ -25,7 +25,7 @@ pub mod shrinking;
 pub use airspace::{Airspace, ObstacleRaster, RasterAirspace};
 pub use baselines::{Greedy, Lawnmower};
 pub use belief::{Belief, BeliefShape, Peak};
-pub use config::{PlannerConfig, PlannerKind, RolloutKind};
+pub use config::{BeliefReading, PlannerConfig, PlannerKind, RolloutKind};
 pub use error::PlannerError;
 pub use geom::{AtHeight, Finite, Isometry3, Point2, Point3, Vector2, Vector3, distance};
 pub use grid::{Cell, Grid, Move};

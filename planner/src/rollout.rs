@@ -109,7 +109,8 @@ impl DistanceTable {
         &self.raster
     }
 
-    fn lattice_index(&self, p: Point2) -> Option<usize> {
+    /// Index of the sample-lattice point `p` snaps to (cell-major, k x k per cell), None off the map.
+    pub fn lattice_index(&self, p: Point2) -> Option<usize> {
         let c = self.grid.cell_of(p)?;
         let cs = self.grid.cell_size();
         let k = self.k;

@@ -17,6 +17,8 @@ use crate::pomcp::{PomcpConfig, Pomdp, Step, random_rollout};
 use crate::rollout::DistanceTable;
 use rand::{Rng, RngExt};
 use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
 
 /// Hidden state of the search POMDP.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,6 +33,9 @@ pub struct SearchState {
     pub targets: Vec<u32>,
     /// Bit t set when target t is captured.
     pub captured: u64,
+    /// Cells entered since the root, in order (row-major indices, repeats kept): the
+    /// simulation's own misses, which the expected leaf value conditions on.
+    pub entered: Vec<u32>,
 }
 
 impl SearchState {
@@ -40,6 +45,7 @@ impl SearchState {
     }
     /// Marks cell index `k` visited; returns true if it was new.
     pub fn visit(&mut self, k: usize) -> bool {
+        self.entered.push(k as u32);
         let was = self.is_visited(k);
         self.visited[k / 64] |= 1 << (k % 64);
         !was
@@ -66,7 +72,8 @@ pub struct SearchPomdp<'a> {
     pub grid: Grid,
     /// Valid positions and no-fly cells for this epoch.
     pub cells: &'a CellAirspace,
-    /// Normalised belief `P_i` per cell.
+    /// Normalised belief `P_i` per cell: where the targets may be (the particles' prior and the
+    /// expected A* value).
     pub p_norm: &'a [f64],
     /// Token weight alpha.
     pub alpha: f64,
@@ -74,10 +81,38 @@ pub struct SearchPomdp<'a> {
     pub p_detect: f64,
     /// Leaf evaluation.
     pub rollout: RolloutKind,
-    /// Shortest-path table for [`RolloutKind::AStar`] (fields filled lazily, possibly shared).
+    /// Per-cell first-visit token R_token and sparsity value (the normalised current belief, or
+    /// the initial one under [`crate::BeliefReading::Initial`]).
+    pub token: &'a [f64],
+    /// Shortest-path table for the A* leaf values (fields filled lazily, possibly shared).
     pub distances: &'a DistanceTable,
     /// Scratch for computing a missing field of `distances`.
     pub search: &'a RefCell<RasterSearch>,
+    /// This search's memo of [`RolloutKind::ExpectedAStar`] (a fresh one per search).
+    pub leaf_memo: &'a LeafMemo,
+}
+
+/// The belief's cells with mass as seen from one lattice point, nearest first.
+#[derive(Debug)]
+struct Reach {
+    /// Moves (shortest-path length / cell size) to each cell.
+    moves: Vec<f64>,
+    /// Row-major index of each cell.
+    cell: Vec<u32>,
+    /// Normalised belief of each cell.
+    p: Vec<f64>,
+    /// gamma^moves of each cell.
+    w: Vec<f64>,
+    /// prefix[j] = sum of p w over the first j cells (for the one-target case).
+    prefix: Vec<f64>,
+}
+
+/// Memo of the expected A* leaf value: for each lattice point a leaf was evaluated at, every cell
+/// with belief mass sorted by its shortest-path length (filled once per epoch: the belief, the
+/// airspace and the discount are fixed within one search).
+#[derive(Debug, Default)]
+pub struct LeafMemo {
+    reach: RefCell<HashMap<usize, Rc<Reach>>>,
 }
 
 impl SearchPomdp<'_> {
@@ -110,6 +145,131 @@ impl SearchPomdp<'_> {
         cfg.discount.powf(moves)
     }
 
+    /// The belief's cells with mass as seen from `pos`'s lattice point, nearest first (memoised).
+    fn reach(&self, pos: Point2, discount: f64) -> Option<Rc<Reach>> {
+        let li = self.distances.lattice_index(pos)?;
+        if let Some(r) = self.leaf_memo.reach.borrow().get(&li) {
+            return Some(Rc::clone(r));
+        }
+        let cs = self.grid.cell_size();
+        let mut search = self.search.borrow_mut();
+        let mut v: Vec<(f64, u32, f64)> = self
+            .p_norm
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| **p > 0.0)
+            .map(|(k, p)| (self.distances.length_m(pos, self.grid.cell(k), &mut search) / cs, k as u32, *p))
+            .filter(|r| r.0.is_finite())
+            .collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let w: Vec<f64> = v.iter().map(|r| discount.powf(r.0)).collect();
+        let mut prefix = Vec::with_capacity(v.len() + 1);
+        prefix.push(0.0);
+        for (r, w) in v.iter().zip(&w) {
+            prefix.push(prefix.last().copied().unwrap_or(0.0) + r.2 * w);
+        }
+        let reach = Rc::new(Reach {
+            moves: v.iter().map(|r| r.0).collect(),
+            cell: v.iter().map(|r| r.1).collect(),
+            p: v.iter().map(|r| r.2).collect(),
+            w,
+            prefix,
+        });
+        self.leaf_memo.reach.borrow_mut().insert(li, Rc::clone(&reach));
+        Some(reach)
+    }
+
+    /// The paper's f(L) = gamma^(L / cell size) for the nearest uncaptured target, in
+    /// expectation over where the targets may be rather than at the cells this particle drew:
+    /// `E[gamma^(moves to the nearest of r targets)]`, each of the `r` uncaptured targets
+    /// independently distributed as the normalised belief, updated by the simulation's own
+    /// misses (a cell entered `n` times since the root keeps `(1 - p_detect)^n` of its mass: with
+    /// the default p_detect = 1, a target there would have been captured). Targets beyond the
+    /// search horizon count zero, as in [`RolloutKind::AStar`].
+    ///
+    /// Why: the particle's own draw is the leaf's main noise. With one target left between two
+    /// distant peaks, the drawn target sits in one peak or the other and the leaf value jumps
+    /// with it, while the difference between two moves is one step of discount, (1 - gamma) V,
+    /// about 0.5% of V at gamma = 0.995. Deep tree nodes hold a handful of particles, so
+    /// Shrinking's argmax sequence through them wandered (measured on `worlds/two_peaks.ron`).
+    /// The expectation is the same value without that noise (Rao-Blackwellised).
+    fn expected_astar_value(&self, s: &SearchState, depth: usize, cfg: &PomcpConfig) -> f64 {
+        let r = s.targets.len() as i32 - s.captured.count_ones() as i32;
+        if r <= 0 {
+            return 0.0;
+        }
+        let Some(reach) = self.reach(s.pos, cfg.discount) else { return 0.0 };
+        let horizon = cfg.max_depth as f64 - depth as f64;
+        let cut = reach.moves.partition_point(|m| *m <= horizon);
+        // The entered cells that carry mass: (rank in `reach`, share of their mass kept).
+        let miss = (1.0 - self.p_detect).clamp(0.0, 1.0);
+        let mut missed: Vec<(usize, f64)> = Vec::new();
+        let mut lost = 0.0;
+        for (i, k) in s.entered.iter().enumerate() {
+            let p = self.p_norm[*k as usize];
+            if p <= 0.0 || s.entered[..i].contains(k) {
+                continue;
+            }
+            let kept = miss.powi(s.entered.iter().filter(|e| *e == k).count() as i32);
+            lost += p * (1.0 - kept);
+            let moves = self.distances.lookup(s.pos, self.grid.cell(*k as usize)).map(|l| l / self.grid.cell_size());
+            if let Some(j) = rank(&reach, *k, moves) {
+                missed.push((j, kept));
+            }
+        }
+        let mass = 1.0 - lost;
+        if mass <= 1e-12 {
+            return 0.0;
+        }
+        missed.sort_unstable_by_key(|m| m.0);
+        if r == 1 {
+            // One target: a sum, read from the prefix sums less what the misses removed.
+            let gone: f64 = missed.iter().filter(|m| m.0 < cut).map(|&(j, kept)| reach.p[j] * (1.0 - kept) * reach.w[j]).sum();
+            return ((reach.prefix[cut] - gone) / mass).max(0.0);
+        }
+        // Several: the nearest is cell j with probability (1 - F_(j-1))^r - (1 - F_j)^r, F the
+        // cumulative renormalised mass in order of distance.
+        let (mut value, mut cum, mut surv) = (0.0, 0.0, 1.0f64);
+        let mut next = missed.iter().peekable();
+        for j in 0..cut {
+            let kept = match next.peek() {
+                Some(&&(m, kept)) if m == j => {
+                    next.next();
+                    kept
+                }
+                _ => 1.0,
+            };
+            cum += reach.p[j] * kept / mass;
+            let after = (1.0 - cum).max(0.0).powi(r);
+            value += reach.w[j] * (surv - after);
+            surv = after;
+            if surv <= 0.0 {
+                break;
+            }
+        }
+        value
+    }
+
+    /// [`RolloutKind::NextCell`]: f(L) of the A* path into a random neighbouring cell, then its
+    /// reward and a random rollout to terminal, discounted one move.
+    fn next_cell_value<R: Rng + ?Sized>(&self, s: &SearchState, depth: usize, cfg: &PomcpConfig, rng: &mut R) -> f64 {
+        if depth >= cfg.max_depth || s.all_captured() {
+            return 0.0;
+        }
+        let legal: Vec<usize> = (0..4).filter(|a| self.target_cell(s.cell, *a).is_some()).collect();
+        if legal.is_empty() {
+            return 0.0;
+        }
+        let a = legal[rng.random_range(0..legal.len())];
+        let from = s.pos;
+        let mut next = s.clone();
+        let st = self.step(&mut next, a, rng);
+        let l = self.distances.length_m(from, next.cell, &mut self.search.borrow_mut());
+        let f = if l.is_finite() { cfg.discount.powf(l / self.grid.cell_size()) } else { 0.0 };
+        let rest = if st.terminal { 0.0 } else { cfg.discount * random_rollout(self, &next, depth + 1, cfg, rng) };
+        f + st.reward + rest
+    }
+
     fn greedy_value<R: Rng + ?Sized>(&self, s: &SearchState, depth: usize, len: usize, cfg: &PomcpConfig, rng: &mut R) -> f64 {
         let mut s = s.clone();
         let mut total = 0.0;
@@ -130,8 +290,8 @@ impl SearchPomdp<'_> {
                 if s.is_visited(ni) {
                     continue;
                 }
-                if best.is_none_or(|(bp, _)| self.p_norm[ni] > bp) {
-                    best = Some((self.p_norm[ni], a));
+                if best.is_none_or(|(bp, _)| self.token[ni] > bp) {
+                    best = Some((self.token[ni], a));
                 }
             }
             let Some(a) = best.map(|b| b.1).or(any_legal) else { break };
@@ -143,6 +303,18 @@ impl SearchPomdp<'_> {
             }
         }
         total
+    }
+}
+
+/// Position in `reach` of cell `k`: by binary search on its moves when known (the same float the
+/// memo sorted on), else by a scan.
+fn rank(reach: &Reach, k: u32, moves: Option<f64>) -> Option<usize> {
+    match moves {
+        Some(m) => {
+            let lo = reach.moves.partition_point(|x| *x < m);
+            (lo..reach.moves.len()).take_while(|j| reach.moves[*j] <= m).find(|j| reach.cell[*j] == k)
+        }
+        None => reach.cell.iter().position(|c| *c == k),
     }
 }
 
@@ -173,7 +345,7 @@ impl Pomdp for SearchPomdp<'_> {
         s.cell = next;
         let mut reward = 0.0;
         if s.visit(k) {
-            reward += self.alpha * self.p_norm[k];
+            reward += self.alpha * self.token[k];
         }
         let mut captured = false;
         for t in 0..s.targets.len() {
@@ -189,8 +361,10 @@ impl Pomdp for SearchPomdp<'_> {
     fn rollout<R: Rng + ?Sized>(&self, s: &SearchState, depth: usize, cfg: &PomcpConfig, rng: &mut R) -> f64 {
         match self.rollout {
             RolloutKind::AStar => self.astar_value(s, depth, cfg),
+            RolloutKind::ExpectedAStar => self.expected_astar_value(s, depth, cfg),
             RolloutKind::Greedy { depth: len } => self.greedy_value(s, depth, len, cfg, rng),
             RolloutKind::Random => random_rollout(self, s, depth, cfg, rng),
+            RolloutKind::NextCell => self.next_cell_value(s, depth, cfg, rng),
         }
     }
 }

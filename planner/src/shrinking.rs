@@ -19,8 +19,8 @@ use crate::height::{CellAirspace, CellCache};
 use crate::planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
 use crate::pomcp::Pomcp;
 use crate::rollout::DistanceCache;
-use crate::search_pomdp::{SearchObs, SearchPomdp, SearchState};
-use crate::{Cell, PlannerError};
+use crate::search_pomdp::{LeafMemo, SearchObs, SearchPomdp, SearchState};
+use crate::{BeliefReading, Cell, PlannerError};
 use std::cell::RefCell;
 use std::sync::Arc;
 use std::time::Instant;
@@ -100,6 +100,8 @@ pub struct ShrinkingPomcp {
     cells: CellCache,
     distances: Arc<DistanceCache>,
     search: RefCell<RasterSearch>,
+    /// The normalised belief of the first decision epoch (for [`BeliefReading::Initial`]).
+    initial: Option<Vec<f64>>,
 }
 
 impl ShrinkingPomcp {
@@ -109,7 +111,7 @@ impl ShrinkingPomcp {
         if !matches!(cfg.kind, PlannerKind::Shrinking | PlannerKind::Mcts) {
             return Err(PlannerError::param("kind", "ShrinkingPomcp plays only Shrinking or Mcts"));
         }
-        Ok(Self { cfg, cells: CellCache::default(), distances: Arc::default(), search: RefCell::new(RasterSearch::new()) })
+        Ok(Self { cfg, cells: CellCache::default(), distances: Arc::default(), search: RefCell::new(RasterSearch::new()), initial: None })
     }
     /// Shares a shortest-path cache with other planners flying the same world (every seed of an
     /// experiment, or a mission's fallback); results are the same, only computed once.
@@ -150,7 +152,7 @@ pub fn action_sequence(
         cells.push(next);
         cell = next;
         let k = model.grid.index(next);
-        if model.p_norm[k] > p_eps {
+        if model.token[k] > p_eps {
             break;
         }
         // Continue along the branch where nothing was captured (the search goes on there).
@@ -189,15 +191,28 @@ impl Planner for ShrinkingPomcp {
             weights_belief = crate::Belief::from_probabilities(&grid, p)?;
         }
         let p_norm = weights_belief.normalized();
+        if self.initial.is_none() {
+            self.initial = Some(p_norm.clone());
+        }
+        let initial = self.initial.as_deref().unwrap_or(&p_norm);
+        let token: &[f64] = match self.cfg.token_belief {
+            BeliefReading::Current => &p_norm,
+            // The initial belief holds the prior mass of cells found empty since; a visited
+            // cell pays no token anyway, and the sparsity test reads the start's picture.
+            BeliefReading::Initial if initial.len() == p_norm.len() => initial,
+            BeliefReading::Initial => &p_norm,
+        };
         let model = SearchPomdp {
             grid,
             cells: &cells,
             p_norm: &p_norm,
+            token,
             alpha: self.cfg.alpha,
             p_detect: self.cfg.p_detect,
             rollout: self.cfg.rollout,
             distances: &table,
             search: &self.search,
+            leaf_memo: &LeafMemo::default(),
         };
         let m = obs.targets_remaining.min(64);
         let sampler = CellSampler::new(&weights_belief);
@@ -210,7 +225,14 @@ impl Planner for ShrinkingPomcp {
         }
         let rk = grid.index(root_cell);
         visited[rk / 64] |= 1 << (rk % 64);
-        let root = SearchState { cell: root_cell, pos: obs.position.xy(), visited, targets: Vec::with_capacity(m), captured: 0 };
+        let root = SearchState {
+            cell: root_cell,
+            pos: obs.position.xy(),
+            visited,
+            targets: Vec::with_capacity(m),
+            captured: 0,
+            entered: Vec::new(),
+        };
         if !(0..4).any(|a| model.target_cell(root_cell, a).is_some()) {
             return Err(PlannerError::Boxed { i: root_cell.i, j: root_cell.j });
         }

@@ -5,7 +5,7 @@ use rand::SeedableRng;
 use sarbox_planner::astar::RasterSearch;
 use sarbox_planner::pomcp::Pomdp;
 use sarbox_planner::rollout::DistanceCache;
-use sarbox_planner::search_pomdp::{SearchObs, SearchPomdp, SearchState};
+use sarbox_planner::search_pomdp::{LeafMemo, SearchObs, SearchPomdp, SearchState};
 use sarbox_planner::shrinking::action_sequence;
 use sarbox_planner::*;
 use std::cell::RefCell;
@@ -18,7 +18,7 @@ fn state(grid: &Grid, cell: Cell, targets: Vec<u32>) -> SearchState {
     let mut visited = vec![0u64; grid.len().div_ceil(64)];
     let k = grid.index(cell);
     visited[k / 64] |= 1 << (k % 64);
-    SearchState { cell, pos: grid.center(cell), visited, targets, captured: 0 }
+    SearchState { cell, pos: grid.center(cell), visited, targets, captured: 0, entered: vec![] }
 }
 
 #[test]
@@ -37,11 +37,13 @@ fn reward_is_capture_plus_alpha_times_first_visit_token() {
         grid,
         cells: &cells,
         p_norm: &p_norm,
+        token: &p_norm,
         alpha: 10.0,
         p_detect: 1.0,
         rollout: RolloutKind::AStar,
         distances: &table,
         search: &search,
+        leaf_memo: &LeafMemo::default(),
     };
     let target = grid.index(Cell::new(2, 0)) as u32;
     let mut s = state(&grid, Cell::new(0, 0), vec![target]);
@@ -84,11 +86,13 @@ fn no_fly_cells_are_illegal_moves() {
         grid,
         cells: &cells,
         p_norm: &p_norm,
+        token: &p_norm,
         alpha: 1.0,
         p_detect: 1.0,
         rollout: RolloutKind::AStar,
         distances: &table,
         search: &search,
+        leaf_memo: &LeafMemo::default(),
     };
     let s = state(&grid, Cell::new(0, 0), vec![5]);
     assert!(!model.legal(&s, Move::East.index()));
@@ -116,7 +120,8 @@ proptest! {
         let cache = DistanceCache::new();
         let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
         let search = RefCell::new(RasterSearch::new());
-        let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, search: &search };
+        let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm,
+        token: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, search: &search, leaf_memo: &LeafMemo::default() };
         let root = state(&grid, Cell::new(0, 0), vec![]);
         let sampler = sarbox_planner::belief::CellSampler::new(&belief);
         let mut rng = SimRng::seed_from_u64(seed);
@@ -306,4 +311,245 @@ fn caches_never_mix_two_airspaces_with_the_same_version() {
     assert_eq!(plan_on(&open), after_open, "same airspace: fields reused");
     let after_walled = plan_on(&walled);
     assert!(after_walled > after_open, "a different airspace must get its own fields");
+}
+
+/// A 10 x 10 map (20 m cells) with a wall, two belief peaks, and a leaf state at `at` that has
+/// entered `entered` since the root.
+fn two_peak_leaf() -> (Grid, RasterAirspace, Vec<f64>) {
+    let grid = Grid::new(10, 200.0);
+    let mut raster = ObstacleRaster::free(200.0, 1.0);
+    raster.block_rect(90.0, 30.0, 96.0, 170.0);
+    let air = RasterAirspace { raster, radius_m: 0.5 };
+    let shape = BeliefShape::Peaks(vec![
+        Peak { center: Point2::new(30.0, 170.0), sigma_m: 20.0, weight: 1.0 },
+        Peak { center: Point2::new(170.0, 30.0), sigma_m: 25.0, weight: 0.7 },
+    ]);
+    let p_norm = Belief::from_shape(&grid, &shape, 1.0).unwrap().normalized();
+    (grid, air, p_norm)
+}
+
+/// The expected A* leaf value is the sampled-target A* value averaged over every placement of
+/// the targets (exactly, by enumeration), given the cells the simulation entered and missed.
+#[test]
+fn expected_astar_leaf_is_the_astar_leaf_averaged_over_target_placements() {
+    let (grid, air, p_norm) = two_peak_leaf();
+    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let cache = DistanceCache::new();
+    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
+    let search = RefCell::new(RasterSearch::new());
+    let cfg = PomcpConfig { discount: 0.95, ..Default::default() };
+    let mut rng = SimRng::seed_from_u64(5);
+    for p_detect in [1.0, 0.6] {
+        let (memo_a, memo_e) = (LeafMemo::default(), LeafMemo::default());
+        let base = SearchPomdp {
+            grid,
+            cells: &cells,
+            p_norm: &p_norm,
+            token: &p_norm,
+            alpha: 1.0,
+            p_detect,
+            rollout: RolloutKind::AStar,
+            distances: &table,
+            search: &search,
+            leaf_memo: &memo_a,
+        };
+        let expected = SearchPomdp { rollout: RolloutKind::ExpectedAStar, leaf_memo: &memo_e, ..base };
+        let astar = SearchPomdp { rollout: RolloutKind::AStar, ..base };
+        // A leaf at (2, 6) whose simulation entered (1, 7), (2, 7) twice and (2, 6): all in the
+        // north-west peak.
+        let entered: Vec<u32> = [(1, 7), (2, 7), (2, 7), (2, 6)].iter().map(|&(i, j)| grid.index(Cell::new(i, j)) as u32).collect();
+        let leaf = |targets: Vec<u32>| {
+            let mut s = state(&grid, Cell::new(2, 6), targets);
+            s.pos = Point2::new(47.0, 133.0);
+            s.entered = entered.clone();
+            s
+        };
+        // Posterior weight of each cell: the prior, times (1 - p_detect) per time it was entered.
+        let kept = |k: usize| (1.0 - p_detect).powi(entered.iter().filter(|e| **e as usize == k).count() as i32);
+        let w: Vec<f64> = (0..grid.len()).map(|k| p_norm[k] * kept(k)).collect();
+        let z: f64 = w.iter().sum();
+        let with_mass: Vec<usize> = (0..grid.len()).filter(|k| w[*k] > 0.0).collect();
+        // One target left.
+        let by_enumeration: f64 = with_mass.iter().map(|&k| w[k] / z * astar.rollout(&leaf(vec![k as u32]), 2, &cfg, &mut rng)).sum();
+        let exact = expected.rollout(&leaf(vec![with_mass[0] as u32]), 2, &cfg, &mut rng);
+        assert!((exact - by_enumeration).abs() < 1e-9, "p_detect {p_detect}: {exact} vs {by_enumeration}");
+        // It does not depend on which cell the particle drew.
+        let other = expected.rollout(&leaf(vec![*with_mass.last().unwrap() as u32]), 2, &cfg, &mut rng);
+        assert_eq!(exact, other);
+        // Two targets left: E[gamma^(moves to the nearer)] over independent placements.
+        let mut pairs = 0.0;
+        for &a in &with_mass {
+            for &b in &with_mass {
+                let v = if a == b {
+                    astar.rollout(&leaf(vec![a as u32]), 2, &cfg, &mut rng)
+                } else {
+                    astar.rollout(&leaf(vec![a as u32, b as u32]), 2, &cfg, &mut rng)
+                };
+                pairs += w[a] / z * w[b] / z * v;
+            }
+        }
+        let two = expected.rollout(&leaf(vec![with_mass[0] as u32, with_mass[1] as u32]), 2, &cfg, &mut rng);
+        assert!((two - pairs).abs() < 1e-9, "p_detect {p_detect}: {two} vs {pairs}");
+        assert!(two > exact, "two targets: the nearer one is nearer");
+        // A captured target no longer counts; none left is worth nothing.
+        let mut s = leaf(vec![with_mass[0] as u32, with_mass[1] as u32]);
+        s.captured = 0b01;
+        assert_eq!(expected.rollout(&s, 2, &cfg, &mut rng), exact);
+        s.captured = 0b11;
+        assert_eq!(expected.rollout(&s, 2, &cfg, &mut rng), 0.0);
+    }
+}
+
+/// Beyond the search horizon a target counts zero in both leaf values.
+#[test]
+fn expected_astar_leaf_counts_nothing_beyond_the_search_horizon() {
+    let (grid, air, p_norm) = two_peak_leaf();
+    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let cache = DistanceCache::new();
+    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
+    let search = RefCell::new(RasterSearch::new());
+    let memo = LeafMemo::default();
+    let model = SearchPomdp {
+        grid,
+        cells: &cells,
+        p_norm: &p_norm,
+        token: &p_norm,
+        alpha: 1.0,
+        p_detect: 1.0,
+        rollout: RolloutKind::ExpectedAStar,
+        distances: &table,
+        search: &search,
+        leaf_memo: &memo,
+    };
+    let mut rng = SimRng::seed_from_u64(5);
+    let s = state(&grid, Cell::new(0, 0), vec![0]);
+    // From the south-west corner the nearest mass (the south-east peak) is ~6 moves away.
+    let near = model.rollout(&s, 0, &PomcpConfig { max_depth: 60, ..Default::default() }, &mut rng);
+    assert!(near > 0.9 && near < 1.0, "{near}");
+    assert_eq!(model.rollout(&s, 0, &PomcpConfig { max_depth: 3, ..Default::default() }, &mut rng), 0.0);
+    assert_eq!(model.rollout(&s, 58, &PomcpConfig { max_depth: 60, ..Default::default() }, &mut rng), 0.0);
+}
+
+/// The token and the sparsity value come from `token`, the target distribution from `p_norm`:
+/// under `BeliefReading::Initial` the two differ.
+#[test]
+fn the_token_reads_its_own_belief_not_the_target_distribution() {
+    let grid = Grid::new(4, 40.0);
+    let air = open_air(40.0);
+    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let p_norm = vec![1.0 / 16.0; 16];
+    let mut token = vec![0.0; 16];
+    token[grid.index(Cell::new(1, 0))] = 0.5;
+    let cache = DistanceCache::new();
+    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
+    let search = RefCell::new(RasterSearch::new());
+    let model = SearchPomdp {
+        grid,
+        cells: &cells,
+        p_norm: &p_norm,
+        token: &token,
+        alpha: 2.0,
+        p_detect: 1.0,
+        rollout: RolloutKind::AStar,
+        distances: &table,
+        search: &search,
+        leaf_memo: &LeafMemo::default(),
+    };
+    let mut s = state(&grid, Cell::new(0, 0), vec![15]);
+    let mut rng = SimRng::seed_from_u64(1);
+    assert!((model.step(&mut s, Move::East.index(), &mut rng).reward - 2.0 * 0.5).abs() < 1e-12);
+    assert_eq!(model.step(&mut s, Move::North.index(), &mut rng).reward, 0.0, "token 0 there, whatever p_norm says");
+}
+
+/// `RolloutKind::NextCell`: with one legal move into the last target's cell the value is exactly
+/// f(L) of the A* path there plus the capture; with no target left it is 0.
+#[test]
+fn next_cell_rollout_is_f_of_the_path_into_the_next_cell_plus_what_the_walk_collects() {
+    let grid = Grid::new(4, 40.0);
+    let mut raster = ObstacleRaster::free(40.0, 1.0);
+    raster.block_rect(0.0, 10.0, 10.0, 20.0); // cell (0,1) is solid: from (0,0) only east is legal
+    let air = RasterAirspace { raster, radius_m: 0.5 };
+    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    assert!(cells.is_no_fly(Cell::new(0, 1)));
+    let p_norm = vec![1.0 / 15.0; 16];
+    let cache = DistanceCache::new();
+    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
+    let search = RefCell::new(RasterSearch::new());
+    let model = SearchPomdp {
+        grid,
+        cells: &cells,
+        p_norm: &p_norm,
+        token: &p_norm,
+        alpha: 0.0,
+        p_detect: 1.0,
+        rollout: RolloutKind::NextCell,
+        distances: &table,
+        search: &search,
+        leaf_memo: &LeafMemo::default(),
+    };
+    let cfg = PomcpConfig { discount: 0.9, ..Default::default() };
+    let mut rng = SimRng::seed_from_u64(3);
+    let target = grid.index(Cell::new(1, 0)) as u32;
+    let s = state(&grid, Cell::new(0, 0), vec![target]);
+    let l = table.length_m(s.pos, Cell::new(1, 0), &mut search.borrow_mut());
+    assert!(l.is_finite() && l > 0.0);
+    let v = model.rollout(&s, 0, &cfg, &mut rng);
+    assert!((v - (0.9f64.powf(l / grid.cell_size()) + 1.0)).abs() < 1e-12, "{v} vs f({l}) + 1");
+    let mut done = s.clone();
+    done.captured = 1;
+    assert_eq!(model.rollout(&done, 0, &cfg, &mut rng), 0.0);
+    // Elsewhere the walk may or may not capture within the horizon, but never more than once.
+    let far = state(&grid, Cell::new(0, 0), vec![grid.index(Cell::new(3, 3)) as u32]);
+    for _ in 0..50 {
+        let v = model.rollout(&far, 0, &cfg, &mut rng);
+        assert!(v > 0.0 && v <= 1.0 + 1.0, "{v}");
+    }
+}
+
+/// `token_belief: Initial`: the first epoch plans exactly as `Current` (the two beliefs are the
+/// same then); later epochs read the first epoch's belief for the token and the sparsity test.
+/// Two peaks either side of the drone, the western one three times heavier; later the western
+/// one has been searched and is empty. Current: the tokens and the targets are all east.
+/// Initial: the tokens still pay for the western cells (alpha = 10), so the search goes west.
+#[test]
+fn initial_belief_reading_matches_current_at_the_first_epoch_and_differs_later() {
+    let grid = Grid::new(10, 200.0);
+    let air = open_air(200.0);
+    let shape = BeliefShape::Peaks(vec![
+        Peak { center: grid.center(Cell::new(1, 5)), sigma_m: 20.0, weight: 3.0 },
+        Peak { center: grid.center(Cell::new(8, 5)), sigma_m: 20.0, weight: 1.0 },
+    ]);
+    let belief = Belief::from_shape(&grid, &shape, 1.0).unwrap();
+    let mut later = belief.clone();
+    for c in grid.cells().filter(|c| c.i <= 3) {
+        later.set(c, 0.0);
+    }
+    let plan = |reading: BeliefReading, beliefs: &[&Belief]| -> Vec<Vec<Cell>> {
+        let mut cfg = PlannerConfig { token_belief: reading, alpha: 10.0, ..PlannerConfig::default() };
+        cfg.pomcp.iterations = 1000;
+        let mut p = ShrinkingPomcp::new(cfg).unwrap();
+        let visited = vec![false; grid.len()];
+        let mut rng = SimRng::seed_from_u64(9);
+        beliefs
+            .iter()
+            .map(|b| {
+                let obs = Observation {
+                    time_s: 0.0,
+                    position: grid.center(Cell::new(5, 5)).at_height(10.0),
+                    belief: b,
+                    visited: &visited,
+                    targets_remaining: 1,
+                    unreachable: &[],
+                    airspace: &air,
+                };
+                p.plan(&obs, &mut rng).unwrap().steps.iter().map(|s| s.cell).collect()
+            })
+            .collect()
+    };
+    let current = plan(BeliefReading::Current, &[&belief, &later]);
+    let initial = plan(BeliefReading::Initial, &[&belief, &later]);
+    assert_eq!(current[0], initial[0], "the first epoch reads the same belief either way");
+    assert!(current[0][0].i < 5, "first epoch: towards the heavier western peak, {:?}", current[0]);
+    assert!(current[1][0].i > 5, "current reading, later: east, where all the mass is: {:?}", current[1]);
+    assert!(initial[1][0].i < 5, "initial reading, later: still west, for the tokens: {:?}", initial[1]);
 }

@@ -73,9 +73,10 @@ pub struct Platform {
 /// Seconds per search iteration of sarbox's Shrinking/MCTS on the bundled 3D worlds on the
 /// development machine (one core of a 2-core cloud VM), as measured by
 /// `cargo run --release -p sarbox-bench --bin planning_cost`: total planner time over total
-/// iterations of every POMCP epoch on the four bundled worlds (1.5 µs; the median epoch 0.9 µs,
-/// the first epochs of a world also fill the shortest-path cache).
-pub const THIS_MACHINE_PER_ITERATION_S: f64 = 1.5e-6;
+/// iterations of every POMCP epoch on the four bundled worlds with the default expected-A* leaf
+/// value (3.7 µs; the median epoch 2.8 µs, the first epochs of a world also fill the
+/// shortest-path cache; 1.5 µs with the sampled-target A* leaf).
+pub const THIS_MACHINE_PER_ITERATION_S: f64 = 3.7e-6;
 
 /// The platform profiles, fastest first. `docs/real-time.md` explains each figure.
 pub const PLATFORMS: [Platform; 3] = [

@@ -190,3 +190,41 @@ fn documentation_example_loads() {
     assert_eq!(w.no_fly.len(), 2);
     assert_eq!(w.mission.planning_cost, sarbox_sim::clock::PlanningCost::Flat(0.2));
 }
+
+#[test]
+fn large_world_is_a_1_km_map_whose_downtown_climbs_above_h_init() {
+    let w = load("large");
+    assert_eq!((w.map.size_m, w.map.grid_n), (1000.0, 40));
+    let hp = w.height_params();
+    let heights = adjust_height_cells(&GeomAirspace(&w), &w.grid(), &hp, 0.0);
+    let climbed = heights.iter().flatten().filter(|h| **h > hp.h_init_m).count();
+    let no_fly = heights.iter().filter(|h| h.is_none()).count();
+    // Whole cells under towers: the height adjustment climbs in some, towers above h_max make
+    // others no-fly, and most of the town is flown at h_init.
+    assert!(climbed >= 5, "only {climbed} cells climb above h_init");
+    assert!(no_fly >= 1 && no_fly < heights.len() / 10, "{no_fly} no-fly cells");
+    // Every target lies in the briefing's region, about 800 m from the take-off point.
+    let prior = w.belief_prior().unwrap();
+    for t in w.targets() {
+        assert!(prior.get(w.grid().cell_of(t.position).unwrap()) > 0.0, "target {:?} outside the briefing", t.position);
+        assert!((t.position - w.start.position).norm() > 700.0);
+    }
+}
+
+#[test]
+fn two_peaks_world_has_one_target_under_each_distant_peak() {
+    let w = load("two_peaks");
+    let BeliefSpec::Peaks(ref peaks) = w.belief else { panic!("two_peaks has a peaks belief") };
+    assert_eq!(peaks.len(), 2);
+    assert!((peaks[0].center - peaks[1].center).norm() > 300.0, "the peaks are far apart");
+    let targets: Vec<_> = w.targets().collect();
+    assert_eq!(targets.len(), 2);
+    for p in peaks {
+        assert_eq!(
+            targets.iter().filter(|t| (t.position - p.center).norm() < 2.0 * p.sigma_m).count(),
+            1,
+            "one target under {:?}",
+            p.center
+        );
+    }
+}

@@ -31,7 +31,7 @@ use crate::metrics::stats::Bounds;
 use crate::mission::{EndReason, MissionOptions, MissionReport, MissionSetup};
 use crate::sensing::camera::CoverageSampling;
 use crate::world::{PerceptionProfile, World};
-use sarbox_planner::{PlannerConfig, PlannerKind};
+use sarbox_planner::{PlannerConfig, PlannerKind, RolloutKind};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -59,6 +59,8 @@ pub struct PlannerOverride {
     pub max_level: Option<usize>,
     /// Maximum search depth.
     pub max_depth: Option<usize>,
+    /// Leaf evaluation of the POMCP planners.
+    pub rollout: Option<RolloutKind>,
 }
 
 impl PlannerOverride {
@@ -88,6 +90,9 @@ impl PlannerOverride {
         }
         if let Some(v) = self.max_depth {
             cfg.pomcp.max_depth = v;
+        }
+        if let Some(v) = self.rollout {
+            cfg.rollout = v;
         }
     }
 }
