@@ -2,6 +2,7 @@
 //! files, figures, shards that merge into the unsharded result, and the errors.
 
 use sarbox::experiments::load_folder;
+use sarbox_planner::PlannerKind;
 use sarbox_sim::experiments::mission3d::{Compare3dSpec, Run3dRecord};
 use sarbox_sim::experiments::{Outcome, Results};
 use std::path::Path;
@@ -218,4 +219,35 @@ fn perceptions_flag_runs_the_planner_by_perception_grid() {
     ok(&sarbox(tmp.path(), &["run", "small", "--perception", "open-vocabulary", "--no-figures", "--out", "r"]));
     let config = std::fs::read_to_string(tmp.path().join("r/config.ron")).unwrap();
     assert!(config.contains("class_confusion: 0.2") && config.contains("false_positives_per_frame: 0.1"), "{config}");
+}
+
+/// `compare --sim 3d` with the planning-cost clock: a modelled platform charges the search
+/// planners and not the lawnmower, plan-while-flying hides part of the charge, and a measured
+/// clock is flagged non-deterministic in the records and the tables.
+#[test]
+fn compare_3d_charges_planning_by_the_clock_it_is_given() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base =
+        ["compare", "--sim", "3d", "--worlds", "small", "--seeds", "2", "--planners", "shrinking,lawnmower", "--no-figures", "--jobs", "2"];
+    let fly = |out: &str, extra: &[&str]| {
+        let args: Vec<&str> = base.iter().copied().chain(["--out", out]).chain(extra.iter().copied()).collect();
+        let o = sarbox(tmp.path(), &args);
+        ok(&o);
+        (result_json(&tmp.path().join(out)).records, String::from_utf8_lossy(&o.stdout).into_owned())
+    };
+    let (spot, _) = fly("spot", &["--planning-cost", "modelled:0.001"]);
+    let (pwf, _) = fly("pwf", &["--planning-cost", "modelled:0.001", "--plan-while-flying"]);
+    for r in &spot {
+        assert!(r.deterministic);
+        match r.planner {
+            PlannerKind::Shrinking => assert!(r.planning_charged_s > 1.0 && r.planning_waited_s == r.planning_charged_s, "{r:?}"),
+            _ => assert_eq!(r.planning_charged_s, 0.0, "the lawnmower does no search"),
+        }
+    }
+    let waited = |rs: &[Run3dRecord]| rs.iter().filter(|r| r.planner == PlannerKind::Shrinking).map(|r| r.planning_waited_s).sum::<f64>();
+    let charged = |rs: &[Run3dRecord]| rs.iter().filter(|r| r.planner == PlannerKind::Shrinking).map(|r| r.planning_charged_s).sum::<f64>();
+    assert!(waited(&pwf) < charged(&pwf), "planning while flying hides part of the charge: waited {} of {}", waited(&pwf), charged(&pwf));
+    let (measured, md) = fly("measured", &["--planning-cost", "measured:1"]);
+    assert!(measured.iter().all(|r| !r.deterministic), "a measured clock is never deterministic");
+    assert!(md.to_lowercase().contains("measured"), "the tables say the clock was measured: {md}");
 }
