@@ -1,4 +1,8 @@
-//! The bundled scenario folder `worlds/` and how world arguments are resolved against it.
+//! The bundled worlds, compiled into the binary, and how world arguments are resolved.
+//!
+//! The files of `worlds/` are embedded with `include_str!`, so a copied or installed `sarbox`
+//! runs the README's commands without the source tree; `sarbox worlds --export DIR` writes
+//! them out for editing.
 
 use sarbox_sim::world::{World, WorldError};
 use std::path::{Path, PathBuf};
@@ -6,42 +10,68 @@ use std::path::{Path, PathBuf};
 /// The world flown when `sarbox run` is given none.
 pub const DEFAULT_WORLD: &str = "neighborhood";
 
-/// The bundled worlds folder: `./worlds` when it holds the bundled worlds, else the one of
-/// the source tree sarbox was built from (`CARGO_MANIFEST_DIR/worlds`).
-pub fn worlds_dir() -> Option<PathBuf> {
-    let marker = format!("{DEFAULT_WORLD}.ron");
-    let local = PathBuf::from("worlds");
-    if local.join(&marker).is_file() {
-        return Some(local);
-    }
-    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
-    built.join(&marker).is_file().then_some(built)
+/// Every bundled world as (file stem, RON text), sorted by name. A test checks that this list
+/// and the `worlds/` folder hold the same files.
+pub const BUNDLED: &[(&str, &str)] = &[
+    ("dense", include_str!("../worlds/dense.ron")),
+    ("large", include_str!("../worlds/large.ron")),
+    ("moving", include_str!("../worlds/moving.ron")),
+    ("neighborhood", include_str!("../worlds/neighborhood.ron")),
+    ("nofly_window", include_str!("../worlds/nofly_window.ron")),
+    ("one_peak", include_str!("../worlds/one_peak.ron")),
+    ("small", include_str!("../worlds/small.ron")),
+    ("three_peaks", include_str!("../worlds/three_peaks.ron")),
+    ("two_peaks", include_str!("../worlds/two_peaks.ron")),
+    ("uniform", include_str!("../worlds/uniform.ron")),
+];
+
+/// A world argument that is neither a file nor a bundled world, or a world that does not load.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldArgError {
+    /// Neither a file nor a bundled name.
+    #[error("no world file or bundled world named `{name}` (bundled: {bundled}; `sarbox worlds` lists them)")]
+    Unknown {
+        /// The argument.
+        name: String,
+        /// The bundled world names, comma-separated.
+        bundled: String,
+    },
+    /// The file or the bundled text does not load.
+    #[error(transparent)]
+    World(#[from] WorldError),
 }
 
-/// Resolves a world argument: an existing file as given, else a bundled world by name
-/// (`small` or `small.ron`). Returns the argument unchanged when neither exists, so the
-/// loader reports the missing file.
-pub fn resolve_world(arg: &str) -> PathBuf {
+/// The embedded text of bundled world `name` (`small`, `small.ron` or `worlds/small.ron`).
+pub fn bundled_text(name: &str) -> Option<(&'static str, &'static str)> {
+    let file = Path::new(name).file_name()?.to_str()?;
+    let stem = file.strip_suffix(".ron").unwrap_or(file);
+    BUNDLED.iter().copied().find(|(n, _)| *n == stem)
+}
+
+/// The bundled names, comma-separated (for messages).
+pub fn bundled_names() -> String {
+    BUNDLED.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+/// Loads a world argument: an existing file as given, else a bundled world by name (`small`,
+/// `small.ron`, or a `worlds/small.ron` that does not exist here). Errors in a bundled world
+/// name it as `worlds/NAME.ron (bundled)`.
+pub fn load_world(arg: &str) -> Result<World, WorldArgError> {
     let p = PathBuf::from(arg);
     if p.exists() {
-        return p;
+        return Ok(World::load(&p)?);
     }
-    if let Some(dir) = worlds_dir() {
-        let file = if arg.ends_with(".ron") { arg.to_string() } else { format!("{arg}.ron") };
-        let bare = Path::new(&file).file_name().map(PathBuf::from).unwrap_or_default();
-        let cand = dir.join(bare);
-        if cand.is_file() {
-            return cand;
-        }
+    match bundled_text(arg) {
+        Some((name, text)) => Ok(World::from_str(text, &format!("worlds/{name}.ron (bundled)"))?),
+        None => Err(WorldArgError::Unknown { name: arg.to_string(), bundled: bundled_names() }),
     }
-    p
 }
 
 /// One bundled world as `sarbox worlds` lists it.
-#[derive(Debug)]
+#[derive(Debug, serde::Serialize)]
 pub struct BundledWorld {
-    /// File path.
-    pub path: PathBuf,
+    /// File name (`small.ron`).
+    pub file: String,
     /// The world's name, or the file stem when it does not load.
     pub name: String,
     /// The one-line description, or the load error's first line.
@@ -50,30 +80,44 @@ pub struct BundledWorld {
     pub ok: bool,
 }
 
-/// Every `*.ron` file of the bundled folder, sorted by file name, each loaded and validated.
-pub fn list() -> Result<Vec<BundledWorld>, WorldError> {
-    let Some(dir) = worlds_dir() else {
-        return Ok(Vec::new());
-    };
-    let rd = std::fs::read_dir(&dir).map_err(|e| WorldError::Io { path: dir.display().to_string(), source: e })?;
-    let mut paths: Vec<PathBuf> =
-        rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect();
-    paths.sort();
-    Ok(paths
-        .into_iter()
-        .map(|path| {
-            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            match World::load(&path) {
-                Ok(w) => BundledWorld { path, name: w.name, description: w.description, ok: true },
+/// Every bundled world, sorted by name, each loaded and validated.
+pub fn list() -> Vec<BundledWorld> {
+    BUNDLED
+        .iter()
+        .map(|(stem, text)| {
+            let file = format!("{stem}.ron");
+            match World::from_str(text, &format!("worlds/{file} (bundled)")) {
+                Ok(w) => BundledWorld { file, name: w.name, description: w.description, ok: true },
                 Err(e) => BundledWorld {
-                    path,
-                    name: stem,
+                    file,
+                    name: stem.to_string(),
                     description: format!("(does not load: {})", e.to_string().lines().next().unwrap_or("")),
                     ok: false,
                 },
             }
         })
-        .collect())
+        .collect()
+}
+
+/// Writes every bundled world file into `dir` (created if missing), refusing to overwrite a
+/// file unless `force`. Returns the paths written.
+pub fn export(dir: &Path, force: bool) -> std::io::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let mut out = Vec::new();
+    for (stem, _) in BUNDLED {
+        let path = dir.join(format!("{stem}.ron"));
+        if path.exists() && !force {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                format!("{} exists (use --force to overwrite)", path.display()),
+            ));
+        }
+        out.push(path);
+    }
+    for ((_, text), path) in BUNDLED.iter().zip(&out) {
+        crate::write_atomic(path, text.as_bytes())?;
+    }
+    Ok(out)
 }
 
 /// A one-line summary of a world, as `sarbox check` prints it.
@@ -101,4 +145,28 @@ pub fn summary(w: &World) -> String {
         if w.map.origin.is_some() { ", geo origin set" } else { "" },
         n = w.map.grid_n,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `BUNDLED` lists exactly the files of `worlds/`, each with that file's text.
+    #[test]
+    fn bundled_list_matches_the_worlds_folder() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
+        let mut stems: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+            .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+            .collect();
+        stems.sort();
+        let listed: Vec<&str> = BUNDLED.iter().map(|(n, _)| *n).collect();
+        assert_eq!(listed, stems, "add a new world file to BUNDLED (sorted)");
+        for (n, t) in BUNDLED {
+            assert_eq!(*t, std::fs::read_to_string(dir.join(format!("{n}.ron"))).unwrap());
+        }
+        assert!(bundled_text("worlds/small.ron").is_some() && bundled_text("small").is_some() && bundled_text("smal").is_none());
+    }
 }

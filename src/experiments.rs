@@ -129,12 +129,11 @@ pub const DEFAULT_WORLDS: [&str; 4] = ["one_peak", "three_peaks", "uniform", "ne
 pub fn load_worlds(args: &[String]) -> Result<Vec<(String, World)>, FolderError> {
     let mut out: Vec<(String, World)> = Vec::new();
     for a in args {
-        let path = crate::bundled::resolve_world(a);
-        if !path.exists() {
-            let names: Vec<String> = crate::bundled::list().unwrap_or_default().into_iter().map(|w| w.name).collect();
-            return Err(FolderError::UnknownWorld { name: a.clone(), bundled: names.join(", ") });
-        }
-        let w = World::load(&path)?;
+        let w = match crate::bundled::load_world(a) {
+            Ok(w) => w,
+            Err(crate::bundled::WorldArgError::Unknown { name, bundled }) => return Err(FolderError::UnknownWorld { name, bundled }),
+            Err(crate::bundled::WorldArgError::World(e)) => return Err(e.into()),
+        };
         let mut label = if w.name.is_empty() { a.clone() } else { w.name.clone() };
         let base = label.clone();
         let mut k = 2;

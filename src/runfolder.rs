@@ -37,6 +37,16 @@ pub enum RunFolderError {
         #[source]
         source: std::io::Error,
     },
+    /// The output folder cannot be created or written (named as the user gave it, not the
+    /// temporary folder the files go into first).
+    #[error("cannot write the output folder {path}")]
+    Unwritable {
+        /// The output folder.
+        path: String,
+        /// The operating-system error.
+        #[source]
+        source: std::io::Error,
+    },
     /// `config.ron` does not parse.
     #[error("{path}:{line}:{column}: error: {message}")]
     ConfigSyntax {
@@ -352,14 +362,15 @@ impl RunFolderWriter {
                 return Err(RunFolderError::NotARunFolder { path: target.display().to_string(), marker: marker.to_string() });
             }
         }
+        let unwritable = |e: std::io::Error| RunFolderError::Unwritable { path: target.display().to_string(), source: e };
         let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf();
-        std::fs::create_dir_all(&parent).map_err(io(&parent))?;
+        std::fs::create_dir_all(&parent).map_err(unwritable)?;
         let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
         let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
         if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+            std::fs::remove_dir_all(&tmp).map_err(unwritable)?;
         }
-        std::fs::create_dir(&tmp).map_err(io(&tmp))?;
+        std::fs::create_dir(&tmp).map_err(unwritable)?;
         Ok(Self { target: target.to_path_buf(), tmp, committed: false })
     }
     /// The temporary folder files are written into.

@@ -113,8 +113,12 @@ fn two_3d_shards_merge_into_the_unsharded_run() {
     for f in ["cop.png", "success.png", "records.csv", "summary.csv", "paired.csv"] {
         assert!(tmp.path().join("merged").join(f).is_file(), "{f}");
     }
-    // One shard alone: merged, with a warning about the missing jobs.
+    // One shard alone: refused, unless --partial, then merged with a warning.
     let out = sarbox(tmp.path(), &["merge", "s0", "--out", "partial"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pass --partial"));
+    assert_eq!(sarbox(tmp.path(), &["merge", "s0", "s0", "--out", "twice"]).status.code(), Some(2), "the same shard twice");
+    let out = sarbox(tmp.path(), &["merge", "s0", "--out", "partial", "--partial"]);
     ok(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
     // A different 3D spec does not merge; neither does a 2D folder with a 3D one.

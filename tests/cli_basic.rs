@@ -153,8 +153,8 @@ fn run_writes_a_folder_that_repeats_and_redraws() {
     let out = sarbox(tmp.path(), &["run", "--config", "run1/config.ron", "--out", "run2"]);
     assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
     assert_eq!(report_without_timing(&dir), report_without_timing(&tmp.path().join("run2")));
-    // Running again into the same folder replaces it.
-    let out = sarbox(tmp.path(), &["run", "--config", "run1/config.ron", "--out", "run2", "--no-figures"]);
+    // Running again into the same folder replaces it, with --force.
+    let out = sarbox(tmp.path(), &["run", "--config", "run1/config.ron", "--out", "run2", "--no-figures", "--force"]);
     assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
     assert!(!tmp.path().join("run2/path.png").exists(), "the old folder was replaced as a whole");
     // A folder that is not a run folder is refused.
@@ -255,4 +255,140 @@ fn soak_flies_random_missions_and_reports_zero_violations() {
     }
     let bad = sarbox(tmp.path(), &["soak", "--size", "huge"]);
     assert_eq!(bad.status.code(), Some(2));
+}
+
+/// Issue 12 (3): the bundled worlds are compiled in. A copy of the binary, run from a folder
+/// with no `worlds/` and no source tree next to it, lists, checks and flies them by name, and
+/// `worlds --export` writes the same files as the repository's.
+#[test]
+fn a_copied_binary_runs_the_bundled_worlds_and_exports_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = tmp.path().join("sarbox-copy");
+    std::fs::copy(env!("CARGO_BIN_EXE_sarbox"), &bin).unwrap();
+    let here = tmp.path().join("elsewhere");
+    std::fs::create_dir(&here).unwrap();
+    let run = |args: &[&str]| Command::new(&bin).args(args).current_dir(&here).output().unwrap();
+    let out = run(&["check", "small", "two_peaks"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let out = run(&["run", "small", "--no-figures", "--out", "r"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(here.join("r/report.json").is_file());
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("worlds");
+    let out = run(&["worlds", "--export", "w"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let mut files = 0;
+    for e in std::fs::read_dir(&repo).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "ron") {
+            let name = p.file_name().unwrap();
+            assert_eq!(
+                std::fs::read(&p).unwrap(),
+                std::fs::read(here.join("w").join(name)).unwrap(),
+                "{name:?} exported as in the repository"
+            );
+            files += 1;
+        }
+    }
+    assert_eq!(std::fs::read_dir(here.join("w")).unwrap().count(), files, "every bundled world and only those");
+    let again = run(&["worlds", "--export", "w"]);
+    assert_eq!(again.status.code(), Some(2), "an existing file is not overwritten without --force");
+    assert!(text(&again.stderr).contains("use --force"), "{}", text(&again.stderr));
+    assert_eq!(run(&["worlds", "--export", "w", "--force"]).status.code(), Some(0));
+    let json = run(&["worlds", "--json"]);
+    let lines: Vec<Value> = text(&json.stdout).lines().map(|l| serde_json::from_str(l).expect("one JSON object per line")).collect();
+    assert_eq!(lines.len(), files);
+    assert!(lines.iter().all(|v| v["ok"] == true && v["file"].as_str().is_some_and(|f| f.ends_with(".ron"))));
+    // A misspelt name lists the bundled ones.
+    let out = run(&["run", "smal", "--out", "x"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("no world file or bundled world named `smal`") && text(&out.stderr).contains("small"));
+}
+
+/// Issue 12 (4): a reader that goes away (`sarbox worlds | head -1`) ends sarbox quietly, not
+/// with a broken-pipe panic (exit 101).
+#[test]
+fn a_closed_pipe_ends_output_quietly() {
+    for _ in 0..5 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_sarbox"))
+            .arg("worlds")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take()); // the reader is gone before sarbox writes
+        let out = child.wait_with_output().unwrap();
+        let err = text(&out.stderr);
+        assert!(!err.contains("panicked") && out.status.code() != Some(101), "status {:?}, stderr {err}", out.status);
+    }
+}
+
+/// Issue 12 (5, 7): an earlier run is never replaced without `--force`; an output folder that
+/// cannot be written is named as the user gave it (not the hidden temporary folder) and is bad
+/// input (exit 2); an I/O error's text appears once.
+#[test]
+fn output_folders_are_protected_and_their_errors_name_the_users_path_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| sarbox(tmp.path(), &[&["run", "small", "--no-figures"], extra].concat());
+    assert_eq!(run(&["--out", "r"]).status.code(), Some(0));
+    let first = std::fs::read(tmp.path().join("r/report.json")).unwrap();
+    let again = run(&["--out", "r", "--seed", "5"]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(text(&again.stderr).contains("pass --force"), "{}", text(&again.stderr));
+    assert_eq!(std::fs::read(tmp.path().join("r/report.json")).unwrap(), first, "the earlier run is untouched");
+    assert_eq!(run(&["--out", "r", "--seed", "5", "--force"]).status.code(), Some(0));
+    assert_ne!(std::fs::read(tmp.path().join("r/report.json")).unwrap(), first, "--force replaced it");
+    // The same for an experiment folder.
+    let cmp = |extra: &[&str]| {
+        sarbox(
+            tmp.path(),
+            &[&["compare", "--seeds", "1", "--beliefs", "one_peak", "--planners", "lawnmower", "--out", "c"], extra].concat(),
+        )
+    };
+    assert_eq!(cmp(&[]).status.code(), Some(0));
+    assert_eq!(cmp(&[]).status.code(), Some(2));
+    assert_eq!(cmp(&["--force"]).status.code(), Some(0));
+    // An --out below a regular file cannot be written.
+    std::fs::write(tmp.path().join("afile"), "x").unwrap();
+    let bad = run(&["--out", "afile/r"]);
+    let err = text(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write the output folder afile/r") && !err.contains(".tmp-"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    // The OS error is quoted once, not once per wrapper.
+    let missing = sarbox(tmp.path(), &["run", "--config", "nowhere/config.ron"]);
+    let err = text(&missing.stderr);
+    assert_eq!(missing.status.code(), Some(2));
+    let os = "No such file or directory";
+    assert_eq!(err.matches(os).count(), 1, "{err}");
+    assert!(
+        std::fs::read_dir(tmp.path()).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp-")),
+        "no temporary folder left"
+    );
+}
+
+/// Issue 12 (10): the small rough edges get plain errors.
+#[test]
+fn rough_edges_get_plain_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let small = std::fs::read_to_string(world("small.ron")).unwrap();
+    // A negative seed: what a seed is, not clap's "use -- -1" tip.
+    let out = sarbox(tmp.path(), &["run", "small", "--seed", "-1", "--out", "x"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("a seed is a whole number from 0") && !err.contains("-- -1"), "{err}");
+    // soak --jobs 0 is refused like compare --jobs 0.
+    let out = sarbox(tmp.path(), &["soak", "--jobs", "0", "--missions", "1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("--jobs must be at least 1"));
+    // `sweep --help` does not offer --sim (the sweep is 2D only); --sim 3d still explains why.
+    let help = text(&sarbox(tmp.path(), &["sweep", "--help"]).stdout);
+    assert!(!help.contains("--sim <SIM>") && !help.contains("possible values: 2d, 3d"), "{help}");
+    // A grid size that overflows its type names the field and its range.
+    std::fs::write(tmp.path().join("big.ron"), small.replace("grid_n: 10)", "grid_n: 1000000)")).unwrap();
+    let err = text(&sarbox(tmp.path(), &["check", "big.ron"]).stderr);
+    assert!(err.contains("big.ron:5:32") && err.contains("`grid_n`") && err.contains("1 to 1000"), "{err}");
+    // A vehicle on a building's wall: the hint asks for a real move, never "0.0 m".
+    std::fs::write(tmp.path().join("edge.ron"), small.replace("position: (x: 50, y: 30)", "position: (x: 37, y: 30)")).unwrap();
+    let err = text(&sarbox(tmp.path(), &["check", "edge.ron"]).stderr);
+    assert!(err.contains("is inside buildings[0]; move it at least 0.1 m"), "{err}");
 }

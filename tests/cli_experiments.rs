@@ -45,8 +45,10 @@ fn three_compare_shards_merge_into_the_unsharded_run() {
     assert_eq!(a.without_timing(), b.without_timing());
     assert!(tmp.path().join("merged/compare.png").is_file());
 
-    // Two shards only: merged with a warning about the missing jobs.
+    // Two shards only: refused, unless --partial, then merged with a warning.
     let out = sarbox(tmp.path(), &["merge", "s0", "s2", "--out", "partial"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = sarbox(tmp.path(), &["merge", "s0", "s2", "--out", "partial", "--partial"]);
     ok(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("none of the folders"));
     // Folders of different experiments do not merge.

@@ -8,7 +8,6 @@ use sarbox::experiments;
 use sarbox::export::{self, Format, PathSource};
 use sarbox::runfolder::{self, RunConfig, RunFolderWriter, SavedRun};
 use sarbox_sim::mission::{self, MissionError};
-use sarbox_sim::world::World;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -21,8 +20,7 @@ pub(super) fn run(a: RunArgs) -> Res {
         Some(p) => RunConfig::load(p).map_err(folder_fail)?,
         None => {
             let arg = a.world.clone().unwrap_or_else(|| bundled::DEFAULT_WORLD.to_string());
-            let path = bundled::resolve_world(&arg);
-            let world = World::load(&path).input()?;
+            let world = bundled::load_world(&arg).input()?;
             RunConfig::new(world, 0)
         }
     };
@@ -45,6 +43,7 @@ pub(super) fn run(a: RunArgs) -> Res {
 
     let planner = cfg.world.planner.kind.name();
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(runfolder::default_name(&cfg.world.name, planner, cfg.seed)));
+    refuse_existing(&out, "config.ron", a.force)?;
     let writer = RunFolderWriter::create(&out).map_err(folder_fail)?;
 
     // Fly in a worker thread; a spinner on stderr shows that it is alive.
@@ -116,8 +115,7 @@ pub(super) fn run(a: RunArgs) -> Res {
 pub(super) fn check(a: CheckArgs) -> Res {
     let mut bad = 0;
     for w in &a.worlds {
-        let path = bundled::resolve_world(w);
-        match World::load(&path) {
+        match bundled::load_world(w) {
             Ok(world) => println!("ok: {}", bundled::summary(&world)),
             Err(e) => {
                 eprintln!("{e}");
@@ -140,7 +138,10 @@ pub(super) fn soak(a: SoakArgs) -> Res {
         other => return Err(Fail::Input(anyhow!("unknown --size `{other}`; expected small or full"))),
     };
     let spec = SoakSpec { missions: a.missions, seed: a.seed, size, examples_per_kind: a.examples, ..SoakSpec::default() };
-    let threads = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    if a.jobs == Some(0) {
+        return Err(Fail::Input(anyhow!("--jobs must be at least 1")));
+    }
+    let threads = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
     eprintln!("soak: {} random missions ({:?}) on {threads} thread(s)", a.missions, size);
     let r = pool.install(|| soak(&spec));
@@ -164,16 +165,29 @@ pub(super) fn soak(a: SoakArgs) -> Res {
     Ok(())
 }
 
-pub(super) fn worlds() -> Res {
-    let dir = bundled::worlds_dir()
-        .ok_or_else(|| anyhow!("no bundled worlds folder found (looked in ./worlds and {}/worlds)", env!("CARGO_MANIFEST_DIR")))
-        .failed()?;
-    let list = bundled::list().failed()?;
-    let width = list.iter().map(|w| w.name.len()).max().unwrap_or(0);
-    println!("bundled worlds in {}:", dir.display());
-    for w in &list {
-        let file = w.path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
-        println!("  {:width$}  {:<20} {}", w.name, file, w.description);
+pub(super) fn worlds(a: WorldsArgs) -> Res {
+    if let Some(dir) = &a.export {
+        let files = bundled::export(dir, a.force).with_context(|| format!("cannot export the bundled worlds to {}", dir.display()));
+        let files = match files {
+            Err(e) if e.root_cause().downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::AlreadyExists) => {
+                return Err(Fail::Input(e));
+            }
+            r => r.failed()?,
+        };
+        println!("wrote {} bundled worlds into {}", files.len(), dir.display());
+        return Ok(());
+    }
+    let list = bundled::list();
+    if a.json {
+        for w in &list {
+            println!("{}", serde_json::to_string(w).context("cannot encode a world summary").failed()?);
+        }
+    } else {
+        let width = list.iter().map(|w| w.name.len()).max().unwrap_or(0);
+        println!("bundled worlds (compiled in; `sarbox worlds --export DIR` writes the files):");
+        for w in &list {
+            println!("  {:width$}  {:<20} {}", w.name, w.file, w.description);
+        }
     }
     if list.iter().any(|w| !w.ok) {
         return Err(Fail::Run(anyhow!("some bundled worlds do not load")));

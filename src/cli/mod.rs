@@ -44,6 +44,7 @@ impl<T, E: Into<anyhow::Error>> FailExt<T> for Result<T, E> {
 pub(crate) fn folder_fail(e: RunFolderError) -> Fail {
     match e {
         RunFolderError::NotARunFolder { .. }
+        | RunFolderError::Unwritable { .. }
         | RunFolderError::ConfigSyntax { .. }
         | RunFolderError::World(_)
         | RunFolderError::Report { .. } => Fail::Input(e.into()),
@@ -99,8 +100,10 @@ Examples:
 Prints `ok: <summary>` per good file on stdout, the errors on stderr; exit 2 if any is bad.")]
     Check(CheckArgs),
     /// List the bundled worlds with their one-line description.
-    #[command(after_help = "Example:\n  sarbox worlds\n  sarbox run uniform      then fly one of them by name")]
-    Worlds,
+    #[command(
+        after_help = "Examples:\n  sarbox worlds\n  sarbox run uniform                 then fly one of them by name\n  sarbox worlds --export my-worlds   write the files out to edit them\n  sarbox worlds --json               one JSON object per world (file, name, description, ok)\n\nThe worlds are compiled into the binary: a copied or installed sarbox needs no source tree."
+    )]
+    Worlds(WorldsArgs),
     /// Redraw every figure of a run folder (or an experiment folder) from its saved results.
     #[command(
         after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg\n  sarbox plot /tmp/c3d            a 3D comparison folder: redraws cop, cop_by_world, success (.png/.svg)"
@@ -193,7 +196,7 @@ pub(crate) struct RunArgs {
     #[arg(long, short, value_parser = parse_planner)]
     pub(crate) planner: Option<PlannerKind>,
     /// Master seed of the run (default 0, or the config's seed with --config).
-    #[arg(long, short)]
+    #[arg(long, short, allow_hyphen_values = true, value_parser = parse_seed)]
     pub(crate) seed: Option<u64>,
     /// Search iterations per decision epoch for shrinking/mcts (default: the world's).
     #[arg(long, conflicts_with = "planning_budget")]
@@ -206,6 +209,9 @@ pub(crate) struct RunArgs {
     /// Run folder to write (default runs/<world>-<planner>-<seed>-<UTC time>/).
     #[arg(long, short)]
     pub(crate) out: Option<PathBuf>,
+    /// Replace an earlier run folder at --out (without it, an existing run is never overwritten).
+    #[arg(long)]
+    pub(crate) force: bool,
     /// Repeat a run from its config.ron (world, planner, seed and options).
     #[arg(long, short)]
     pub(crate) config: Option<PathBuf>,
@@ -219,6 +225,19 @@ pub(crate) struct CheckArgs {
     /// World files (or bundled world names).
     #[arg(required = true)]
     pub(crate) worlds: Vec<String>,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct WorldsArgs {
+    /// Write every bundled world file into this folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) export: Option<PathBuf>,
+    /// With --export: overwrite files that exist.
+    #[arg(long, requires = "export")]
+    pub(crate) force: bool,
+    /// Print one JSON object per world instead of the table.
+    #[arg(long, conflicts_with = "export")]
+    pub(crate) json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -270,9 +289,6 @@ pub(crate) enum SimArg {
 
 #[derive(Args, Debug)]
 pub(crate) struct ExpCommon {
-    /// Simulator.
-    #[arg(long, value_enum, default_value = "2d")]
-    pub(crate) sim: SimArg,
     /// A full spec in RON (SweepSpec / CompareSpec of sarbox-sim; with --sim 3d worlds by name
     /// `(worlds: ["one_peak"], planners: [Shrinking, Lawnmower], seeds: 10, overrides: [...])`,
     /// a Compare3dSpec, or a 3D folder's experiment.ron); flags below override it.
@@ -299,12 +315,19 @@ pub(crate) struct ExpCommon {
     /// Output folder (default runs/<sweep|compare|compare3d>-<UTC time>[-shardKofN]/).
     #[arg(long, short)]
     pub(crate) out: Option<PathBuf>,
+    /// Replace an earlier experiment folder at --out.
+    #[arg(long)]
+    pub(crate) force: bool,
 }
 
 #[derive(Args, Debug)]
 pub(crate) struct SweepArgs {
     #[command(flatten)]
     pub(crate) common: ExpCommon,
+    /// The sweep is 2D only: `--sim 2d` is accepted, `--sim 3d` refused with a pointer to
+    /// `compare --sim 3d` (hidden from the help, which offers only what works).
+    #[arg(long, value_enum, default_value = "2d", hide = true)]
+    pub(crate) sim: SimArg,
     /// Discount factors, comma-separated (default 0.8,0.9,0.995).
     #[arg(long, value_delimiter = ',')]
     pub(crate) discounts: Vec<f64>,
@@ -315,6 +338,9 @@ pub(crate) struct SweepArgs {
 
 #[derive(Args, Debug)]
 pub(crate) struct CompareArgs {
+    /// Simulator.
+    #[arg(long, value_enum, default_value = "2d")]
+    pub(crate) sim: SimArg,
     #[command(flatten)]
     pub(crate) common: ExpCommon,
     /// Planners, comma-separated (default shrinking,mcts,lawnmower,greedy).
@@ -444,6 +470,9 @@ pub(crate) struct FrontierArgs {
     /// Output folder (default runs/frontier-<UTC time>[-shardKofN]/).
     #[arg(long, short)]
     pub(crate) out: Option<PathBuf>,
+    /// Replace an earlier experiment folder at --out.
+    #[arg(long)]
+    pub(crate) force: bool,
     /// Do not draw the figure.
     #[arg(long)]
     pub(crate) no_figures: bool,
@@ -462,10 +491,20 @@ pub(crate) struct MergeArgs {
     /// Output folder (default runs/merged-<kind>-<UTC time>/).
     #[arg(long, short)]
     pub(crate) out: Option<PathBuf>,
+    /// Replace an earlier experiment folder at --out.
+    #[arg(long)]
+    pub(crate) force: bool,
+    /// Write the tables even when some jobs are in none of the folders (a shard still missing).
+    #[arg(long)]
+    pub(crate) partial: bool,
 }
 
 pub(crate) fn parse_planner(s: &str) -> Result<PlannerKind, String> {
     PlannerKind::from_name(s).ok_or_else(|| format!("unknown planner `{s}`; expected one of shrinking, mcts, lawnmower, greedy"))
+}
+
+pub(crate) fn parse_seed(s: &str) -> Result<u64, String> {
+    s.trim().parse::<u64>().map_err(|_| format!("`{s}` is not a seed: a seed is a whole number from 0 to {}", u64::MAX))
 }
 
 pub(crate) fn parse_shard(s: &str) -> Result<Shard, String> {
@@ -476,13 +515,54 @@ pub(crate) fn parse_belief(s: &str) -> Result<BeliefKind, String> {
     BeliefKind::from_name(s).ok_or_else(|| format!("unknown belief `{s}`; expected one of uniform, one_peak, three_peaks"))
 }
 
+/// Restores the default action of SIGPIPE (Rust ignores it, so a `println!` into a closed pipe
+/// panics): the process then ends quietly, as other command-line tools do, when the reader of
+/// its output goes away (`sarbox worlds | head -1`).
+fn quiet_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called once at start-up before any thread exists; SIG_DFL is a valid handler.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// Refuses to replace an earlier run or experiment folder (one holding `marker`) at `out`
+/// unless the user passed `--force`.
+pub(crate) fn refuse_existing(out: &std::path::Path, marker: &str, force: bool) -> Res {
+    if !force && out.join(marker).is_file() {
+        return Err(Fail::Input(anyhow::anyhow!(
+            "{} holds an earlier result ({marker}); pass --force to replace it, or choose another --out",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The error and its causes on one line, each cause once: a cause whose text the line already
+/// holds (an I/O error a wrapper has already quoted) is not repeated.
+pub(crate) fn one_line(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if s.is_empty() || out.contains(&s) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&s);
+    }
+    out
+}
+
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     let res = match cli.cmd {
         Cmd::Run(a) => missions::run(a),
         Cmd::Check(a) => missions::check(a),
-        Cmd::Worlds => missions::worlds(),
+        Cmd::Worlds(a) => missions::worlds(a),
         Cmd::Plot(a) => missions::plot(a),
         Cmd::Export(a) => missions::export(a),
         Cmd::Soak(a) => missions::soak(a),
@@ -494,11 +574,11 @@ pub fn main() -> ExitCode {
     match res {
         Ok(()) => ExitCode::SUCCESS,
         Err(Fail::Input(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::from(2)
         }
         Err(Fail::Run(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_line(&e));
             ExitCode::from(1)
         }
     }

@@ -61,7 +61,7 @@ macro_rules! apply_2d_flags {
 
 pub(super) fn sweep(a: SweepArgs) -> Res {
     let c = &a.common;
-    if c.sim == SimArg::ThreeD {
+    if a.sim == SimArg::ThreeD {
         return Err(Fail::Input(anyhow!(
             "not available: the paper's sweep is a 2D experiment; use `sarbox compare --sim 3d` (or `sarbox sweep --sim 2d`)"
         )));
@@ -87,7 +87,7 @@ pub(super) fn sweep(a: SweepArgs) -> Res {
 pub(super) fn compare(a: CompareArgs) -> Res {
     let c = &a.common;
     let opts = WriteOptions { curves_csv: a.curves, no_figures: a.no_figures };
-    if c.sim == SimArg::ThreeD {
+    if a.sim == SimArg::ThreeD {
         return compare3d(&a, opts);
     }
     let only3d: Vec<&str> = [
@@ -171,13 +171,14 @@ fn compare3d(a: &CompareArgs, opts: WriteOptions) -> Res {
 
 /// Validates, runs on a pool of `--jobs` threads with a progress bar, and writes the folder.
 fn run_experiment(spec: ExperimentSpec, c: &ExpCommon, opts: WriteOptions) -> Res {
-    run_spec(spec, c.jobs, c.out.clone(), opts)
+    run_spec(spec, c.jobs, c.out.clone(), c.force, opts)
 }
 
-fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, opts: WriteOptions) -> Res {
+fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, force: bool, opts: WriteOptions) -> Res {
     spec.validate().input()?;
     let (pool, threads) = pool_of(jobs)?;
     let out = out.unwrap_or_else(|| default_out(spec.kind(), spec.shard()));
+    refuse_existing(&out, "experiment.ron", force)?;
     // Fail on a bad --out before spending the compute.
     drop(RunFolderWriter::create_with_marker(&out, "experiment.ron").map_err(folder_fail)?);
 
@@ -262,19 +263,32 @@ pub(super) fn frontier(a: FrontierArgs) -> Res {
     if a.shard.is_some() {
         spec.shard = a.shard;
     }
-    run_spec(ExperimentSpec::Frontier(spec), a.jobs, a.out.clone(), WriteOptions { curves_csv: false, no_figures: a.no_figures })
+    run_spec(ExperimentSpec::Frontier(spec), a.jobs, a.out.clone(), a.force, WriteOptions { curves_csv: false, no_figures: a.no_figures })
 }
 
 pub(super) fn merge(a: MergeArgs) -> Res {
+    // The same folder twice is a typing slip, not a shard.
+    let mut seen = std::collections::HashSet::new();
+    for d in &a.dirs {
+        let key = std::fs::canonicalize(d).unwrap_or_else(|_| d.clone());
+        if !seen.insert(key) {
+            return Err(Fail::Input(anyhow!("{} is given twice; each shard folder once", d.display())));
+        }
+    }
     let merged = experiments::merge(&a.dirs).input()?;
     let spec = merged.outcome.spec();
     if merged.missing_jobs > 0 {
-        eprintln!(
-            "warning: {} of {} jobs are in none of the folders (a shard is missing?); the tables cover the rest",
+        let what = format!(
+            "{} of {} jobs are in none of the folders (a shard is missing, or one shard was given twice)",
             merged.missing_jobs,
             spec.total_jobs()
         );
+        if !a.partial {
+            return Err(Fail::Input(anyhow!("{what}; pass --partial to write the tables of the jobs that are there")));
+        }
+        eprintln!("warning: {what}; the tables cover the rest (--partial)");
     }
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("merged-{}-{}", spec.kind(), runfolder::utc_timestamp())));
+    refuse_existing(&out, "experiment.ron", a.force)?;
     finish(&out, &merged.outcome, WriteOptions::default())
 }

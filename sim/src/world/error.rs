@@ -203,10 +203,27 @@ pub(crate) fn syntax(text: &str, source_name: &str, e: &ron::error::SpannedError
     // Re-derive the location from the clamped offset so it always points into the text.
     let location = Location::from_offset(text, off);
     let width = if e.span.end.line == e.span.start.line { e.span.end.col.saturating_sub(e.span.start.col) } else { 1 };
-    WorldError::Syntax {
-        source_name: source_name.to_string(),
-        location,
-        message: e.code.to_string(),
-        snippet: snippet(text, off, width.max(1)),
+    let mut message = e.code.to_string();
+    if matches!(e.code, ron::Error::IntegerOutOfBounds) {
+        // RON names neither the field nor its range: name the field the number belongs to.
+        let field = field_before(text, off);
+        let range = match field.as_deref() {
+            Some("grid_n") => format!("1 to {} (sarbox_planner::grid::MAX_GRID_N)", sarbox_planner::grid::MAX_GRID_N),
+            _ => "a non-negative whole number that fits the field's type".to_string(),
+        };
+        message = match field {
+            Some(f) => format!("`{f}`: the number is out of range; `{f}` takes {range}"),
+            None => format!("{message}: expected {range}"),
+        };
     }
+    WorldError::Syntax { source_name: source_name.to_string(), location, message, snippet: snippet(text, off, width.max(1)) }
+}
+
+/// The identifier of the `name:` that precedes byte `off` on its line, if any.
+fn field_before(text: &str, off: usize) -> Option<String> {
+    let before = text.get(..off)?;
+    let line = before.rsplit('\n').next()?;
+    let colon = line.rfind(':')?;
+    let name: String = line[..colon].trim_end().chars().rev().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
+    (!name.is_empty()).then(|| name.chars().rev().collect())
 }

@@ -262,7 +262,8 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
                                 "{role} ({:?} {:?}) is inside buildings[{j}]; move it at least {:.1} m",
                                 veh.colour,
                                 veh.class,
-                                escape_distance(veh.position, b)
+                                // Round up to the printed precision: a vehicle on the wall must move 0.1 m.
+                                ((escape_distance(veh.position, b) * 10.0).ceil() / 10.0).max(0.1)
                             ),
                         );
                     }
