@@ -1,6 +1,6 @@
 //! The `sarbox` binary end to end: check, worlds, run folders, repeat from config, plot, export.
 
-use sarbox::export::{GeoFrame, thin_trajectory};
+use sarbox::export::{GeoFrame, PathSource, path_points, thin_trajectory};
 use sarbox_planner::geom::distance;
 use sarbox_sim::mission::MissionReport;
 use sarbox_sim::world::GeoOrigin;
@@ -191,28 +191,39 @@ fn exports_parse_back_and_round_trip_coordinates() {
     assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
     let dir = tmp.path().join("g");
     let report: MissionReport = serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    let frame = GeoFrame::new(&GeoOrigin { lat_deg: 47.3769, lon_deg: 8.5417 }).unwrap();
+    let frame = GeoFrame::new(&GeoOrigin { lat_deg: 47.3769, lon_deg: 8.5417, alt_m: 0.0 }).unwrap();
+    let world = sarbox_sim::world::World::load(tmp.path().join("geo.ron")).unwrap();
     let thinned = thin_trajectory(&report.trajectory, 2.0, 20.0);
     assert!(thinned.len() >= 3 && thinned.len() < report.trajectory.len());
+    // What the exporter keeps: the thinned path, refined where a leg would not be clear.
+    let flown = path_points(&world, &report, PathSource::Flown).unwrap();
+    assert!(flown.len() >= thinned.len() && flown.len() < report.trajectory.len());
+    let over_home = distance(&flown[0].xy(), &world.start.position) < 0.5;
+    let waypoints = if over_home { &flown[1..] } else { &flown[..] };
 
-    // QGroundControl plan.
+    // QGroundControl plan: take-off, the waypoints, return to launch.
     let plan: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("path.plan")).unwrap()).unwrap();
     assert_eq!(plan["fileType"], "Plan");
     assert_eq!(plan["version"], 1);
-    assert_eq!(plan["geoFence"]["polygons"].as_array().unwrap().len(), 0);
+    assert_eq!(
+        plan["geoFence"]["polygons"].as_array().unwrap().len() + plan["geoFence"]["circles"].as_array().unwrap().len(),
+        1,
+        "small's mast"
+    );
     assert_eq!(plan["rallyPoints"]["points"].as_array().unwrap().len(), 0);
     let items = plan["mission"]["items"].as_array().unwrap();
     assert_eq!(items[0]["command"], 22, "takeoff first");
-    assert_eq!(items.len(), thinned.len() + 1);
-    for (item, s) in items[1..].iter().zip(&thinned) {
+    assert_eq!(items[items.len() - 1]["command"], 20, "return to launch last");
+    assert_eq!(items.len(), waypoints.len() + 2);
+    for (item, s) in items[1..items.len() - 1].iter().zip(waypoints) {
         assert_eq!(item["command"], 16);
         assert_eq!(item["frame"], 3);
         let p = item["params"].as_array().unwrap();
         assert_eq!(p.len(), 7);
         assert!(p[3].is_null());
         let back = frame.to_map(p[4].as_f64().unwrap(), p[5].as_f64().unwrap());
-        assert!((back.x - s.position.x).abs() < 0.03 && (back.y - s.position.y).abs() < 0.03, "{back:?} vs {:?}", s.position);
-        assert!((p[6].as_f64().unwrap() - s.position.z).abs() < 0.01);
+        assert!((back.x - s.x).abs() < 0.03 && (back.y - s.y).abs() < 0.03, "{back:?} vs {s:?}");
+        assert!((p[6].as_f64().unwrap() - s.z).abs() < 0.01);
     }
     // GeoJSON, also through the export command.
     let out = sarbox(tmp.path(), &["export", "g", "--format", "geojson", "--output", "x.geojson"]);
@@ -224,10 +235,10 @@ fn exports_parse_back_and_round_trip_coordinates() {
     let line = &feats[0]["geometry"];
     assert_eq!(line["type"], "LineString");
     let coords = line["coordinates"].as_array().unwrap();
-    assert_eq!(coords.len(), thinned.len());
-    for (c, s) in coords.iter().zip(&thinned) {
+    assert_eq!(coords.len(), flown.len());
+    for (c, s) in coords.iter().zip(&flown) {
         let back = frame.to_map(c[1].as_f64().unwrap(), c[0].as_f64().unwrap());
-        assert!(distance(&back, &s.position.xy()) < 0.04, "{back:?} vs {:?}", s.position);
+        assert!(distance(&back, &s.xy()) < 0.04, "{back:?} vs {s:?}");
     }
     let points: Vec<&Value> = feats.iter().filter(|f| f["properties"]["kind"] == "report").collect();
     let tracks: std::collections::BTreeSet<usize> = report.reports.iter().map(|r| r.track).collect();
@@ -239,8 +250,11 @@ fn exports_parse_back_and_round_trip_coordinates() {
     let out = sarbox(tmp.path(), &["export", "g", "--format", "plan", "--source", "planned", "--output", "-"]);
     assert_eq!(out.status.code(), Some(0));
     let planned: Value = serde_json::from_str(&text(&out.stdout)).unwrap();
+    let routed = path_points(&world, &report, PathSource::Planned).unwrap();
     let n_wp: usize = report.epochs.iter().map(|e| e.waypoints.len()).sum();
-    assert_eq!(planned["mission"]["items"].as_array().unwrap().len(), n_wp + 1);
+    let items = planned["mission"]["items"].as_array().unwrap().len();
+    assert!(items >= 3 && routed.len() >= n_wp / 2, "{items} items for {n_wp} planned waypoints, {} routed points", routed.len());
+    assert!(items == routed.len() + 2 || items == routed.len() + 1, "take-off + routed points (the first may be the take-off spot) + RTL");
 }
 
 #[test]

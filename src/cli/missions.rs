@@ -5,7 +5,7 @@ use anyhow::{Context as _, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use sarbox::bundled;
 use sarbox::experiments;
-use sarbox::export::{self, Format, PathSource};
+use sarbox::export::{self, Format, MissionEnd, PathSource};
 use sarbox::runfolder::{self, RunConfig, RunFolderWriter, SavedRun};
 use sarbox_sim::mission::{self, MissionError};
 use std::path::{Path, PathBuf};
@@ -93,7 +93,7 @@ pub(super) fn run(a: RunArgs) -> Res {
     }
     if cfg.world.map.origin.is_some() {
         for f in [Format::Plan, Format::GeoJson] {
-            match export::export_text(&cfg.world, &report, f, PathSource::Flown) {
+            match export::export_text(&cfg.world, &report, f, PathSource::Flown, MissionEnd::default()) {
                 Ok(t) => writer.write(&format!("path.{}", f.extension()), t.as_bytes()).map_err(folder_fail)?,
                 Err(e) => eprintln!("warning: {} export skipped: {e}", f.extension()),
             }
@@ -251,7 +251,11 @@ pub(super) fn export(a: ExportArgs) -> Res {
         SourceArg::Flown => PathSource::Flown,
         SourceArg::Planned => PathSource::Planned,
     };
-    let text = export::export_text(&run.config.world, &run.report, format, source).input()?;
+    let end = match a.end {
+        EndArg::Rtl => MissionEnd::ReturnToLaunch,
+        EndArg::Land => MissionEnd::Land,
+    };
+    let text = export::export_text(&run.config.world, &run.report, format, source, end).input()?;
     let out = a.output.unwrap_or_else(|| a.dir.join(format!("path.{}", format.extension())));
     if out.as_os_str() == "-" {
         print!("{text}");

@@ -269,12 +269,24 @@ pub(crate) struct ExportArgs {
     /// Output format.
     #[arg(long, short, value_enum)]
     pub(crate) format: FormatArg,
-    /// Which path goes into a .plan mission (GeoJSON holds both).
+    /// Which path goes into a .plan mission (GeoJSON holds both). Either way every leg is one
+    /// the navigator flew or would fly, checked against the scene; a path that fails is refused.
     #[arg(long, value_enum, default_value = "flown")]
     pub(crate) source: SourceArg,
+    /// How a .plan mission ends after its last waypoint.
+    #[arg(long, value_enum, default_value = "rtl")]
+    pub(crate) end: EndArg,
     /// Output file, `-` for stdout (default DIR/path.plan or DIR/path.geojson).
     #[arg(long, short)]
     pub(crate) output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum EndArg {
+    /// Return to launch (set the autopilot's return altitude above the tallest obstacle).
+    Rtl,
+    /// Land at the last waypoint.
+    Land,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

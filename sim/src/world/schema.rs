@@ -107,6 +107,10 @@ pub struct GeoOrigin {
     pub lat_deg: f64,
     /// Longitude, degrees east.
     pub lon_deg: f64,
+    /// Ground altitude of the map (and the take-off point) above mean sea level, metres: the
+    /// home altitude of exported `.plan` missions.
+    #[serde(default)]
+    pub alt_m: f64,
 }
 
 /// The drone's take-off pose on the ground.

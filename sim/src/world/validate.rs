@@ -129,6 +129,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
     if let Some(o) = &w.map.origin {
         v.within("map.origin.lat_deg", o.lat_deg, -90.0, 90.0);
         v.within("map.origin.lon_deg", o.lon_deg, -180.0, 180.0);
+        v.within("map.origin.alt_m", o.alt_m, -500.0, 9000.0);
     }
     let inside_map = |p: Point2| p.x >= 0.0 && p.y >= 0.0 && p.x <= size && p.y <= size;
 
