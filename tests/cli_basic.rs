@@ -406,3 +406,54 @@ fn rough_edges_get_plain_errors() {
     let err = text(&sarbox(tmp.path(), &["check", "edge.ron"]).stderr);
     assert!(err.contains("is inside buildings[0]; move it at least 0.1 m"), "{err}");
 }
+
+/// Issue 12 (9): a start the drone cannot leave (boxed in by towers above h_max) is an error in
+/// `check` and in `run` (exit 2, no run folder), instead of a mission that hovers to its limit.
+#[test]
+fn a_boxed_in_start_is_refused_by_check_and_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let small = std::fs::read_to_string(world("small.ron")).unwrap();
+    let boxed = small.replacen(
+        "    buildings: [\n",
+        "    buildings: [\n        (center: (x: 15, y: 5), size: (x: 10, y: 10), height_m: 50),\n        (center: (x: 5, y: 15), size: (x: 10, y: 10), height_m: 50),\n",
+        1,
+    );
+    std::fs::write(tmp.path().join("boxed.ron"), boxed).unwrap();
+    let out = sarbox(tmp.path(), &["check", "boxed.ron"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("`start.position`: the drone cannot leave its start"), "{err}");
+    let out = sarbox(tmp.path(), &["run", "boxed.ron", "--out", "r"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("cannot leave its start"));
+    assert!(!tmp.path().join("r").exists());
+}
+
+/// Issue 12 (8): machine-readable output for `check` and `soak`, a version in report.json, and
+/// plain progress lines when stderr is not a terminal (as in this test).
+#[test]
+fn machine_readable_outputs_and_plain_progress_off_a_terminal() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("bad.ron"), "World(name: \"x\", map: (size_m: -5))").unwrap();
+    let out = sarbox(tmp.path(), &["check", "small", "bad.ron", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let lines: Vec<Value> = text(&out.stdout).lines().map(|l| serde_json::from_str(l).expect("JSON per line")).collect();
+    assert_eq!(lines.len(), 2);
+    assert_eq!((lines[0]["world"].as_str(), lines[0]["ok"].as_bool()), (Some("small"), Some(true)));
+    assert!(lines[0]["summary"].as_str().unwrap().starts_with("small:"));
+    assert_eq!(lines[1]["ok"], false);
+    assert!(lines[1]["error"].as_str().unwrap().contains("bad.ron"));
+    let out = sarbox(tmp.path(), &["soak", "--missions", "3", "--jobs", "2", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let soak: Value = serde_json::from_str(text(&out.stdout).trim()).expect("one JSON object");
+    assert_eq!(soak["missions"], 3);
+    assert_eq!(soak["collisions"], 0);
+    // report.json says which sarbox wrote it.
+    assert_eq!(sarbox(tmp.path(), &["run", "small", "--no-figures", "--out", "r"]).status.code(), Some(0));
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join("r/report.json")).unwrap()).unwrap();
+    assert_eq!(report["sarbox_version"], env!("CARGO_PKG_VERSION"));
+    // An experiment in a pipe prints plain progress lines (the last one at the end).
+    let out = sarbox(tmp.path(), &["compare", "--seeds", "2", "--beliefs", "one_peak", "--planners", "lawnmower,greedy", "--out", "c"]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(text(&out.stderr).contains("compare2d: 4/4 runs,"), "{}", text(&out.stderr));
+}

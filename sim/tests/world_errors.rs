@@ -449,3 +449,24 @@ fn target_speed_must_be_finite_and_not_negative() {
     let w = World::from_str(&edit("interest:", "mission: (target_speed_mps: 2.5),\n    interest:"), "t").unwrap();
     assert_eq!(w.mission.target_speed_mps, 2.5);
 }
+
+/// Issue 12 (9): a target under a canopy can never be found, a car inside a trunk cannot be;
+/// both are refused with the field and a distance to move. A distractor under a canopy is fine.
+#[test]
+fn targets_under_canopies_and_cars_in_trunks_are_refused() {
+    // The tree at (50, 12): trunk 0.3 m (default), canopy 3 m (default).
+    let under =
+        err(&edit("(class: Sedan, colour: Red, position: (x: 50, y: 50))", "(class: Sedan, colour: Red, position: (x: 51.5, y: 12))"));
+    has_path(&under, "vehicles[0].position");
+    let msg = under.to_string();
+    assert!(msg.contains("under the canopy of trees[0]") && msg.contains("move it at least 1.5 m"), "{msg}");
+    let trunk = err(&edit("(class: Suv, colour: Red, position: (x: 55, y: 50))", "(class: Suv, colour: Red, position: (x: 50.1, y: 12))"));
+    has_path(&trunk, "vehicles[1].position");
+    assert!(trunk.to_string().contains("distractor is inside the trunk of trees[0]"), "{trunk}");
+    // A distractor in the shade is allowed.
+    World::from_str(
+        &edit("(class: Suv, colour: Red, position: (x: 55, y: 50))", "(class: Suv, colour: Red, position: (x: 51.5, y: 12))"),
+        "t.ron",
+    )
+    .expect("a distractor under a canopy is a valid world");
+}

@@ -40,6 +40,12 @@ pub(super) fn run(a: RunArgs) -> Res {
     cfg.sarbox_version = sarbox::VERSION.to_string();
     cfg.world.validate().input()?;
     cfg.world.planner_config().validate().map_err(|e| anyhow!("planner: {e}")).input()?;
+    if let Some(why) = mission::MissionSetup::new(&cfg.world).input()?.start_is_boxed_in() {
+        return Err(Fail::Input(anyhow!(
+            "world `{}`: the drone cannot leave its start: {why}; move the start or clear a way out",
+            cfg.world.name
+        )));
+    }
 
     let planner = cfg.world.planner.kind.name();
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(runfolder::default_name(&cfg.world.name, planner, cfg.seed)));
@@ -115,12 +121,29 @@ pub(super) fn run(a: RunArgs) -> Res {
 pub(super) fn check(a: CheckArgs) -> Res {
     let mut bad = 0;
     for w in &a.worlds {
-        match bundled::load_world(w) {
-            Ok(world) => println!("ok: {}", bundled::summary(&world)),
-            Err(e) => {
-                eprintln!("{e}");
-                bad += 1;
+        let verdict: Result<String, (String, Vec<String>)> = match bundled::load_world(w) {
+            Ok(world) => match mission::MissionSetup::new(&world).map(|s| s.start_is_boxed_in()) {
+                Ok(None) => Ok(bundled::summary(&world)),
+                Ok(Some(why)) => Err((
+                    format!("{w}: error: `start.position`: the drone cannot leave its start: {why}; move the start or clear a way out"),
+                    vec!["start.position".to_string()],
+                )),
+                Err(e) => Err((format!("{w}: error: {e}"), Vec::new())),
+            },
+            Err(bundled::WorldArgError::World(e)) => {
+                let paths = e.paths().iter().map(|p| p.to_string()).collect();
+                Err((e.to_string(), paths))
             }
+            Err(e) => Err((e.to_string(), Vec::new())),
+        };
+        if verdict.is_err() {
+            bad += 1;
+        }
+        match (a.json, verdict) {
+            (false, Ok(summary)) => println!("ok: {summary}"),
+            (false, Err((text, _))) => eprintln!("{text}"),
+            (true, Ok(summary)) => println!("{}", serde_json::json!({ "world": w, "ok": true, "summary": summary })),
+            (true, Err((text, paths))) => println!("{}", serde_json::json!({ "world": w, "ok": false, "error": text, "paths": paths })),
         }
     }
     if bad > 0 {
@@ -145,6 +168,13 @@ pub(super) fn soak(a: SoakArgs) -> Res {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
     eprintln!("soak: {} random missions ({:?}) on {threads} thread(s)", a.missions, size);
     let r = pool.install(|| soak(&spec));
+    if a.json {
+        println!("{}", serde_json::to_string(&r).context("cannot encode the soak report").failed()?);
+        if r.collisions + r.no_fly_incursions + r.panics + r.nan + r.errors > 0 {
+            return Err(Fail::Run(anyhow!("the soak found invariant violations (see `examples` in the JSON)")));
+        }
+        return Ok(());
+    }
     println!("missions:          {}", r.missions);
     println!("collisions:        {}  (referee: rapier, swept steps; scene end-pose check: {})", r.collisions, r.scene_collisions);
     println!("no-fly incursions: {}  (scene end-pose check: {})", r.no_fly_incursions, r.scene_no_fly_incursions);

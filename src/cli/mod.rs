@@ -225,6 +225,10 @@ pub(crate) struct CheckArgs {
     /// World files (or bundled world names).
     #[arg(required = true)]
     pub(crate) worlds: Vec<String>,
+    /// One JSON object per world on stdout: `world`, `ok`, and `summary` or `error` (the same
+    /// text `check` prints), with `paths` (the field paths of the problems).
+    #[arg(long)]
+    pub(crate) json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -443,6 +447,9 @@ pub(crate) struct SoakArgs {
     /// Examples kept per kind of problem.
     #[arg(long, default_value_t = 5)]
     pub(crate) examples: usize,
+    /// Print the counts as one JSON object (sarbox_sim::experiments::soak::SoakReport) instead of the text.
+    #[arg(long)]
+    pub(crate) json: bool,
 }
 
 #[derive(Args, Debug)]

@@ -11,7 +11,7 @@ use sarbox_sim::experiments::grid2d::{Compare2dSpec, SweepSpec};
 use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride};
 use sarbox_sim::experiments::{ExperimentError, ExperimentSpec, JobDone, Outcome};
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 fn default_out(kind: &str, shard: Option<Shard>) -> PathBuf {
     let mut name = format!("{kind}-{}", runfolder::utc_timestamp());
@@ -192,9 +192,13 @@ fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, for
             .progress_chars("=> "),
     );
     bar.enable_steady_tick(Duration::from_millis(200));
+    // Off a terminal the bar draws nothing: print a plain line every few seconds instead, so a
+    // long job in a pipe or a batch log is visibly alive.
+    let plain = PlainProgress::new(spec.kind().to_string(), jobs);
     let progress = |d: &JobDone| {
         bar.inc(1);
         bar.set_message(format!("last: {}", d.label));
+        plain.tick(&d.label);
     };
     let outcome = std::thread::scope(|s| s.spawn(|| pool.install(|| spec.run(&progress))).join());
     bar.finish_and_clear();
@@ -206,6 +210,37 @@ fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, for
     };
     eprintln!("{}: {} runs in {:.1} s", spec.kind(), outcome.len(), bar.elapsed().as_secs_f64());
     finish(&out, &outcome, opts)
+}
+
+/// Plain progress lines on stderr every [`PlainProgress::EVERY`] when stderr is not a
+/// terminal (where indicatif's bar stays hidden).
+pub(super) struct PlainProgress {
+    what: String,
+    total: usize,
+    start: Instant,
+    state: std::sync::Mutex<(usize, Instant)>,
+    on: bool,
+}
+
+impl PlainProgress {
+    /// Seconds between two lines.
+    const EVERY: Duration = Duration::from_secs(5);
+    pub(super) fn new(what: String, total: usize) -> Self {
+        use std::io::IsTerminal as _;
+        let now = Instant::now();
+        Self { what, total, start: now, state: std::sync::Mutex::new((0, now)), on: !std::io::stderr().is_terminal() }
+    }
+    /// Counts one finished job; prints a line when the last one is old enough.
+    pub(super) fn tick(&self, label: &str) {
+        let Ok(mut st) = self.state.lock() else { return };
+        st.0 += 1;
+        if self.on && (st.1.elapsed() >= Self::EVERY || st.0 == self.total) {
+            st.1 = Instant::now();
+            let el = self.start.elapsed().as_secs_f64();
+            let eta = if st.0 > 0 { el / st.0 as f64 * (self.total - st.0.min(self.total)) as f64 } else { 0.0 };
+            eprintln!("{}: {}/{} runs, {:.0} s elapsed, about {:.0} s left (last: {label})", self.what, st.0, self.total, el, eta);
+        }
+    }
 }
 
 fn finish(out: &Path, outcome: &Outcome, opts: WriteOptions) -> Res {

@@ -4,7 +4,7 @@ use super::error::PlanFailure;
 use crate::physics::navigator::Navigator;
 use crate::physics::scene::Scene;
 use sarbox_planner::geom::distance;
-use sarbox_planner::{Cell, Grid, Lawnmower, Observation, Plan, PlanStep, Planner, Point3, SimRng};
+use sarbox_planner::{Cell, Finite, Grid, Lawnmower, Observation, Plan, PlanStep, Planner, Point3, SimRng};
 
 /// What a decision epoch produced.
 pub(super) enum EpochOutcome {
@@ -18,7 +18,10 @@ pub(super) enum EpochOutcome {
 /// stream, so the fallback is as reproducible as the planner).
 pub(super) fn decide_epoch(planner: &mut dyn Planner, fallback: &mut Lawnmower, obs: &Observation<'_>, rng: &mut SimRng) -> EpochOutcome {
     let reason = match planner.plan(obs, rng) {
-        Ok(p) if !p.steps.is_empty() => return EpochOutcome::Planned { plan: p, fallback: None },
+        Ok(p) if !p.steps.is_empty() => match check_steps(&p, obs.belief.grid()) {
+            None => return EpochOutcome::Planned { plan: p, fallback: None },
+            Some(bad) => bad,
+        },
         Ok(_) => PlanFailure::EmptyPlan,
         Err(e) => PlanFailure::Planner(e),
     };
@@ -26,6 +29,22 @@ pub(super) fn decide_epoch(planner: &mut dyn Planner, fallback: &mut Lawnmower, 
         Ok(p) if !p.steps.is_empty() => EpochOutcome::Planned { plan: p, fallback: Some(reason) },
         _ => EpochOutcome::Failed { reason },
     }
+}
+
+/// The first unusable step of a plan: a cell outside the grid (which would index past the
+/// belief, or alias another cell) or a waypoint that is not a finite point over the map.
+fn check_steps(plan: &Plan, grid: &Grid) -> Option<PlanFailure> {
+    let n = grid.n;
+    plan.steps.iter().enumerate().find_map(|(step, s)| {
+        let why = if s.cell.i >= n || s.cell.j >= n {
+            format!("cell ({}, {}) is outside the {n} x {n} grid", s.cell.i, s.cell.j)
+        } else if !s.waypoint.is_finite() || grid.cell_of(s.waypoint.xy()).is_none() {
+            format!("waypoint ({}, {}, {}) is not a point over the map", s.waypoint.x, s.waypoint.y, s.waypoint.z)
+        } else {
+            return None;
+        };
+        Some(PlanFailure::InvalidStep { step, why })
+    })
 }
 
 /// Seconds ahead a hovering drone looks for no-fly volumes about to open over it.

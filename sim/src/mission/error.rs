@@ -53,6 +53,14 @@ pub enum PlanFailure {
     Planner(PlannerError),
     /// The planner returned a plan without steps while targets remain.
     EmptyPlan,
+    /// A step of the plan is unusable: its cell is outside the grid, or its waypoint is not a
+    /// finite point of the map (a user's planner; the built-in ones never do this).
+    InvalidStep {
+        /// Step number, from 0.
+        step: usize,
+        /// What is wrong with it.
+        why: String,
+    },
 }
 
 impl fmt::Display for PlanFailure {
@@ -60,6 +68,7 @@ impl fmt::Display for PlanFailure {
         match self {
             PlanFailure::Planner(e) => write!(f, "{e}"),
             PlanFailure::EmptyPlan => f.write_str("empty plan"),
+            PlanFailure::InvalidStep { step, why } => write!(f, "plan step {step}: {why}"),
         }
     }
 }

@@ -58,6 +58,10 @@ impl Default for PlanningSummary {
 /// Everything one mission produced: a plain serialisable value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MissionReport {
+    /// Version of sarbox that flew the mission (so a saved report says what wrote it; empty in
+    /// reports written before the field existed).
+    #[serde(default)]
+    pub sarbox_version: String,
     /// World name.
     pub world: String,
     /// Planner name.
@@ -217,6 +221,7 @@ impl ReportRecorder {
         let limit = mission.setup().world().mission.time_limit_s;
         let snapshot_every_s = if opts.belief_snapshots > 2 { limit / (opts.belief_snapshots - 1) as f64 } else { f64::INFINITY };
         let report = MissionReport {
+            sarbox_version: env!("CARGO_PKG_VERSION").to_string(),
             world: mission.setup().world().name.clone(),
             planner: mission.planner_name().to_string(),
             seed: opts.seed,

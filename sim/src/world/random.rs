@@ -178,7 +178,7 @@ pub fn random_world(seed: u64, size: RandSize) -> World {
                 }
             }
         };
-        let position = g.vehicle_position(l, &buildings, start);
+        let position = g.vehicle_position(l, &buildings, &trees, start);
         vehicles.push(Vehicle {
             class,
             colour,
@@ -319,12 +319,14 @@ impl Gen {
         NoFlyZone { name: format!("zone-{k}"), shape, z_min_m, z_max_m, no_earlier_than_s: a, no_later_than_s: b }
     }
 
-    fn vehicle_position(&mut self, l: f64, buildings: &[Building], start: Point2) -> Point2 {
+    fn vehicle_position(&mut self, l: f64, buildings: &[Building], trees: &[Tree], start: Point2) -> Point2 {
+        // Clear of every building and out from under every canopy (a target there could never
+        // be seen, and validation refuses it).
         let clear = |p: Point2| {
             buildings.iter().all(|b| {
                 !in_rotated_rect(p, b.center, b.size, b.yaw_deg, 0.0)
                     && dist_to_rotated_rect(p, b.center, b.size, b.yaw_deg) >= VEHICLE_CLEARANCE_M
-            })
+            }) && trees.iter().all(|t| distance(&p, &t.position) > t.canopy_radius_m.max(t.trunk_radius_m) + 0.5)
         };
         for _ in 0..100 {
             let p = Point2::new(self.f(0.0, l), self.f(0.0, l));
@@ -332,9 +334,15 @@ impl Gen {
                 return p;
             }
         }
-        // The start's neighbourhood is kept free of buildings: park beside it.
+        // The start's neighbourhood is kept free of buildings: park beside it, away from trees.
         let a = self.f(0.0, std::f64::consts::TAU);
-        Point2::new(start.x + 2.0 * a.cos(), start.y + 2.0 * a.sin())
+        (1..=20)
+            .map(|k| {
+                let r = 2.0 * k as f64;
+                Point2::new((start.x + r * a.cos()).clamp(0.0, l), (start.y + r * a.sin()).clamp(0.0, l))
+            })
+            .find(|p| clear(*p))
+            .unwrap_or_else(|| Point2::new(start.x + 2.0 * a.cos(), start.y + 2.0 * a.sin()))
     }
 
     fn belief(&mut self, l: f64, n: u16) -> BeliefSpec {

@@ -270,6 +270,30 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
                     }
                 }
             }
+            // A car cannot stand inside a trunk, and a target under a canopy can never be seen
+            // from the air (the occlusion rays hit the crown): refuse both.
+            if t_ok && veh.position.is_finite() {
+                for (j, t) in w.trees.iter().enumerate() {
+                    let d = distance(&veh.position, &t.position);
+                    if d <= t.trunk_radius_m {
+                        v.err(
+                            format!("{p}.position"),
+                            format!(
+                                "{role} is inside the trunk of trees[{j}]; move it at least {:.1} m",
+                                ((t.trunk_radius_m - d) * 10.0).ceil().max(1.0) / 10.0
+                            ),
+                        );
+                    } else if role == "target" && d <= t.canopy_radius_m {
+                        v.err(
+                            format!("{p}.position"),
+                            format!(
+                                "target is under the canopy of trees[{j}] and can never be seen from the air; move it at least {:.1} m",
+                                ((t.canopy_radius_m - d) * 10.0).ceil().max(1.0) / 10.0
+                            ),
+                        );
+                    }
+                }
+            }
             v.finite(format!("{p}.yaw_deg"), veh.yaw_deg);
             v.non_negative(format!("{p}.appears_at_s"), veh.appears_at_s, " s");
             if let Some(r) = &veh.route {
