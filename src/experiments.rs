@@ -322,3 +322,78 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Merged, FolderError> {
     let missing_jobs = outcome.spec().total_jobs().saturating_sub(outcome.len());
     Ok(Merged { outcome, missing_jobs })
 }
+
+/// The finished jobs of an experiment being run, kept as they finish in a hidden file beside
+/// its output folder (`.NAME.jobs.jsonl`), so an interrupted run (Ctrl-C, a killed cluster task)
+/// resumes where it stopped when the same command is run again. The first line names the spec;
+/// a journal of another spec is started afresh. Removed once the folder is written.
+#[derive(Debug)]
+pub struct JobJournal {
+    path: PathBuf,
+    file: std::sync::Mutex<std::fs::File>,
+    kept: std::collections::HashMap<usize, String>,
+}
+
+impl JobJournal {
+    /// The journal of `spec` for output folder `out`: the jobs an earlier, interrupted run of the
+    /// same spec finished, and a file that keeps the new ones.
+    pub fn open(out: &Path, spec: &ExperimentSpec) -> std::io::Result<Self> {
+        use std::io::{BufRead as _, Write as _};
+        let header = format!("sarbox-jobs 1 {}", serde_json::to_string(spec).map_err(std::io::Error::other)?);
+        let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::create_dir_all(parent)?;
+        let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "experiment".into());
+        let path = parent.join(format!(".{name}.jobs.jsonl"));
+        let mut kept = std::collections::HashMap::new();
+        let mut same = false;
+        if let Ok(f) = std::fs::File::open(&path) {
+            let mut lines = std::io::BufReader::new(f).lines();
+            same = lines.next().and_then(Result::ok).is_some_and(|h| h == header);
+            if same {
+                // `index<TAB>record`; a line cut short by the interruption simply does not parse.
+                for l in lines.map_while(Result::ok) {
+                    if let Some((i, json)) = l.split_once('\t')
+                        && let Ok(i) = i.parse::<usize>()
+                        && serde_json::from_str::<serde_json::Value>(json).is_ok()
+                    {
+                        kept.insert(i, json.to_string());
+                    }
+                }
+            }
+        }
+        let file = if same {
+            std::fs::OpenOptions::new().append(true).open(&path)?
+        } else {
+            let mut f = std::fs::File::create(&path)?;
+            writeln!(f, "{header}")?;
+            f
+        };
+        Ok(Self { path, file: std::sync::Mutex::new(file), kept })
+    }
+    /// How many finished jobs the journal brought back.
+    pub fn resumed(&self) -> usize {
+        self.kept.len()
+    }
+    /// The journal file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+    /// Removes the journal (the experiment's folder is written).
+    pub fn remove(self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+impl sarbox_sim::experiments::engine::JobStore for JobJournal {
+    fn get(&self, index: usize) -> Option<String> {
+        self.kept.get(&index).cloned()
+    }
+    fn put(&self, index: usize, json: &str) {
+        use std::io::Write as _;
+        if let Ok(mut f) = self.file.lock() {
+            // One write per line keeps concurrent jobs from interleaving.
+            let _ = f.write_all(format!("{index}\t{json}\n").as_bytes());
+            let _ = f.flush();
+        }
+    }
+}

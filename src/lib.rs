@@ -20,12 +20,45 @@ pub mod runfolder;
 
 pub use sarbox_sim::VERSION;
 
+/// Temporary outputs being written (hidden folders and files), removed by [`remove_pending`]
+/// when the process is interrupted (Ctrl-C, SIGTERM) so no half-written output is left behind.
+static PENDING: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Registers a temporary output to remove if the process is interrupted.
+pub fn register_pending(path: &std::path::Path) {
+    if let Ok(mut p) = PENDING.lock() {
+        p.push(path.to_path_buf());
+    }
+}
+
+/// Forgets a temporary output (it was committed or removed).
+pub fn unregister_pending(path: &std::path::Path) {
+    if let Ok(mut p) = PENDING.lock() {
+        p.retain(|q| q != path);
+    }
+}
+
+/// Removes every registered temporary output (called by the interrupt handler).
+pub fn remove_pending() -> usize {
+    let Ok(mut p) = PENDING.lock() else { return 0 };
+    let n = p.len();
+    for path in p.drain(..) {
+        if path.is_dir() {
+            let _ = std::fs::remove_dir_all(&path);
+        } else {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
+    n
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a rename.
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write as _;
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    register_pending(&tmp);
     let res = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -35,5 +68,6 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
     if res.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    unregister_pending(&tmp);
     res
 }

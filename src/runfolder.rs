@@ -371,6 +371,7 @@ impl RunFolderWriter {
             std::fs::remove_dir_all(&tmp).map_err(unwritable)?;
         }
         std::fs::create_dir(&tmp).map_err(unwritable)?;
+        crate::register_pending(&tmp);
         Ok(Self { target: target.to_path_buf(), tmp, committed: false })
     }
     /// The temporary folder files are written into.
@@ -412,6 +413,7 @@ impl Drop for RunFolderWriter {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.tmp);
         }
+        crate::unregister_pending(&self.tmp);
     }
 }
 

@@ -577,6 +577,13 @@ pub(crate) fn one_line(e: &anyhow::Error) -> String {
 /// Entry point of the binary.
 pub fn main() -> ExitCode {
     quiet_on_closed_pipe();
+    // Ctrl-C / SIGTERM: remove the hidden temporary outputs, say so, exit 130. Finished work
+    // of an experiment is kept in its folder's `.jobs.jsonl` and resumed by the same command.
+    let _ = ctrlc::set_handler(|| {
+        let n = sarbox::remove_pending();
+        eprintln!("\ninterrupted: removed {n} unfinished output(s); rerun the same command to resume an experiment");
+        std::process::exit(130);
+    });
     let cli = Cli::parse();
     let res = match cli.cmd {
         Cmd::Run(a) => missions::run(a),

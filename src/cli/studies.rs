@@ -200,7 +200,11 @@ fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, for
         bar.set_message(format!("last: {}", d.label));
         plain.tick(&d.label);
     };
-    let outcome = std::thread::scope(|s| s.spawn(|| pool.install(|| spec.run(&progress))).join());
+    let journal = experiments::JobJournal::open(&out, &spec).context("cannot keep the finished jobs beside the output folder").input()?;
+    if journal.resumed() > 0 {
+        eprintln!("{}: resuming: {} of {jobs} runs already finished ({})", spec.kind(), journal.resumed(), journal.path().display());
+    }
+    let outcome = std::thread::scope(|s| s.spawn(|| pool.install(|| spec.run_stored(&progress, &journal))).join());
     bar.finish_and_clear();
     let outcome = match outcome {
         Ok(Ok(o)) => o,
@@ -209,7 +213,9 @@ fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, for
         Err(_) => return Err(Fail::Run(anyhow!("the experiment panicked (a bug: please report it with the spec)"))),
     };
     eprintln!("{}: {} runs in {:.1} s", spec.kind(), outcome.len(), bar.elapsed().as_secs_f64());
-    finish(&out, &outcome, opts)
+    finish(&out, &outcome, opts)?;
+    journal.remove();
+    Ok(())
 }
 
 /// Plain progress lines on stderr every [`PlainProgress::EVERY`] when stderr is not a

@@ -90,17 +90,58 @@ pub struct JobDone {
     pub label: String,
 }
 
+/// Where the finished jobs of an experiment are kept as they finish, so an interrupted run can
+/// resume without redoing them (the CLI keeps them in a file beside the output folder). Records
+/// travel as JSON lines; a job is deterministic, so a kept record equals a recomputed one.
+pub trait JobStore: Sync {
+    /// The kept record of job `index` (JSON), if it finished in an earlier run.
+    fn get(&self, index: usize) -> Option<String>;
+    /// Keeps the record of job `index` (JSON).
+    fn put(&self, index: usize, json: &str);
+}
+
+/// A [`JobStore`] that keeps nothing (every job runs).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoStore;
+
+impl JobStore for NoStore {
+    fn get(&self, _index: usize) -> Option<String> {
+        None
+    }
+    fn put(&self, _index: usize, _json: &str) {}
+}
+
 /// Runs the jobs of `shard` (all when None) in parallel on the current rayon pool; the
 /// records come back in job order. `progress` is called from worker threads as jobs finish
 /// (in completion order); the result does not depend on it.
 pub fn run<E: Experiment>(exp: &E, shard: Option<Shard>, progress: &(dyn Fn(&JobDone) + Sync)) -> Result<Vec<E::Record>, ExperimentError> {
+    run_stored(exp, shard, progress, &NoStore)
+}
+
+/// [`run`], taking the jobs `store` already holds from it and keeping every new one there.
+pub fn run_stored<E: Experiment>(
+    exp: &E,
+    shard: Option<Shard>,
+    progress: &(dyn Fn(&JobDone) + Sync),
+    store: &dyn JobStore,
+) -> Result<Vec<E::Record>, ExperimentError> {
     let jobs = exp.jobs();
     let mine: Vec<(usize, &E::Job)> = jobs.iter().enumerate().filter(|(i, _)| shard.is_none_or(|s| s.contains(*i))).collect();
     let total = mine.len();
     let finished = AtomicUsize::new(0);
     mine.par_iter()
         .map(|(i, job)| {
-            let r = exp.run_job(*i, job)?;
+            let kept = store.get(*i).and_then(|j| serde_json::from_str::<E::Record>(&j).ok()).filter(|r| r.job() == *i);
+            let r = match kept {
+                Some(r) => r,
+                None => {
+                    let r = exp.run_job(*i, job)?;
+                    if let Ok(j) = serde_json::to_string(&r) {
+                        store.put(*i, &j);
+                    }
+                    r
+                }
+            };
             let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
             progress(&JobDone { finished: n, total, label: r.describe() });
             Ok(r)

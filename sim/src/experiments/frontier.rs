@@ -514,7 +514,16 @@ impl Experiment for FrontierRun<'_> {
 
 /// Runs the frontier (its shard) in parallel on the current rayon pool; records in job order.
 pub fn run(spec: &FrontierSpec, progress: &(dyn Fn(&JobDone) + Sync)) -> Result<Vec<FrontierRecord>, ExperimentError> {
-    engine::run(&spec.prepare()?, spec.shard, progress)
+    run_stored(spec, progress, &engine::NoStore)
+}
+
+/// [`run`], resuming from and keeping finished jobs in `store`.
+pub fn run_stored(
+    spec: &FrontierSpec,
+    progress: &(dyn Fn(&JobDone) + Sync),
+    store: &dyn engine::JobStore,
+) -> Result<Vec<FrontierRecord>, ExperimentError> {
+    engine::run_stored(&spec.prepare()?, spec.shard, progress, store)
 }
 
 /// One frontier run: the 3D record with its arm and cost point.

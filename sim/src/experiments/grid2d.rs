@@ -222,7 +222,18 @@ impl<S: Grid2dSpec> Experiment for Grid2dRun<'_, S> {
 
 /// Runs a 2D spec with the crate's planners (see [`shared_factory`]).
 pub fn run<S: Grid2dSpec>(spec: &S, progress: &(dyn Fn(&JobDone) + Sync)) -> Result<Vec<Run2dRecord>, ExperimentError> {
-    run_with(spec, &*shared_factory(), progress)
+    run_stored(spec, progress, &engine::NoStore)
+}
+
+/// [`run`], resuming from and keeping finished jobs in `store`.
+pub fn run_stored<S: Grid2dSpec>(
+    spec: &S,
+    progress: &(dyn Fn(&JobDone) + Sync),
+    store: &dyn engine::JobStore,
+) -> Result<Vec<Run2dRecord>, ExperimentError> {
+    spec.validate()?;
+    let worlds = worlds(spec.scenario(), spec.beliefs())?;
+    engine::run_stored(&Grid2dRun { spec, worlds, factory: &*shared_factory() }, spec.shard(), progress, store)
 }
 
 /// Runs a 2D spec with planners from `factory`, in parallel on the current rayon pool.

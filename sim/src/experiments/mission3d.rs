@@ -460,7 +460,16 @@ impl Experiment for Compare3dRun<'_> {
 
 /// Runs the comparison (its shard) in parallel on the current rayon pool; records in job order.
 pub fn run(spec: &Compare3dSpec, progress: &(dyn Fn(&JobDone) + Sync)) -> Result<Vec<Run3dRecord>, ExperimentError> {
-    engine::run(&spec.prepare()?, spec.shard, progress)
+    run_stored(spec, progress, &engine::NoStore)
+}
+
+/// [`run`], resuming from and keeping finished jobs in `store`.
+pub fn run_stored(
+    spec: &Compare3dSpec,
+    progress: &(dyn Fn(&JobDone) + Sync),
+    store: &dyn engine::JobStore,
+) -> Result<Vec<Run3dRecord>, ExperimentError> {
+    engine::run_stored(&spec.prepare()?, spec.shard, progress, store)
 }
 
 /// Per-run curves for figures: probability of success over time and the running COP completeness.

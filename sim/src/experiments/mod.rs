@@ -161,11 +161,16 @@ impl ExperimentSpec {
     }
     /// Runs the experiment (its shard) on the current rayon pool.
     pub fn run(&self, progress: &(dyn Fn(&JobDone) + Sync)) -> Result<Outcome, ExperimentError> {
+        self.run_stored(progress, &engine::NoStore)
+    }
+    /// [`ExperimentSpec::run`], taking the jobs `store` holds from an interrupted run of the
+    /// same spec and keeping each new one there as it finishes.
+    pub fn run_stored(&self, progress: &(dyn Fn(&JobDone) + Sync), store: &dyn engine::JobStore) -> Result<Outcome, ExperimentError> {
         Ok(match self {
-            ExperimentSpec::Sweep(s) => Outcome::Sweep(Results::new(s.clone(), grid2d::run(s, progress)?)),
-            ExperimentSpec::Compare2d(s) => Outcome::Compare2d(Results::new(s.clone(), grid2d::run(s, progress)?)),
-            ExperimentSpec::Compare3d(s) => Outcome::Compare3d(Results::new(s.clone(), mission3d::run(s, progress)?)),
-            ExperimentSpec::Frontier(s) => Outcome::Frontier(Results::new(s.clone(), frontier::run(s, progress)?)),
+            ExperimentSpec::Sweep(s) => Outcome::Sweep(Results::new(s.clone(), grid2d::run_stored(s, progress, store)?)),
+            ExperimentSpec::Compare2d(s) => Outcome::Compare2d(Results::new(s.clone(), grid2d::run_stored(s, progress, store)?)),
+            ExperimentSpec::Compare3d(s) => Outcome::Compare3d(Results::new(s.clone(), mission3d::run_stored(s, progress, store)?)),
+            ExperimentSpec::Frontier(s) => Outcome::Frontier(Results::new(s.clone(), frontier::run_stored(s, progress, store)?)),
         })
     }
 }
