@@ -91,14 +91,22 @@ pub struct BoxPanel {
     pub groups: Vec<String>,
     /// Series (legend entries): name and, per group, the sample.
     pub series: Vec<(String, Vec<Vec<f64>>)>,
+    /// The largest value the metric can take (1 for a proportion): the axis is labelled no
+    /// further, a line marks it, and the space above holds the legend.
+    pub upper: Option<f64>,
+    /// A cap the values are clipped to (the 100-epoch limit), drawn as a dashed line with its label.
+    pub cap: Option<(f64, String)>,
 }
 
 fn draw_boxes<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &BoxPanel, legend: bool) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let ymax = p.series.iter().flat_map(|s| s.1.iter().flatten()).cloned().filter(|x| x.is_finite()).fold(0.0_f64, f64::max);
-    let ymax = if ymax > 0.0 { ymax * 1.3 } else { 1.0 };
+    let data_max = p.series.iter().flat_map(|s| s.1.iter().flatten()).cloned().filter(|x| x.is_finite()).fold(0.0_f64, f64::max);
+    let top = p.upper.or(p.cap.as_ref().map(|c| c.0)).map_or(data_max, |u| u.max(data_max));
+    // Headroom above the data (or the bound) for the legend.
+    let ymax = if top > 0.0 { top * 1.3 } else { 1.0 };
+    let label_max = p.upper.unwrap_or(f64::INFINITY);
     let ng = p.groups.len().max(1);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, font(18))
@@ -118,8 +126,35 @@ where
             let k = v.round();
             if (v - k).abs() < 1e-6 && k >= 0.0 { groups.get(k as usize).cloned().unwrap_or_default() } else { String::new() }
         })
-        .y_label_formatter(&move |v| if ymax <= 5.0 { format!("{v:.2}") } else { format!("{v:.0}") })
+        .y_label_formatter(&move |v| {
+            if *v > label_max + 1e-9 {
+                String::new() // a proportion's axis stops at 1
+            } else if ymax <= 5.0 {
+                format!("{v:.2}")
+            } else {
+                format!("{v:.0}")
+            }
+        })
         .draw()?;
+    if let Some(u) = p.upper {
+        chart.draw_series(std::iter::once(PathElement::new(vec![(-0.5, u), (ng as f64 - 0.5, u)], BLACK.mix(0.5).stroke_width(1))))?;
+    }
+    if let Some((c, label)) = &p.cap {
+        // A dashed line: 20 dashes per group, each half of its step.
+        let step = 1.0 / 20.0;
+        let dashes: Vec<PathElement<(f64, f64)>> = (0..ng * 20)
+            .map(|k| {
+                let x0 = -0.5 + k as f64 * step;
+                PathElement::new(vec![(x0, *c), (x0 + step / 2.0, *c)], RED.mix(0.7).stroke_width(2))
+            })
+            .collect();
+        chart.draw_series(dashes)?;
+        chart.draw_series(std::iter::once(Text::new(
+            label.clone(),
+            (ng as f64 - 0.5 - 0.02 * ng as f64, *c),
+            font(13).color(&RED).pos(Pos::new(HPos::Right, VPos::Bottom)),
+        )))?;
+    }
     let ns = p.series.len().max(1) as f64;
     let slot = 0.8 / ns;
     let half = slot * 0.35;
@@ -204,6 +239,8 @@ pub fn metric_panel<R: Comparable>(records: &[R], m: &MetricDef<R>, groups: &[(S
         Better::Neither => "",
     };
     BoxPanel {
+        upper: matches!(m.bounds, sarbox_sim::metrics::stats::Bounds::Unit).then_some(1.0),
+        cap: None,
         title: format!("{}{better}", m.label),
         y_label: m.label.to_string(),
         groups: groups.iter().map(|g| g.1.clone()).collect(),
@@ -251,10 +288,18 @@ pub fn compare2d_figure(
     }
     let groups: Vec<(String, String)> = r.spec.beliefs.iter().map(|b| (b.label().to_string(), b.label().to_string())).collect();
     let arms: Vec<String> = r.spec.planners.iter().map(|p| p.name().to_string()).collect();
+    let limit = r.spec.scenario.epoch_limit;
     let panels: Vec<BoxPanel> = ["epochs", "steps", "distance_m"]
         .iter()
         .filter_map(|n| metric(&METRICS_2D, n))
-        .map(|m| metric_panel(&r.records, m, &groups, &arms))
+        .map(|m| {
+            let mut p = metric_panel(&r.records, m, &groups, &arms);
+            if m.name == "epochs" {
+                p.upper = Some(f64::from(limit));
+                p.cap = Some((f64::from(limit), format!("limit: {limit} epochs (runs that hit it count as {limit})")));
+            }
+            p
+        })
         .collect();
     box_figure(base, &format!("2D planner comparison ({} runs)", r.records.len()), &panels)
 }
@@ -390,5 +435,23 @@ pub fn experiment_figures(dir: &Path, outcome: &Outcome) -> Result<Vec<PathBuf>,
         Outcome::Compare2d(r) => compare2d_figure(&dir.join("compare"), r),
         Outcome::Compare3d(r) => compare3d_figures(dir, r),
         Outcome::Frontier(r) => super::frontier_figure(&dir.join("frontier"), r),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 12 (11): a proportion's axis stops at 1 (the bound is drawn, labels end there) and
+    /// the 2D epochs panel marks the epoch cap; unbounded metrics keep a free axis.
+    #[test]
+    fn proportions_are_bounded_at_one_and_times_are_not() {
+        let groups = vec![("g".to_string(), "g".to_string())];
+        let arms = vec!["shrinking".to_string()];
+        let m = |name: &str| METRICS_3D.iter().find(|m| m.name == name).unwrap();
+        let p = metric_panel::<Run3dRecord>(&[], m("completeness"), &groups, &arms);
+        assert_eq!(p.upper, Some(1.0));
+        assert_eq!(p.series[0].0, "Shrinking POMCP", "legends use the planners' names");
+        assert_eq!(metric_panel::<Run3dRecord>(&[], m("latency_mean_s"), &groups, &arms).upper, None);
     }
 }

@@ -171,6 +171,7 @@ enum Mark {
     Hexagon(RGBColor, bool),
     Numbered(RGBColor),
     Triangle(RGBColor),
+    Square(RGBColor),
 }
 
 fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, title: &str, entries: &[(Mark, String)]) -> DrawResult
@@ -212,6 +213,10 @@ where
             }
             Mark::Triangle(c) => {
                 area.draw(&Polygon::new(vec![(cx, cy - 8), (cx - 8, cy + 7), (cx + 8, cy + 7)], c.filled()))?;
+            }
+            Mark::Square(c) => {
+                area.draw(&Rectangle::new([(cx - 7, cy - 7), (cx + 7, cy + 7)], c.filled()))?;
+                area.draw(&Rectangle::new([(cx - 7, cy - 7), (cx + 7, cy + 7)], BLACK.stroke_width(1)))?;
             }
         }
         area.draw(&Text::new(label.clone(), (x + 32, cy - 8), font(15)))?;

@@ -100,7 +100,10 @@ where
     let (map_area, legend_area) = root.split_horizontally(900);
     let l = world.map.size_m;
     let mut chart = ChartBuilder::on(&map_area)
-        .caption(format!("{} — {} (seed {}), {:.0} s", world.name, report.planner, report.seed, report.duration_s), font(22))
+        .caption(
+            format!("{} — {} (seed {}), {:.0} s", world.name, planner_label(&report.planner), report.seed, report.duration_s),
+            font(22),
+        )
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -179,6 +182,19 @@ where
     let s = world.start.position;
     chart.draw_series(std::iter::once(EmptyElement::at((s.x, s.y)) + Polygon::new(vec![(0, -10), (-9, 7), (9, 7)], START.filled())))?;
     legend.push((Mark::Triangle(START), "start".into()));
+    // Where the mission ended (a square: the path's other end).
+    if let Some(e) = report.trajectory.last() {
+        let p = (e.position.x, e.position.y);
+        chart.draw_series(std::iter::once(EmptyElement::at(p) + Rectangle::new([(-8, -8), (8, 8)], START.filled())))?;
+        chart.draw_series(std::iter::once(EmptyElement::at(p) + Rectangle::new([(-8, -8), (8, 8)], BLACK.stroke_width(1))))?;
+        // "AllReported" -> "all reported".
+        let why: String = format!("{:?}", report.end)
+            .chars()
+            .enumerate()
+            .flat_map(|(k, c)| if c.is_uppercase() && k > 0 { vec![' ', c.to_ascii_lowercase()] } else { vec![c.to_ascii_lowercase()] })
+            .collect();
+        legend.push((Mark::Square(START), format!("end ({:.0} s, {why})", report.duration_s)));
+    }
     // Vehicles: targets of interest filled hexagons, distractors outlined.
     let hex = (l / 70.0).max(1.5);
     for v in &world.vehicles {
@@ -219,9 +235,15 @@ where
     Ok(())
 }
 
+/// A planner's human-readable name ("Shrinking POMCP" for `shrinking`); a user's planner keeps its own.
+fn planner_label(name: &str) -> String {
+    sarbox_planner::PlannerKind::from_name(name).map_or_else(|| name.to_string(), |k| k.label().to_string())
+}
+
 /// The paper's path plot of one run: `base.png` and `base.svg`.
 pub fn path_figure(base: &Path, world: &World, report: &MissionReport) -> Result<Vec<PathBuf>, PlotError> {
-    render_both!(base, (1240, 900), draw_path_plot(world, report))
+    // The map square takes 900 px; the legend a quarter of the width.
+    render_both!(base, (1200, 900), draw_path_plot(world, report))
 }
 
 // ------------------------------------------------------------------------------------------
