@@ -117,8 +117,17 @@ fn hundreds_of_thousands_of_buildings_hit_the_object_limit() {
     let n = limits::MAX_OBJECTS * 2;
     let b = "(center: (x: 1, y: 1), size: (x: 1, y: 1), height_m: 1),".repeat(n);
     let text = SMALL.replacen("buildings: [", &format!("buildings: [{b}"), 1);
-    let e = load(&text, "many.ron").expect_err("too many buildings").to_string();
-    assert!(e.contains("buildings") && e.contains(&limits::MAX_OBJECTS.to_string()), "{e}");
+    let err = load(&text, "many.ron").expect_err("too many buildings");
+    // Refused while parsing (issue 12, item 9): at entry MAX_OBJECTS + 1, before the world is
+    // built, so memory stays bounded however long the list (a 67 MB file of 10^6 buildings
+    // peaked at 1.7 GB when the count was checked after parsing; 75 MB now).
+    assert!(matches!(err, WorldError::Syntax { .. }), "{err:?}");
+    let e = err.to_string();
+    assert!(e.contains("`buildings`: this list has more than") && e.contains(&limits::MAX_OBJECTS.to_string()), "{e}");
+    // The same for every list, and for a raster belief longer than the largest grid.
+    let t = "(position: (x: 50, y: 50)),".repeat(limits::MAX_OBJECTS + 1);
+    let e = load(&SMALL.replacen("trees: [", &format!("trees: [{t}"), 1), "trees.ron").expect_err("too many trees").to_string();
+    assert!(e.contains("`trees`: this list has more than"), "{e}");
 }
 
 #[test]

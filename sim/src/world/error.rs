@@ -216,7 +216,29 @@ pub(crate) fn syntax(text: &str, source_name: &str, e: &ron::error::SpannedError
             None => format!("{message}: expected {range}"),
         };
     }
+    if message.starts_with("this list has more than")
+        && let Some(field) = list_field_before(text, off)
+    {
+        message = format!("`{field}`: {message}");
+    }
     WorldError::Syntax { source_name: source_name.to_string(), location, message, snippet: snippet(text, off, width.max(1)) }
+}
+
+/// The field whose list `[` encloses byte `off` (`buildings` in `buildings: [ ... ]`), if any.
+fn list_field_before(text: &str, off: usize) -> Option<String> {
+    let bytes = text.as_bytes();
+    let mut depth = 0usize;
+    let mut k = off.min(bytes.len());
+    while k > 0 {
+        k -= 1;
+        match bytes[k] {
+            b']' => depth += 1,
+            b'[' if depth > 0 => depth -= 1,
+            b'[' => return field_before(text, k),
+            _ => {}
+        }
+    }
+    None
 }
 
 /// The identifier of the `name:` that precedes byte `off` on its line, if any.

@@ -50,19 +50,19 @@ pub struct World {
     #[serde(default)]
     pub mission: MissionSpec,
     /// Box-shaped buildings.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "bounded_list")]
     pub buildings: Vec<Building>,
     /// Trees: a trunk cylinder with a canopy cylinder on top.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "bounded_list")]
     pub trees: Vec<Tree>,
     /// No-fly volumes, each with an altitude band and an optional time window.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "bounded_list")]
     pub no_fly: Vec<NoFlyZone>,
     /// Every vehicle on the ground, targets and distractors alike.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "bounded_list")]
     pub vehicles: Vec<Vehicle>,
     /// What the mission searches for: vehicles matching any entry are targets.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "bounded_list")]
     pub interest: Vec<EntityOfInterest>,
     /// Initial belief over the planning grid.
     #[serde(default)]
@@ -570,11 +570,11 @@ pub enum BeliefSpec {
     #[default]
     Uniform,
     /// Sum of Gaussian bumps.
-    Peaks(Vec<Peak>),
+    Peaks(#[serde(deserialize_with = "bounded_list")] Vec<Peak>),
     /// Mass proportional to the area each cell shares with weighted polygons; zero elsewhere.
-    Polygons(Vec<RegionOfInterest>),
+    Polygons(#[serde(deserialize_with = "bounded_list")] Vec<RegionOfInterest>),
     /// Raw non-negative weights, row-major from the south-west cell (index j * N + i), N² values.
-    Raster(Vec<f64>),
+    Raster(#[serde(deserialize_with = "bounded_raster")] Vec<f64>),
 }
 
 /// Forward camera, fixed to the drone and yawing with it.
@@ -822,4 +822,50 @@ impl Default for QuadrotorSpec {
     fn default() -> Self {
         Self { max_speed_mps: 8.0, max_accel_mps2: 4.0, max_climb_mps: 3.0, radius_m: 0.6 }
     }
+}
+
+/// Deserialises a list of at most `max` entries, refusing it at entry `max + 1`: a huge file is
+/// refused while it is read, before its objects are built, so peak memory stays near what `max`
+/// entries take instead of growing with the file.
+fn bounded_seq<'de, D, T>(d: D, max: usize, what: &'static str) -> Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    struct Bounded<T> {
+        max: usize,
+        what: &'static str,
+        item: std::marker::PhantomData<T>,
+    }
+    impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for Bounded<T> {
+        type Value = Vec<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "a list of at most {} entries", self.max)
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<T>, A::Error> {
+            let mut out = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1024));
+            while let Some(x) = seq.next_element()? {
+                if out.len() == self.max {
+                    return Err(serde::de::Error::custom(format!(
+                        "this list has more than {} entries; the limit is {} ({})",
+                        self.max, self.max, self.what
+                    )));
+                }
+                out.push(x);
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_seq(Bounded { max, what, item: std::marker::PhantomData })
+}
+
+/// [`bounded_seq`] at `limits::MAX_OBJECTS` (buildings, trees, no-fly zones, vehicles, interest, peaks, regions).
+fn bounded_list<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Vec<T>, D::Error> {
+    bounded_seq(d, super::limits::MAX_OBJECTS, "limits::MAX_OBJECTS per list")
+}
+
+/// [`bounded_seq`] at N² for the largest grid (a raster belief has one weight per cell).
+fn bounded_raster<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let n = usize::from(super::limits::MAX_GRID_N);
+    bounded_seq(d, n * n, "one weight per cell of the largest grid, limits::MAX_GRID_N²")
 }
