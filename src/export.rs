@@ -372,17 +372,8 @@ pub fn geofence(world: &World, frame: &GeoFrame) -> Value {
             NoFlyShape::Cylinder { center, radius_m } => {
                 circles.push(json!({ "circle": { "center": ll(*center), "radius": round2(*radius_m) }, "inclusion": false, "version": 1 }))
             }
-            NoFlyShape::Box { center, size, yaw_deg } => {
-                let (c, sn) = (yaw_deg.to_radians().cos(), yaw_deg.to_radians().sin());
-                let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(u, v): (f64, f64)| {
-                    let (dx, dy) = (u * size.x / 2.0, v * size.y / 2.0);
-                    ll(Point2::new(center.x + c * dx - sn * dy, center.y + sn * dx + c * dy))
-                });
-                polygons.push(json!({ "polygon": corners.to_vec(), "inclusion": false, "version": 1 }));
-            }
-            NoFlyShape::Polygon { points } => {
-                polygons.push(json!({ "polygon": points.iter().map(|p| ll(*p)).collect::<Vec<_>>(), "inclusion": false, "version": 1 }))
-            }
+            shape @ (NoFlyShape::Box { .. } | NoFlyShape::Polygon { .. }) => polygons
+                .push(json!({ "polygon": footprint(shape).into_iter().map(ll).collect::<Vec<_>>(), "inclusion": false, "version": 1 })),
         }
     }
     json!({ "version": 2, "circles": circles, "polygons": polygons })
