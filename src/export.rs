@@ -18,11 +18,13 @@
 //! obstacles with the drone's radius and against the no-fly volumes active while it was flown.
 //! A path with a leg that fails is refused ([`ExportError::UnsafeLeg`]), never written.
 
+use sarbox_planner::geom::distance;
 use sarbox_planner::{Point2, Point3};
 use sarbox_sim::mission::{MissionReport, TrajectorySample};
 use sarbox_sim::physics::navigator::{Navigator, NavigatorConfig};
 use sarbox_sim::physics::quadrotor::QuadrotorLimits;
 use sarbox_sim::physics::scene::Scene;
+use sarbox_sim::world::geometry::rect_corners;
 use sarbox_sim::world::{GeoOrigin, NoFlyShape, World};
 use serde_json::{Value, json};
 use thiserror::Error;
@@ -401,7 +403,7 @@ pub fn qgc_plan(world: &World, report: &MissionReport, source: PathSource, end: 
     let mut pts: Vec<Point3> = safe.points.iter().map(|p| p.position).collect();
     let home = world.start.position;
     // The take-off climbs straight up: a first point over the take-off spot is that climb.
-    if pts.first().is_some_and(|p| distance2(p.xy(), home) < MIN_LEG_M) {
+    if pts.first().is_some_and(|p| distance(&p.xy(), &home) < MIN_LEG_M) {
         let first = pts.remove(0);
         if pts.is_empty() {
             pts.push(first);
@@ -462,10 +464,6 @@ pub fn qgc_plan(world: &World, report: &MissionReport, source: PathSource, end: 
     }))
 }
 
-fn distance2(a: Point2, b: Point2) -> f64 {
-    (a - b).norm()
-}
-
 fn lon_lat_alt(frame: &GeoFrame, p: Point3) -> Value {
     let (lat, lon) = frame.to_lat_lon(p.xy());
     json!([round7(lon), round7(lat), round2(p.z)])
@@ -494,16 +492,7 @@ fn ring(frame: &GeoFrame, pts: &[Point2]) -> Value {
 fn footprint(shape: &NoFlyShape) -> Vec<Point2> {
     match shape {
         NoFlyShape::Polygon { points } => points.clone(),
-        NoFlyShape::Box { center, size, yaw_deg } => {
-            let (c, sn) = (yaw_deg.to_radians().cos(), yaw_deg.to_radians().sin());
-            [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-                .iter()
-                .map(|(u, v): &(f64, f64)| {
-                    let (dx, dy) = (u * size.x / 2.0, v * size.y / 2.0);
-                    Point2::new(center.x + c * dx - sn * dy, center.y + sn * dx + c * dy)
-                })
-                .collect()
-        }
+        NoFlyShape::Box { center, size, yaw_deg } => rect_corners(*center, *size, *yaw_deg).to_vec(),
         NoFlyShape::Cylinder { center, radius_m } => {
             let n = 32;
             let r = radius_m / (std::f64::consts::PI / n as f64).cos();

@@ -33,8 +33,9 @@ pub struct SearchState {
     pub targets: Vec<u32>,
     /// Bit t set when target t is captured.
     pub captured: u64,
-    /// Cells entered since the root, in order (row-major indices, repeats kept): the
-    /// simulation's own misses, which the expected leaf value conditions on.
+    /// Cells with belief mass entered since the root, in order (row-major indices, repeats
+    /// kept): the simulation's own misses, which the expected leaf value conditions on. Kept
+    /// only under [`RolloutKind::ExpectedAStar`] (empty otherwise: no cost in the other leaves).
     pub entered: Vec<u32>,
 }
 
@@ -45,7 +46,6 @@ impl SearchState {
     }
     /// Marks cell index `k` visited; returns true if it was new.
     pub fn visit(&mut self, k: usize) -> bool {
-        self.entered.push(k as u32);
         let was = self.is_visited(k);
         self.visited[k / 64] |= 1 << (k % 64);
         !was
@@ -206,10 +206,10 @@ impl SearchPomdp<'_> {
         let mut missed: Vec<(usize, f64)> = Vec::new();
         let mut lost = 0.0;
         for (i, k) in s.entered.iter().enumerate() {
-            let p = self.p_norm[*k as usize];
-            if p <= 0.0 || s.entered[..i].contains(k) {
-                continue;
+            if s.entered[..i].contains(k) {
+                continue; // counted at its first entry
             }
+            let p = self.p_norm[*k as usize];
             let kept = miss.powi(s.entered.iter().filter(|e| *e == k).count() as i32);
             lost += p * (1.0 - kept);
             let moves = self.distances.lookup(s.pos, self.grid.cell(*k as usize)).map(|l| l / self.grid.cell_size());
@@ -256,11 +256,12 @@ impl SearchPomdp<'_> {
         if depth >= cfg.max_depth || s.all_captured() {
             return 0.0;
         }
-        let legal: Vec<usize> = (0..4).filter(|a| self.target_cell(s.cell, *a).is_some()).collect();
-        if legal.is_empty() {
+        let legal = |a: &usize| self.target_cell(s.cell, *a).is_some();
+        let n = (0..4).filter(legal).count();
+        if n == 0 {
             return 0.0;
         }
-        let a = legal[rng.random_range(0..legal.len())];
+        let Some(a) = (0..4).filter(legal).nth(rng.random_range(0..n)) else { return 0.0 };
         let from = s.pos;
         let mut next = s.clone();
         let st = self.step(&mut next, a, rng);
@@ -343,6 +344,9 @@ impl Pomdp for SearchPomdp<'_> {
         let k = self.grid.index(next);
         s.pos = self.cells.waypoint(next, s.pos).map(|w| w.xy()).unwrap_or_else(|| self.grid.center(next));
         s.cell = next;
+        if self.rollout == RolloutKind::ExpectedAStar && self.p_norm[k] > 0.0 {
+            s.entered.push(k as u32);
+        }
         let mut reward = 0.0;
         if s.visit(k) {
             reward += self.alpha * self.token[k];

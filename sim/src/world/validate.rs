@@ -31,6 +31,12 @@ pub mod limits {
 
 use limits::*;
 
+/// A distance to move in a hint, rounded up to the printed 0.1 m and never below it (an object
+/// exactly on a wall must still move).
+fn move_at_least(d_m: f64) -> f64 {
+    ((d_m * 10.0).ceil() / 10.0).max(0.1)
+}
+
 struct V {
     issues: Vec<Issue>,
     dropped: usize,
@@ -263,8 +269,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
                                 "{role} ({:?} {:?}) is inside buildings[{j}]; move it at least {:.1} m",
                                 veh.colour,
                                 veh.class,
-                                // Round up to the printed precision: a vehicle on the wall must move 0.1 m.
-                                ((escape_distance(veh.position, b) * 10.0).ceil() / 10.0).max(0.1)
+                                move_at_least(escape_distance(veh.position, b))
                             ),
                         );
                     }
@@ -280,7 +285,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
                             format!("{p}.position"),
                             format!(
                                 "{role} is inside the trunk of trees[{j}]; move it at least {:.1} m",
-                                ((t.trunk_radius_m - d) * 10.0).ceil().max(1.0) / 10.0
+                                move_at_least(t.trunk_radius_m - d)
                             ),
                         );
                     } else if role == "target" && d <= t.canopy_radius_m {
@@ -288,7 +293,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
                             format!("{p}.position"),
                             format!(
                                 "target is under the canopy of trees[{j}] and can never be seen from the air; move it at least {:.1} m",
-                                ((t.canopy_radius_m - d) * 10.0).ceil().max(1.0) / 10.0
+                                move_at_least(t.canopy_radius_m - d)
                             ),
                         );
                     }
