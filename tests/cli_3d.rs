@@ -33,8 +33,8 @@ fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
     let out = sarbox(tmp.path(), &a);
     ok(&out);
     let md = String::from_utf8_lossy(&out.stdout);
-    assert!(md.contains("### small") && md.contains("| shrinking | 2 |") && md.contains("| lawnmower | 2 |"), "{md}");
-    assert!(md.contains("Paired on the same seeds (Planner − lawnmower)"), "{md}");
+    assert!(md.contains("### small") && md.contains("| Shrinking POMCP | 2 |") && md.contains("| Lawnmower | 2 |"), "{md}");
+    assert!(md.contains("Paired on the same seeds (Planner − Lawnmower)"), "{md}");
     let dir = tmp.path().join("c3d");
     for f in [
         "experiment.ron",
@@ -74,6 +74,23 @@ fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
         assert!(listed.contains(f), "{listed}");
     }
     assert!(!std::fs::read_dir(&dir).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().starts_with(".plot-tmp")));
+    // Issue 12 (11): the success figure's legend sits in its own strip above every panel, so it
+    // cannot cover a curve: each planner's legend text is higher up than the panel's caption.
+    let svg = std::fs::read_to_string(dir.join("success.svg")).unwrap();
+    let text_y = |label: &str| -> Vec<f64> {
+        let lines: Vec<&str> = svg.lines().collect();
+        (1..lines.len())
+            .filter(|&i| lines[i].trim() == label)
+            .filter_map(|i| lines[i - 1].split(" y=\"").nth(1)?.split('"').next()?.parse().ok())
+            .collect()
+    };
+    let caption = text_y("small");
+    assert_eq!(caption.len(), 1, "one panel caption");
+    for name in ["Shrinking POMCP", "Lawnmower"] {
+        let y = text_y(name);
+        assert_eq!(y.len(), 1, "{name} appears once, in the legend");
+        assert!(y[0] < caption[0], "{name}'s legend (y {}) is above the panel (caption y {})", y[0], caption[0]);
+    }
 
     // The folder's experiment.ron repeats the run exactly (timing aside).
     let out =
@@ -214,7 +231,7 @@ fn perceptions_flag_runs_the_planner_by_perception_grid() {
     );
     ok(&out);
     let md = String::from_utf8_lossy(&out.stdout);
-    assert!(md.contains("| shrinking · open-vocabulary | 2 |") && md.contains("### Planner × perception"), "{md}");
+    assert!(md.contains("| Shrinking POMCP · open-vocabulary | 2 |") && md.contains("### Planner × perception"), "{md}");
     assert_eq!(result_json(&tmp.path().join("p")).records.len(), 8);
     let bad = sarbox(tmp.path(), &["compare", "--sim", "3d", "--perceptions", "yolo"]);
     assert_eq!(bad.status.code(), Some(2));
@@ -244,12 +261,14 @@ fn compare_3d_charges_planning_by_the_clock_it_is_given() {
     for r in &spot {
         assert!(r.deterministic);
         match r.planner {
-            PlannerKind::Shrinking => assert!(r.planning_charged_s > 1.0 && r.planning_waited_s == r.planning_charged_s, "{r:?}"),
+            Some(PlannerKind::Shrinking) => assert!(r.planning_charged_s > 1.0 && r.planning_waited_s == r.planning_charged_s, "{r:?}"),
             _ => assert_eq!(r.planning_charged_s, 0.0, "the lawnmower does no search"),
         }
     }
-    let waited = |rs: &[Run3dRecord]| rs.iter().filter(|r| r.planner == PlannerKind::Shrinking).map(|r| r.planning_waited_s).sum::<f64>();
-    let charged = |rs: &[Run3dRecord]| rs.iter().filter(|r| r.planner == PlannerKind::Shrinking).map(|r| r.planning_charged_s).sum::<f64>();
+    let waited =
+        |rs: &[Run3dRecord]| rs.iter().filter(|r| r.planner == Some(PlannerKind::Shrinking)).map(|r| r.planning_waited_s).sum::<f64>();
+    let charged =
+        |rs: &[Run3dRecord]| rs.iter().filter(|r| r.planner == Some(PlannerKind::Shrinking)).map(|r| r.planning_charged_s).sum::<f64>();
     assert!(waited(&pwf) < charged(&pwf), "planning while flying hides part of the charge: waited {} of {}", waited(&pwf), charged(&pwf));
     let (measured, md) = fly("measured", &["--planning-cost", "measured:1"]);
     assert!(measured.iter().all(|r| !r.deterministic), "a measured clock is never deterministic");

@@ -25,7 +25,7 @@ fn three_compare_shards_merge_into_the_unsharded_run() {
     let out = sarbox(tmp.path(), &whole);
     ok(&out);
     let md = String::from_utf8_lossy(&out.stdout);
-    assert!(md.contains("| shrinking |") && md.contains("Paired on the same seeds (Planner − lawnmower)"), "{md}");
+    assert!(md.contains("| Shrinking POMCP |") && md.contains("Paired on the same seeds (Planner − Lawnmower)"), "{md}");
     for f in ["experiment.ron", "records.jsonl", "records.csv", "summary.md", "summary.csv", "paired.csv", "compare.png", "compare.svg"] {
         assert!(tmp.path().join("whole").join(f).is_file(), "{f}");
     }
@@ -92,4 +92,13 @@ fn sweep_writes_table_and_heatmap_and_redraws() {
     std::fs::remove_file(dir.join("sweep.png")).unwrap();
     ok(&sarbox(tmp.path(), &["plot", "sw"]));
     assert!(dir.join("sweep.png").is_file() && dir.join("sweep.svg").is_file());
+    // Issue 12 (11): each column (belief) has a colour bar labelled with its own range.
+    let svg = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
+    let ends: Vec<&str> = svg.lines().map(str::trim).filter(|l| l.ends_with(" epochs") && l.parse::<f64>().is_err()).collect();
+    assert_eq!(ends.len(), 2, "one colour bar end label per belief: {ends:?}");
+    let tab = r.spec.table(&r.records);
+    for (b, end) in r.spec.beliefs.iter().zip(&ends) {
+        let hi = r.spec.cells().iter().filter_map(|(d, a)| tab.epochs(*d, *a, *b)).map(|x| x.mean).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(*end, format!("{hi:.1} epochs"), "the bar of {b:?} ends at the column's highest mean");
+    }
 }

@@ -114,7 +114,7 @@ fn shrinking_is_as_complete_and_reports_sooner_than_lawnmower() {
 #[test]
 fn every_run_keeps_the_no_collision_and_no_fly_invariants() {
     for r in &result().records {
-        assert_eq!(r.violations, 0, "{} {} seed {}: {} invariant violations", r.world, r.planner.name(), r.seed, r.violations);
+        assert_eq!(r.violations, 0, "{} {} seed {}: {} invariant violations", r.world, r.planner_name(), r.seed, r.violations);
         assert!(r.targets > 0 && r.completeness.is_some() && r.latency_mean_s.is_some(), "{} has targets to score", r.world);
     }
 }
@@ -136,7 +136,7 @@ fn the_same_seed_gives_the_same_run_twice() {
         .collect();
     for ((i, j), again) in jobs.iter().zip(again) {
         let first = res.records[*i].without_timing();
-        assert_eq!(again, first, "job {i} ({} {} seed {}) differs between two flights", first.world, first.planner.name(), j.seed);
+        assert_eq!(again, first, "job {i} ({} {} seed {}) differs between two flights", first.world, first.planner_name(), j.seed);
     }
 }
 

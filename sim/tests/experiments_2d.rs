@@ -164,8 +164,8 @@ fn compare_is_identical_on_one_and_two_threads_with_paired_differences() {
 
     let md = t.to_markdown("Planner");
     assert!(md.contains("### One Peak") && md.contains("### All groups pooled"), "{md}");
-    assert!(md.contains("| shrinking |") && md.contains("| greedy |"), "{md}");
-    assert!(md.contains("Paired on the same seeds (Planner − lawnmower)"), "{md}");
+    assert!(md.contains("| Shrinking POMCP |") && md.contains("| Greedy |"), "{md}");
+    assert!(md.contains("Paired on the same seeds (Planner − Lawnmower)"), "{md}");
     assert!(md.contains("Wilson"), "the table says how its intervals were made: {md}");
     assert_eq!(t.summary_csv().lines().count(), 1 + 16);
     assert_eq!(t.paired_csv().lines().count(), 1 + 12);

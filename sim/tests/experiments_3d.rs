@@ -3,7 +3,7 @@
 
 use sarbox_planner::PlannerKind;
 use sarbox_sim::experiments::mission3d::{
-    Compare3dSpec, PlannerOverride, Run3dRecord, RunCurves, curves_csv, mean_success_curve, records_csv, run as run3d,
+    ArmPlanner, Compare3dSpec, PlannerOverride, Run3dRecord, RunCurves, curves_csv, mean_success_curve, records_csv, run as run3d,
 };
 use sarbox_sim::experiments::table::ALL_GROUPS;
 use sarbox_sim::experiments::{ExperimentError, MergeError, Results, Shard, engine};
@@ -45,11 +45,11 @@ fn job_order_is_world_then_planner_then_seed_and_shards_partition_it() {
     spec.worlds.push(("small2".into(), small()));
     let jobs = spec.job_list();
     assert_eq!(jobs.len(), 2 * 2 * 2);
-    let key: Vec<(usize, PlannerKind, u64)> = jobs.iter().map(|j| (j.world, j.planner, j.seed)).collect();
-    assert_eq!(key[0], (0, PlannerKind::Shrinking, 7));
-    assert_eq!(key[1], (0, PlannerKind::Shrinking, 8));
-    assert_eq!(key[2], (0, PlannerKind::Lawnmower, 7));
-    assert_eq!(key[4], (1, PlannerKind::Shrinking, 7));
+    let key: Vec<(usize, ArmPlanner, u64)> = jobs.iter().map(|j| (j.world, j.planner, j.seed)).collect();
+    assert_eq!(key[0], (0, ArmPlanner::BuiltIn(PlannerKind::Shrinking), 7));
+    assert_eq!(key[1], (0, ArmPlanner::BuiltIn(PlannerKind::Shrinking), 8));
+    assert_eq!(key[2], (0, ArmPlanner::BuiltIn(PlannerKind::Lawnmower), 7));
+    assert_eq!(key[4], (1, ArmPlanner::BuiltIn(PlannerKind::Shrinking), 7));
     let mut seen = vec![0; jobs.len()];
     for k in 0..3 {
         let shard = Shard::new(k, 3).unwrap();
@@ -86,7 +86,12 @@ fn results_are_identical_on_one_and_two_threads_and_in_job_order() {
     assert!(a.iter().enumerate().all(|(i, r)| r.job == i));
     assert_eq!(
         a.iter().map(|r| (r.planner, r.seed)).collect::<Vec<_>>(),
-        vec![(PlannerKind::Shrinking, 7), (PlannerKind::Shrinking, 8), (PlannerKind::Lawnmower, 7), (PlannerKind::Lawnmower, 8)]
+        vec![
+            (Some(PlannerKind::Shrinking), 7),
+            (Some(PlannerKind::Shrinking), 8),
+            (Some(PlannerKind::Lawnmower), 7),
+            (Some(PlannerKind::Lawnmower), 8)
+        ]
     );
     for r in &a {
         assert_eq!(r.violations, 0, "{:?} seed {}", r.planner, r.seed);
@@ -99,21 +104,21 @@ fn results_are_identical_on_one_and_two_threads_and_in_job_order() {
     let t = spec.table(&a);
     let row = t.row("small", "shrinking").unwrap();
     assert_eq!(row.runs, 2);
-    let mean = a.iter().filter(|r| r.planner == PlannerKind::Shrinking).filter_map(|r| r.completeness).sum::<f64>() / 2.0;
+    let mean = a.iter().filter(|r| r.planner == Some(PlannerKind::Shrinking)).filter_map(|r| r.completeness).sum::<f64>() / 2.0;
     assert!((t.summary(row, "completeness").unwrap().mean - mean).abs() < 1e-12);
     let p = t.paired_row("small", "shrinking").unwrap();
     assert_eq!((p.pairs, p.baseline.as_str()), (2, "lawnmower"));
     assert!(t.paired_row("small", "lawnmower").is_none(), "the baseline is not compared with itself");
     assert!(t.row(ALL_GROUPS, "shrinking").is_none(), "one world: no pooled rows");
     // Figure data: the mean success curve covers 0..=time limit at 1 s.
-    let lm: Vec<&Run3dRecord> = a.iter().filter(|r| r.planner == PlannerKind::Lawnmower).collect();
+    let lm: Vec<&Run3dRecord> = a.iter().filter(|r| r.planner == Some(PlannerKind::Lawnmower)).collect();
     let curve = mean_success_curve(&lm, 120.0);
     assert_eq!(curve.len(), 121);
     assert!(curve.windows(2).all(|w| w[1].0 - w[0].0 == 1.0));
     // Text outputs are well formed.
     let md = t.to_markdown("Planner");
     assert!(
-        md.contains("### small") && md.contains("| shrinking |") && md.contains("Paired on the same seeds (Planner − lawnmower)"),
+        md.contains("### small") && md.contains("| Shrinking POMCP |") && md.contains("Paired on the same seeds (Planner − Lawnmower)"),
         "{md}"
     );
     let csv = records_csv(&a);
@@ -218,7 +223,8 @@ fn run(job: usize, world: &str, planner: PlannerKind, seed: u64, compl: Option<f
     Run3dRecord {
         job,
         world: world.into(),
-        planner,
+        planner: Some(planner),
+        user_planner: None,
         arm: planner.name().into(),
         perception: Default::default(),
         seed_index: seed as u32,
@@ -315,7 +321,7 @@ fn paired_rows_on_a_constructed_case() {
     assert_eq!((acc.n, acc.skipped), (2, 1));
     assert_eq!(t.row(ALL_GROUPS, s.name()).unwrap().runs, 6);
     assert_eq!(t.row("b", l.name()).unwrap().runs, 2);
-    let sa: Vec<&Run3dRecord> = res.records.iter().filter(|r| r.world == "a" && r.planner == s).collect();
+    let sa: Vec<&Run3dRecord> = res.records.iter().filter(|r| r.world == "a" && r.planner == Some(s)).collect();
     assert_eq!(mean_success_curve(&sa, 300.0)[5], (5.0, 0.5), "a curve keeps its last value");
     let md = t.to_markdown("Planner");
     assert!(md.contains("### All groups pooled") && md.contains("(2 of 3 runs)"), "{md}");
@@ -372,8 +378,8 @@ fn perception_models_multiply_the_arms_and_change_what_is_seen() {
     let t = spec.table(&rs);
     assert_eq!(t.baseline.as_deref(), Some("lawnmower · strong"));
     let md = spec.perception_markdown(&rs);
-    assert!(md.contains("### Planner × perception") && md.contains("| Δ planner (shrinking − lawnmower) |"), "{md}");
-    assert!(md.contains("The paper's comparison, shrinking · strong − lawnmower · open-vocabulary"), "{md}");
+    assert!(md.contains("### Planner × perception") && md.contains("| Δ planner (Shrinking POMCP − Lawnmower) |"), "{md}");
+    assert!(md.contains("The paper's comparison, Shrinking POMCP · strong − Lawnmower · open-vocabulary"), "{md}");
     // One perception model: labels and jobs as before (so old specs and results keep their meaning).
     assert_eq!(tiny().arm_labels(), ["shrinking", "lawnmower"]);
     assert!(tiny().perception_markdown(&rs).is_empty());

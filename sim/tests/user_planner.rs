@@ -49,3 +49,89 @@ fn a_plan_step_outside_the_grid_or_off_the_map_is_refused_with_its_reason() {
         assert!(r.violations.is_empty(), "the fallback flew safely");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// A user's planner in the paired 3D comparison (issue 12: "a public way to put a user's planner
+// into compare").
+// ---------------------------------------------------------------------------------------------
+
+use sarbox_planner::{Lawnmower, PlannerConfig, PlannerKind};
+use sarbox_sim::experiments::engine::NoStore;
+use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride, Run3dRecord, UserPlanner, run_with};
+
+/// The built-in lawnmower under a user's name.
+fn my_lawnmower(name: &str) -> UserPlanner {
+    UserPlanner::new(name, |setup| {
+        let cfg = PlannerConfig { kind: PlannerKind::Lawnmower, ..setup.world().planner_config() };
+        Ok(Box::new(Lawnmower::new(cfg)) as Box<dyn Planner + Send>)
+    })
+}
+
+/// Always fails: every epoch must fall back to the built-in lawnmower, nothing crashes.
+struct Broken;
+impl Planner for Broken {
+    fn name(&self) -> &str {
+        "broken"
+    }
+    fn plan(&mut self, _obs: &Observation<'_>, _rng: &mut SimRng) -> Result<Plan, PlannerError> {
+        Err(PlannerError::param("broken", "this planner always fails"))
+    }
+}
+
+fn spec_with_users(users: &[&str]) -> Compare3dSpec {
+    let mut spec = Compare3dSpec::new(vec![("small".into(), small())], 3);
+    spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
+    spec.overrides = vec![PlannerOverride { iterations: Some(200), ..Default::default() }];
+    spec.seed_base = 11;
+    spec.user_planners = users.iter().map(|s| s.to_string()).collect();
+    spec
+}
+
+#[test]
+fn a_user_planner_enters_the_paired_comparison_next_to_the_built_in_ones() {
+    let spec = spec_with_users(&["my_lawnmower", "broken"]);
+    let users = [my_lawnmower("my_lawnmower"), UserPlanner::new("broken", |_| Ok(Box::new(Broken) as Box<dyn Planner + Send>))];
+    let recs = run_with(&spec, &users, &|_| {}, &NoStore).expect("the comparison runs");
+    assert_eq!(recs.len(), 4 * 3, "four arms x three seeds");
+    let arm = |a: &str| recs.iter().filter(|r| r.arm == a).collect::<Vec<&Run3dRecord>>();
+    let (lm, mine, broken) = (arm("lawnmower"), arm("my_lawnmower"), arm("broken"));
+    assert_eq!(mine.len(), 3);
+    for (a, b) in lm.iter().zip(&mine) {
+        assert_eq!(a.seed, b.seed, "paired on the same seeds");
+        assert_eq!(a.fingerprint, b.fingerprint, "the same planner on the same seed flies the same mission");
+        assert_eq!((b.planner, b.user_planner.as_deref(), b.planner_name()), (None, Some("my_lawnmower"), "my_lawnmower"));
+    }
+    for r in &broken {
+        assert_eq!(r.fallback_epochs, r.epochs, "every epoch of a failing planner falls back");
+        assert!(r.epochs > 0 && r.violations == 0);
+    }
+    // The comparison table pairs the user arms against the baseline like any planner.
+    let table = spec.table(&recs);
+    let p = table.paired_row("small", "my_lawnmower").expect("a paired row for the user planner");
+    assert_eq!(p.pairs, 3);
+    assert!(table.to_markdown("Planner").contains("my_lawnmower"));
+    // Records keep the user planner's name through JSON (journals, merge).
+    let back: Run3dRecord = serde_json::from_str(&serde_json::to_string(mine[0]).unwrap()).unwrap();
+    assert_eq!(&back, mine[0]);
+    // The same on two threads, bit for bit.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let again = pool.install(|| run_with(&spec, &users, &|_| {}, &NoStore)).unwrap();
+    let strip = |v: &[Run3dRecord]| v.iter().map(|r| (r.arm.clone(), r.seed, r.fingerprint)).collect::<Vec<_>>();
+    assert_eq!(strip(&again), strip(&recs));
+}
+
+#[test]
+fn user_planner_names_are_checked_against_the_spec() {
+    let err = |spec: &Compare3dSpec, users: &[UserPlanner]| run_with(spec, users, &|_| {}, &NoStore).unwrap_err().to_string();
+    let e = err(&spec_with_users(&["mine"]), &[]);
+    assert!(e.contains("user_planners[0]") && e.contains("no planner called \"mine\""), "{e}");
+    let e = err(&spec_with_users(&[]), &[my_lawnmower("mine")]);
+    assert!(e.contains("was given but the spec does not list it"), "{e}");
+    let e = err(&spec_with_users(&["lawnmower"]), &[my_lawnmower("lawnmower")]);
+    assert!(e.contains("built-in planner"), "{e}");
+    let e = err(&spec_with_users(&["mine", "mine"]), &[my_lawnmower("mine")]);
+    assert!(e.contains("listed twice"), "{e}");
+    // A spec without user planners still runs through plain `prepare`.
+    assert!(spec_with_users(&[]).prepare().is_ok());
+    assert!(spec_with_users(&["mine"]).prepare().is_err(), "prepare without the planner refuses the spec");
+}

@@ -20,7 +20,8 @@ where
     root.fill(&WHITE)?;
     let keys = &table.cells;
     let (w, h) = root.dim_in_pixel();
-    let (left, top, right, bottom) = (170_i32, 90_i32, w as i32 - 30, h as i32 - 70);
+    // Below the cells: one colour bar per column (its own scale), then the row legend.
+    let (left, top, right, bottom) = (170_i32, 90_i32, w as i32 - 30, h as i32 - 100);
     let nc = table.beliefs.len().max(1) as i32;
     let nr = keys.len().max(1) as i32;
     let cw = (right - left) / nc;
@@ -34,7 +35,11 @@ where
         (w as i32 / 2, 25),
         centered(20),
     ))?;
-    root.draw(&Text::new("colour: mean epochs within the column (dark = fewer = better); box = best", (w as i32 / 2, 52), centered(14)))?;
+    root.draw(&Text::new(
+        "colour: mean epochs within the column (dark = fewer = better; the bar under a column is its scale); box = best",
+        (w as i32 / 2, 52),
+        centered(14),
+    ))?;
     for (ci, b) in table.beliefs.iter().enumerate() {
         let col: Vec<f64> = keys.iter().filter_map(|(d, a)| table.epochs(*d, *a, *b)).map(|r| r.mean).collect();
         let lo = col.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -42,6 +47,20 @@ where
         let best = table.best(*b);
         let x0 = left + ci as i32 * cw;
         root.draw(&Text::new(b.label().to_string(), (x0 + cw / 2, top - 15), centered(16)))?;
+        // The column's colour bar: the same map as the cells, from the column's lowest mean to its highest.
+        if lo.is_finite() && hi.is_finite() {
+            let (bx0, bx1, by) = (x0 + 20, x0 + cw - 20, bottom + 10);
+            let steps = 60;
+            for k in 0..steps {
+                let xa = bx0 + (bx1 - bx0) * k / steps;
+                let xb = bx0 + (bx1 - bx0) * (k + 1) / steps;
+                let t = f64::from(k) / f64::from(steps - 1);
+                root.draw(&Rectangle::new([(xa, by), (xb, by + 12)], viridis(0.15 + 0.8 * t).filled()))?;
+            }
+            root.draw(&Rectangle::new([(bx0, by), (bx1, by + 12)], BLACK.stroke_width(1)))?;
+            root.draw(&Text::new(format!("{lo:.1}"), (bx0, by + 16), font(13).pos(Pos::new(HPos::Left, VPos::Top))))?;
+            root.draw(&Text::new(format!("{hi:.1} epochs"), (bx1, by + 16), font(13).pos(Pos::new(HPos::Right, VPos::Top))))?;
+        }
         for (ri, (d, a)) in keys.iter().enumerate() {
             let y0 = top + ri as i32 * ch;
             let Some(r) = table.epochs(*d, *a, *b) else { continue };
@@ -63,7 +82,7 @@ where
         let y = top + ri as i32 * ch + ch / 2;
         root.draw(&Text::new(format!("γ = {d}, α = {a}"), (left - 10, y), font(15).pos(Pos::new(HPos::Right, VPos::Center))))?;
     }
-    root.draw(&Text::new("rows: discount γ and token weight α", (left, bottom + 35), font(14)))?;
+    root.draw(&Text::new("rows: discount γ and token weight α", (left, bottom + 62), font(14)))?;
     Ok(())
 }
 
@@ -72,8 +91,8 @@ pub fn sweep_figure(base: &Path, table: &SweepTable) -> Result<Vec<PathBuf>, Plo
     if table.table.rows.is_empty() {
         return Err(PlotError::Empty("the sweep has no rows"));
     }
-    let h = 160 + 60 * table.cells.len() as u32;
-    render_both!(base, (1100, h.max(360)), draw_sweep(table))
+    let h = 190 + 60 * table.cells.len() as u32;
+    render_both!(base, (1100, h.max(390)), draw_sweep(table))
 }
 
 // ------------------------------------------------------------------------------------------
@@ -329,8 +348,27 @@ where
         root.titled(&format!("Mean probability of success over time ({} seeds per planner and world)", result.spec.seeds), font(20))?;
     let n = result.spec.worlds.len().max(1);
     let rows = n.div_ceil(cols);
-    let areas = root.split_evenly((rows, cols));
-    for (k, ((label, world), area)) in result.spec.worlds.iter().zip(areas.iter()).enumerate() {
+    // The legend gets its own strip above the panels, so it can never cover a curve.
+    let (strip, panels) = root.split_vertically(40);
+    let arms: Vec<(String, RGBColor)> = result
+        .spec
+        .planners
+        .iter()
+        .flat_map(|&p| result.spec.perceptions.iter().map(move |&q| (p, q)))
+        .enumerate()
+        .map(|(si, (p, q))| {
+            let name = if result.spec.perceptions.len() > 1 { format!("{} · {}", p.label(), q.name()) } else { p.label().to_string() };
+            (name, SERIES[si % SERIES.len()])
+        })
+        .collect();
+    let slot = (strip.dim_in_pixel().0 as i32 - 40) / arms.len().max(1) as i32;
+    for (k, (name, c)) in arms.iter().enumerate() {
+        let x = 20 + k as i32 * slot + slot / 4;
+        strip.draw(&PathElement::new(vec![(x, 20), (x + 30, 20)], c.stroke_width(3)))?;
+        strip.draw(&Text::new(name.clone(), (x + 38, 20), font(15).pos(Pos::new(HPos::Left, VPos::Center))))?;
+    }
+    let areas = panels.split_evenly((rows, cols));
+    for ((label, world), area) in result.spec.worlds.iter().zip(areas.iter()) {
         let tmax = world.mission.time_limit_s.max(1.0);
         let mut chart = ChartBuilder::on(area)
             .caption(label, font(18))
@@ -349,26 +387,14 @@ where
             .draw()?;
         let pairs = result.spec.planners.iter().flat_map(|&p| result.spec.perceptions.iter().map(move |&q| (p, q)));
         for (si, (p, q)) in pairs.enumerate() {
-            let c = SERIES[si % SERIES.len()];
+            let c = arms[si].1;
             let arm = result.spec.arm_label(p, q);
             let runs: Vec<&Run3dRecord> = result.records.iter().filter(|r| r.arm == arm && r.world == *label).collect();
             let curve = mean_success_curve(&runs, tmax);
             if curve.is_empty() {
                 continue;
             }
-            chart
-                .draw_series(LineSeries::new(curve.into_iter().map(|(t, v)| (t, v.clamp(0.0, 1.0))), c.stroke_width(3)))?
-                .label(if result.spec.perceptions.len() > 1 { format!("{} · {}", p.label(), q.name()) } else { p.label().to_string() })
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
-        }
-        if k == 0 {
-            chart
-                .configure_series_labels()
-                .label_font(font(14))
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::LowerRight)
-                .draw()?;
+            chart.draw_series(LineSeries::new(curve.into_iter().map(|(t, v)| (t, v.clamp(0.0, 1.0))), c.stroke_width(3)))?;
         }
     }
     Ok(())
@@ -383,7 +409,7 @@ pub fn success3d_figure(base: &Path, result: &Results<Compare3dSpec, Run3dRecord
     let n = result.spec.worlds.len().max(1);
     let cols = n.min(2);
     let rows = n.div_ceil(cols) as u32;
-    render_both!(base, ((700 * cols as u32).max(1000), 80 + 470 * rows), draw_success_panels(result, cols))
+    render_both!(base, ((700 * cols as u32).max(1000), 120 + 470 * rows), draw_success_panels(result, cols))
 }
 
 /// The figures of a 3D comparison into `dir`: `cop` (the paper's COP box plots, pooled over

@@ -501,7 +501,7 @@ impl Experiment for FrontierRun<'_> {
         let report = setup.fly(planner.as_mut(), &opts, &mut ()).map_err(err)?;
         let job3d = super::mission3d::Job3d {
             world: job.world,
-            planner: arm.planner,
+            planner: arm.planner.into(),
             perception: Default::default(),
             seed_index: job.seed_index,
             seed: job.seed,

@@ -31,7 +31,7 @@ use crate::metrics::stats::Bounds;
 use crate::mission::{EndReason, MissionOptions, MissionReport, MissionSetup};
 use crate::sensing::camera::CoverageSampling;
 use crate::world::{PerceptionProfile, World};
-use sarbox_planner::{PlannerConfig, PlannerKind, RolloutKind};
+use sarbox_planner::{Planner, PlannerConfig, PlannerError, PlannerKind, RolloutKind};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -129,6 +129,81 @@ pub struct Compare3dSpec {
     /// one, each (planner, perception) pair is an arm, labelled `planner · perception`.
     #[serde(default = "world_perception")]
     pub perceptions: Vec<PerceptionProfile>,
+    /// Names of user planners ([`UserPlanner`]) flown after `planners`, in this order. The
+    /// spec holds only the names (so it can be written, merged and resumed); the planners
+    /// themselves are given to [`Compare3dSpec::prepare_with`] / [`run_with`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub user_planners: Vec<String>,
+}
+
+/// Which planner flies an arm: a built-in one, or the user planner at this index of
+/// [`Compare3dSpec::user_planners`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ArmPlanner {
+    /// A built-in planner.
+    BuiltIn(PlannerKind),
+    /// A user planner (index into `user_planners`).
+    User(usize),
+}
+
+impl From<PlannerKind> for ArmPlanner {
+    fn from(k: PlannerKind) -> Self {
+        ArmPlanner::BuiltIn(k)
+    }
+}
+
+/// What builds a user planner for one mission: called once per job with the world's setup
+/// (grid, scene, world, prior), so the planner can size itself to the world.
+pub type BuildPlanner = dyn Fn(&MissionSetup) -> Result<Box<dyn Planner + Send>, PlannerError> + Send + Sync;
+
+/// A user's own [`Planner`] entered into the comparison next to the built-in ones: paired on
+/// the same worlds and seeds, flown by the same mission loop (fallback, planning-cost clock,
+/// referee), reported in the same tables under `name`.
+///
+/// ```
+/// use sarbox_planner::{Lawnmower, PlannerConfig, PlannerKind, Planner};
+/// use sarbox_sim::experiments::mission3d::{Compare3dSpec, UserPlanner};
+/// use sarbox_sim::world::World;
+///
+/// let world = World::from_str(include_str!("../../../worlds/small.ron"), "small.ron")?;
+/// // A user planner that is the built-in lawnmower under another name: it must fly exactly
+/// // as the built-in one does, seed for seed.
+/// let mine = UserPlanner::new("my_lawnmower", |setup| {
+///     let cfg = PlannerConfig { kind: PlannerKind::Lawnmower, ..setup.world().planner_config() };
+///     Ok(Box::new(Lawnmower::new(cfg)) as Box<dyn Planner + Send>)
+/// });
+/// let mut spec = Compare3dSpec::new(vec![("small".into(), world)], 2);
+/// spec.planners = vec![PlannerKind::Lawnmower];
+/// spec.user_planners = vec!["my_lawnmower".into()];
+/// let records = sarbox_sim::experiments::mission3d::run_with(&spec, &[mine], &|_| {}, &sarbox_sim::experiments::engine::NoStore)?;
+/// assert_eq!(records.len(), 4);
+/// assert_eq!(records[2].arm, "my_lawnmower");
+/// assert_eq!(records[0].fingerprint, records[2].fingerprint, "same planner, same seed, same flight");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct UserPlanner {
+    name: String,
+    build: Box<BuildPlanner>,
+}
+
+impl UserPlanner {
+    /// A user planner called `name` (its arm label), built for each mission by `build`.
+    pub fn new(
+        name: impl Into<String>,
+        build: impl Fn(&MissionSetup) -> Result<Box<dyn Planner + Send>, PlannerError> + Send + Sync + 'static,
+    ) -> Self {
+        Self { name: name.into(), build: Box::new(build) }
+    }
+    /// The planner's name (arm label, `user_planners` entry).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl std::fmt::Debug for UserPlanner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("UserPlanner").field("name", &self.name).finish_non_exhaustive()
+    }
 }
 
 fn world_perception() -> Vec<PerceptionProfile> {
@@ -149,7 +224,7 @@ pub struct Job3d {
     /// Index into `spec.worlds`.
     pub world: usize,
     /// Planner.
-    pub planner: PlannerKind,
+    pub planner: ArmPlanner,
     /// Perception model.
     #[serde(default)]
     pub perception: PerceptionProfile,
@@ -173,6 +248,20 @@ impl Compare3dSpec {
             keep_curves: false,
             coverage: CoverageSampling::default(),
             perceptions: world_perception(),
+            user_planners: Vec::new(),
+        }
+    }
+
+    /// Every arm's planner in table order: the built-in `planners`, then the user planners.
+    pub fn arm_planners(&self) -> Vec<ArmPlanner> {
+        self.planners.iter().map(|&k| ArmPlanner::BuiltIn(k)).chain((0..self.user_planners.len()).map(ArmPlanner::User)).collect()
+    }
+
+    /// The name of an arm's planner: the built-in planner's name or the user planner's.
+    pub fn planner_name(&self, planner: ArmPlanner) -> &str {
+        match planner {
+            ArmPlanner::BuiltIn(k) => k.name(),
+            ArmPlanner::User(i) => self.user_planners.get(i).map_or("?", String::as_str),
         }
     }
 
@@ -180,8 +269,9 @@ impl Compare3dSpec {
     /// its position).
     pub fn job_list(&self) -> Vec<Job3d> {
         let mut out = Vec::with_capacity(self.worlds.len() * self.planners.len() * self.perceptions.len() * self.seeds as usize);
+        let arms = self.arm_planners();
         for w in 0..self.worlds.len() {
-            for &planner in &self.planners {
+            for &planner in &arms {
                 for &perception in &self.perceptions {
                     for s in 0..self.seeds {
                         out.push(Job3d { world: w, planner, perception, seed_index: s, seed: self.seed_base.wrapping_add(u64::from(s)) });
@@ -194,13 +284,18 @@ impl Compare3dSpec {
 
     /// The arm label of a planner flying with a perception model: the planner's name, with
     /// ` · perception` when the spec compares several.
-    pub fn arm_label(&self, planner: PlannerKind, perception: PerceptionProfile) -> String {
-        if self.perceptions.len() > 1 { format!("{} · {}", planner.name(), perception.name()) } else { planner.name().to_string() }
+    pub fn arm_label(&self, planner: impl Into<ArmPlanner>, perception: PerceptionProfile) -> String {
+        let name = self.planner_name(planner.into());
+        if self.perceptions.len() > 1 { format!("{name} · {}", perception.name()) } else { name.to_string() }
     }
 
     /// Every arm label in table order (planner, then perception).
     pub fn arm_labels(&self) -> Vec<String> {
-        self.planners.iter().flat_map(|&p| self.perceptions.iter().map(move |&q| (p, q))).map(|(p, q)| self.arm_label(p, q)).collect()
+        self.arm_planners()
+            .into_iter()
+            .flat_map(|p| self.perceptions.iter().map(move |&q| (p, q)))
+            .map(|(p, q)| self.arm_label(p, q))
+            .collect()
     }
 
     /// The planner config of `planner` on world number `world` (world config, kind, overrides).
@@ -235,6 +330,18 @@ impl Compare3dSpec {
         for (i, p) in self.planners.iter().enumerate() {
             if self.planners[..i].contains(p) {
                 return Err(err("planners", format!("{} is listed twice", p.name())));
+            }
+        }
+        for (i, name) in self.user_planners.iter().enumerate() {
+            let field = format!("user_planners[{i}]");
+            if name.trim().is_empty() {
+                return Err(err(field, "the name is empty"));
+            }
+            if PlannerKind::from_name(name).is_some() {
+                return Err(err(field, format!("{name:?} is the name of a built-in planner; give the user planner its own name")));
+            }
+            if self.user_planners[..i].contains(name) {
+                return Err(err(field, format!("{name:?} is listed twice")));
             }
         }
         check_seeds_and_shard(self.seeds, self.shard)?;
@@ -344,7 +451,7 @@ impl Compare3dSpec {
                 let _ = writeln!(
                     s,
                     "| {} | {} | {} | {} |",
-                    p.name(),
+                    p.label(),
                     cell(pa),
                     cell(pb),
                     fmt_paired(&pair(&arm(p, pa), &arm(p, pb), m), m.precision)
@@ -352,14 +459,20 @@ impl Compare3dSpec {
             }
             for &p in self.planners.iter().filter(|p| **p != base) {
                 let d = |q| fmt_paired(&pair(&arm(p, q), &arm(base, q), m), m.precision);
-                let _ = writeln!(s, "| Δ planner ({} − {}) | {} | {} | |", p.name(), base.name(), d(pa), d(pb));
+                let _ = writeln!(s, "| Δ planner ({} − {}) | {} | {} | |", p.label(), base.label(), d(pa), d(pb));
             }
             s.push('\n');
             for &p in self.planners.iter().filter(|p| **p != base) {
                 let total = pair(&arm(p, pa), &arm(base, pb), m);
                 let planner_at_a = pair(&arm(p, pa), &arm(base, pa), m);
                 let planner_at_b = pair(&arm(p, pb), &arm(base, pb), m);
-                let _ = write!(s, "- The paper's comparison, {} − {}: {}", arm(p, pa), arm(base, pb), fmt_paired(&total, m.precision));
+                let _ = write!(
+                    s,
+                    "- The paper's comparison, {} − {}: {}",
+                    super::table::arm_display(&arm(p, pa)),
+                    super::table::arm_display(&arm(base, pb)),
+                    fmt_paired(&total, m.precision)
+                );
                 match (total.mean_diff, planner_at_a.mean_diff, planner_at_b.mean_diff) {
                     (Some(t), Some(x), Some(y)) if total.excludes_zero() && t != 0.0 => {
                         let (lo, hi) = ((x / t).min(y / t), (x / t).max(y / t));
@@ -383,8 +496,32 @@ impl Compare3dSpec {
     }
 
     /// Sets every world up once (scene, prior, caches) for [`run`] or [`Compare3dRun::fly`].
+    /// A spec with user planners needs them: use [`prepare_with`](Self::prepare_with).
     pub fn prepare(&self) -> Result<Compare3dRun<'_>, ExperimentError> {
+        self.prepare_with(&[])
+    }
+
+    /// [`prepare`](Self::prepare) with the user planners the spec names (by
+    /// [`UserPlanner::name`]; every name in `user_planners` must be given, extra ones are
+    /// refused so a typo cannot silently drop an arm).
+    pub fn prepare_with<'a>(&'a self, users: &'a [UserPlanner]) -> Result<Compare3dRun<'a>, ExperimentError> {
         self.validate()?;
+        let mut arms_users = Vec::with_capacity(self.user_planners.len());
+        for (i, name) in self.user_planners.iter().enumerate() {
+            let u = users.iter().find(|u| &u.name == name).ok_or_else(|| {
+                ExperimentError::spec(
+                    format!("user_planners[{i}]"),
+                    format!("no planner called {name:?} was given (given: {})", names_of(users)),
+                )
+            })?;
+            arms_users.push(u);
+        }
+        if let Some(u) = users.iter().find(|u| !self.user_planners.contains(&u.name)) {
+            return Err(ExperimentError::spec(
+                "user_planners",
+                format!("a planner called {:?} was given but the spec does not list it", u.name),
+            ));
+        }
         // One setup per (world, perception): the perception model is part of the setup.
         let mut setups = Vec::with_capacity(self.worlds.len() * self.perceptions.len());
         for (i, (label, w)) in self.worlds.iter().enumerate() {
@@ -399,8 +536,12 @@ impl Compare3dSpec {
                 setups.push(setup);
             }
         }
-        Ok(Compare3dRun { spec: self, setups })
+        Ok(Compare3dRun { spec: self, setups, users: arms_users })
     }
+}
+
+fn names_of(users: &[UserPlanner]) -> String {
+    if users.is_empty() { "none".into() } else { users.iter().map(|u| format!("{:?}", u.name)).collect::<Vec<_>>().join(", ") }
 }
 
 impl Spec for Compare3dSpec {
@@ -416,6 +557,7 @@ impl Spec for Compare3dSpec {
 pub struct Compare3dRun<'a> {
     spec: &'a Compare3dSpec,
     setups: Vec<MissionSetup>,
+    users: Vec<&'a UserPlanner>,
 }
 
 impl Compare3dRun<'_> {
@@ -426,7 +568,7 @@ impl Compare3dRun<'_> {
         let label = spec.worlds.get(job.world).map_or("?", |w| w.0.as_str());
         let err = |e| ExperimentError::Mission {
             job: index,
-            label: format!("{} on {label}, seed {}", job.planner.name(), job.seed),
+            label: format!("{} on {label}, seed {}", spec.planner_name(job.planner), job.seed),
             source: Box::new(e),
         };
         let k = spec
@@ -438,8 +580,16 @@ impl Compare3dRun<'_> {
             .setups
             .get(job.world * spec.perceptions.len() + k)
             .ok_or_else(|| ExperimentError::spec("job.world", format!("{} is out of range", job.world)))?;
-        let cfg = spec.config(job.world, job.planner).ok_or_else(|| ExperimentError::spec("job.world", "out of range"))?;
-        let mut planner = setup.planner_with(&cfg).map_err(err)?;
+        let mut planner = match job.planner {
+            ArmPlanner::BuiltIn(kind) => {
+                let cfg = spec.config(job.world, kind).ok_or_else(|| ExperimentError::spec("job.world", "out of range"))?;
+                setup.planner_with(&cfg).map_err(err)?
+            }
+            ArmPlanner::User(i) => {
+                let user = self.users.get(i).ok_or_else(|| ExperimentError::spec("job.planner", format!("no user planner {i}")))?;
+                (user.build)(setup).map_err(|e| err(e.into()))?
+            }
+        };
         setup.fly(planner.as_mut(), &spec.mission_options(job.seed), &mut ()).map_err(err)
     }
 }
@@ -454,6 +604,9 @@ impl Experiment for Compare3dRun<'_> {
         let r = self.fly(index, job)?;
         let mut rec = Run3dRecord::from_report(index, job, &self.spec.worlds[job.world].0, &r, self.spec.keep_curves);
         rec.arm = self.spec.arm_label(job.planner, job.perception);
+        if let ArmPlanner::User(i) = job.planner {
+            rec.user_planner = self.spec.user_planners.get(i).cloned();
+        }
         Ok(rec)
     }
 }
@@ -472,6 +625,16 @@ pub fn run_stored(
     engine::run_stored(&spec.prepare()?, spec.shard, progress, store)
 }
 
+/// [`run_stored`] with the user planners the spec names (see [`UserPlanner`]).
+pub fn run_with(
+    spec: &Compare3dSpec,
+    users: &[UserPlanner],
+    progress: &(dyn Fn(&JobDone) + Sync),
+    store: &dyn engine::JobStore,
+) -> Result<Vec<Run3dRecord>, ExperimentError> {
+    engine::run_stored(&spec.prepare_with(users)?, spec.shard, progress, store)
+}
+
 /// Per-run curves for figures: probability of success over time and the running COP completeness.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunCurves {
@@ -488,8 +651,12 @@ pub struct Run3dRecord {
     pub job: usize,
     /// World label.
     pub world: String,
-    /// Planner.
-    pub planner: PlannerKind,
+    /// Built-in planner (None for a user planner, named in `user_planner`).
+    #[serde(default)]
+    pub planner: Option<PlannerKind>,
+    /// The user planner's name (None for a built-in planner).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub user_planner: Option<String>,
     /// The arm label: the planner's name (with ` · perception` when several are compared).
     pub arm: String,
     /// Perception model flown.
@@ -555,8 +722,16 @@ impl Run3dRecord {
         Self {
             job: index,
             world: world.to_string(),
-            planner: job.planner,
-            arm: job.planner.name().to_string(),
+            planner: match job.planner {
+                ArmPlanner::BuiltIn(k) => Some(k),
+                ArmPlanner::User(_) => None,
+            },
+            user_planner: None,
+            // The caller names user planners' arms (the job holds only their index).
+            arm: match job.planner {
+                ArmPlanner::BuiltIn(k) => k.name().to_string(),
+                ArmPlanner::User(_) => String::new(),
+            },
             perception: job.perception,
             seed_index: job.seed_index,
             seed: job.seed,
@@ -582,6 +757,17 @@ impl Run3dRecord {
             deterministic: r.planning.deterministic,
             fingerprint: r.fingerprint(),
             curves: keep_curves.then(|| RunCurves { success: r.success_curve.clone(), completeness: c.completeness_series.clone() }),
+        }
+    }
+}
+
+impl Run3dRecord {
+    /// The planner's name: the built-in planner's, or the user planner's.
+    pub fn planner_name(&self) -> &str {
+        match (self.planner, &self.user_planner) {
+            (Some(k), _) => k.name(),
+            (None, Some(u)) => u,
+            (None, None) => "?",
         }
     }
 }
@@ -675,7 +861,7 @@ pub fn records_csv(records: &[Run3dRecord]) -> String {
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:?},{:.3},{:.3},{},{},{},{},{:.6},{:.3},{:.3},{:016x}",
             r.job,
             csv_field(&r.world),
-            r.planner.name(),
+            csv_field(r.planner_name()),
             r.seed_index,
             r.seed,
             r.targets,
@@ -717,7 +903,7 @@ pub fn curves_csv(records: &[Run3dRecord]) -> String {
                 s,
                 "{},{},{},{},{:.6},{}",
                 csv_field(&r.world),
-                r.planner.name(),
+                csv_field(r.planner_name()),
                 r.seed,
                 k,
                 value_at(&c.success, t),

@@ -268,7 +268,7 @@ impl Comparison {
             s.push_str(&"---:|".repeat(shown.len() + 2));
             s.push('\n');
             for r in rows {
-                let _ = write!(s, "| {} | {} |", r.arm, r.runs);
+                let _ = write!(s, "| {} | {} |", arm_display(&r.arm), r.runs);
                 for &k in &shown {
                     let m = &self.metrics[k];
                     let _ = write!(s, " {} |", fmt_summary(r.metrics[k].as_ref(), m.precision, r.runs));
@@ -280,7 +280,7 @@ impl Comparison {
                 let _ = writeln!(
                     s,
                     "\nPaired on the same seeds ({arm_title} − {}): mean difference [95% CI] (higher / lower / equal); * = the CI excludes 0\n",
-                    p0.baseline
+                    arm_display(&p0.baseline)
                 );
                 let _ = write!(s, "| {arm_title} | Pairs |");
                 for (name, _) in &p0.metrics {
@@ -290,7 +290,7 @@ impl Comparison {
                 s.push_str(&"---:|".repeat(p0.metrics.len()));
                 s.push('\n');
                 for p in ps {
-                    let _ = write!(s, "| {} | {} |", p.arm, p.pairs);
+                    let _ = write!(s, "| {} | {} |", arm_display(&p.arm), p.pairs);
                     for (name, d) in &p.metrics {
                         let _ = write!(s, " {} |", fmt_paired(d, self.precision_of(name)));
                     }
@@ -457,4 +457,16 @@ pub fn opt(x: Option<f64>, p: usize) -> String {
 /// Quotes a CSV field when it contains a comma, quote or newline.
 pub fn csv_field(x: &str) -> String {
     if x.contains([',', '"', '\n', '\r']) { format!("\"{}\"", x.replace('"', "\"\"")) } else { x.to_string() }
+}
+
+/// An arm as a reader sees it: a built-in planner's name (`shrinking`, also before ` · `)
+/// becomes its label (`Shrinking POMCP`); any other arm is shown as it is. Files (CSV, JSON)
+/// keep the names, which the command line accepts.
+pub fn arm_display(arm: &str) -> String {
+    let (head, tail) = arm.split_once(" · ").map_or((arm, None), |(h, t)| (h, Some(t)));
+    let head = sarbox_planner::PlannerKind::from_name(head).map_or(head, |k| k.label());
+    match tail {
+        Some(t) => format!("{head} · {t}"),
+        None => head.to_string(),
+    }
 }
