@@ -337,7 +337,7 @@ pub struct JobJournal {
 impl JobJournal {
     /// The journal of `spec` for output folder `out`: the jobs an earlier, interrupted run of the
     /// same spec finished, and a file that keeps the new ones.
-    pub fn open(out: &Path, spec: &ExperimentSpec) -> std::io::Result<Self> {
+    pub fn open<S: serde::Serialize + ?Sized>(out: &Path, spec: &S) -> std::io::Result<Self> {
         use std::io::{BufRead as _, Write as _};
         let header = format!("sarbox-jobs 1 {}", serde_json::to_string(spec).map_err(std::io::Error::other)?);
         let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));

@@ -95,3 +95,37 @@ fn an_interrupted_compare_resumes_from_its_finished_jobs() {
     };
     assert_eq!(recs("c"), recs("d"), "resumed = uninterrupted");
 }
+
+/// Issue 12 (6): `soak --out` keeps its finished missions beside the folder; killed (SIGKILL:
+/// no cleanup at all) and run again it resumes, and its report equals an uninterrupted soak's.
+#[test]
+fn a_killed_soak_resumes_and_reports_what_an_uninterrupted_one_does() {
+    let tmp = tempfile::tempdir().unwrap();
+    let args = |out: &'static str| -> Vec<&'static str> { vec!["soak", "-n", "120", "--seed", "5", "--jobs", "1", "--out", out] };
+    let journal = tmp.path().join(".s.jobs.jsonl");
+    let mut child = spawn(tmp.path(), &args("s"));
+    let lines = |p: &Path| std::fs::read_to_string(p).map(|t| t.lines().count()).unwrap_or(0);
+    assert!(wait_until(|| lines(&journal) >= 3 || child.try_wait().unwrap().is_some()), "missions were journalled");
+    // 120 missions take seconds; the kill lands after the third.
+    assert!(child.try_wait().unwrap().is_none(), "the soak was still running when killed");
+    child.kill().unwrap();
+    let _ = child.wait();
+    let again = Command::new(env!("CARGO_BIN_EXE_sarbox")).args(args("s")).current_dir(tmp.path()).output().unwrap();
+    assert_eq!(again.status.code(), Some(0), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("soak: resuming:"), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(!journal.exists(), "the journal is removed once the folder is written");
+    let fresh = Command::new(env!("CARGO_BIN_EXE_sarbox")).args(args("f")).current_dir(tmp.path()).output().unwrap();
+    assert_eq!(fresh.status.code(), Some(0));
+    let report = |d: &str| -> serde_json::Value {
+        let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join(d).join("soak.json")).unwrap()).unwrap();
+        v["wall_s"] = serde_json::Value::Null; // the one measured field
+        v
+    };
+    assert_eq!(report("s"), report("f"), "resumed = uninterrupted");
+    assert_eq!(report("s")["missions"], 120);
+    assert!(std::fs::read_to_string(tmp.path().join("s/summary.txt")).unwrap().starts_with("missions:          120"));
+    // The folder is not replaced without --force.
+    let out = Command::new(env!("CARGO_BIN_EXE_sarbox")).args(args("s")).current_dir(tmp.path()).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+}

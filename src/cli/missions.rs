@@ -153,7 +153,7 @@ pub(super) fn check(a: CheckArgs) -> Res {
 }
 
 pub(super) fn soak(a: SoakArgs) -> Res {
-    use sarbox_sim::experiments::soak::{SoakSpec, soak};
+    use sarbox_sim::experiments::soak::{SoakSpec, soak_stored};
     use sarbox_sim::world::random::RandSize;
     let size = match a.size.as_str() {
         "small" => RandSize::Small,
@@ -167,7 +167,30 @@ pub(super) fn soak(a: SoakArgs) -> Res {
     let threads = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().context("cannot start the worker threads").failed()?;
     eprintln!("soak: {} random missions ({:?}) on {threads} thread(s)", a.missions, size);
-    let r = pool.install(|| soak(&spec));
+    let plain = super::studies::PlainProgress::new("soak".into(), a.missions);
+    let progress = |d: &sarbox_sim::experiments::JobDone| plain.tick(&d.label);
+    let r = match &a.out {
+        None => pool.install(|| soak_stored(&spec, &progress, &sarbox_sim::experiments::engine::NoStore)),
+        Some(out) => {
+            super::refuse_existing(out, "soak.json", a.force)?;
+            // The journal's header names the spec: a journal of another soak starts afresh.
+            let journal = experiments::JobJournal::open(out, &serde_json::json!({ "soak": &spec }))
+                .context("cannot keep the finished missions beside the output folder")
+                .input()?;
+            if journal.resumed() > 0 {
+                eprintln!("soak: resuming: {} of {} missions already finished ({})", journal.resumed(), a.missions, journal.path().display());
+            }
+            let r = pool.install(|| soak_stored(&spec, &progress, &journal));
+            let w = RunFolderWriter::create_with_marker(out, "soak.json").map_err(super::folder_fail)?;
+            let json = serde_json::to_string_pretty(&r).context("cannot encode the soak report").failed()?;
+            w.write("soak.json", json.as_bytes()).map_err(super::folder_fail)?;
+            w.write("summary.txt", soak_text(&r).as_bytes()).map_err(super::folder_fail)?;
+            let dir = w.commit().map_err(super::folder_fail)?;
+            journal.remove();
+            eprintln!("soak: wrote {}", dir.display());
+            r
+        }
+    };
     if a.json {
         println!("{}", serde_json::to_string(&r).context("cannot encode the soak report").failed()?);
         if r.collisions + r.no_fly_incursions + r.panics + r.nan + r.errors > 0 {
@@ -175,24 +198,33 @@ pub(super) fn soak(a: SoakArgs) -> Res {
         }
         return Ok(());
     }
-    println!("missions:          {}", r.missions);
-    println!("collisions:        {}  (referee: rapier, swept steps; scene end-pose check: {})", r.collisions, r.scene_collisions);
-    println!("no-fly incursions: {}  (scene end-pose check: {})", r.no_fly_incursions, r.scene_no_fly_incursions);
-    println!("disagreements:     {} step(s) in {} mission(s) between the two judges", r.disagreements, r.missions_with_disagreements);
-    println!("panics:            {}", r.panics);
-    println!("stuck:             {}  (boxed in by no-fly cells: {})", r.stuck, r.boxed_in);
-    println!("non-finite values: {}", r.nan);
-    println!("planner fallbacks: {}", r.planner_fallbacks);
-    println!("errors:            {}", r.errors);
-    println!("unexplained:       {}", r.unexplained);
-    println!("simulated:         {:.0} s in {:.1} s wall, {} epochs", r.sim_seconds, r.wall_s, r.epochs);
-    for e in &r.examples {
-        println!("  example {:?}: mission #{} seed {} ({}, {:?}): {}", e.issue, e.index, e.seed, e.world, e.planner, e.detail);
-    }
+    print!("{}", soak_text(&r));
     if r.collisions + r.no_fly_incursions + r.panics + r.nan + r.errors > 0 {
         return Err(Fail::Run(anyhow!("the soak found invariant violations (see the examples above)")));
     }
     Ok(())
+}
+
+/// The soak's counts as the text `sarbox soak` prints.
+fn soak_text(r: &sarbox_sim::experiments::soak::SoakReport) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    macro_rules! line { ($($t:tt)*) => { let _ = writeln!(s, $($t)*); } }
+    line!("missions:          {}", r.missions);
+    line!("collisions:        {}  (referee: rapier, swept steps; scene end-pose check: {})", r.collisions, r.scene_collisions);
+    line!("no-fly incursions: {}  (scene end-pose check: {})", r.no_fly_incursions, r.scene_no_fly_incursions);
+    line!("disagreements:     {} step(s) in {} mission(s) between the two judges", r.disagreements, r.missions_with_disagreements);
+    line!("panics:            {}", r.panics);
+    line!("stuck:             {}  (boxed in by no-fly cells: {})", r.stuck, r.boxed_in);
+    line!("non-finite values: {}", r.nan);
+    line!("planner fallbacks: {}", r.planner_fallbacks);
+    line!("errors:            {}", r.errors);
+    line!("unexplained:       {}", r.unexplained);
+    line!("simulated:         {:.0} s in {:.1} s wall, {} epochs", r.sim_seconds, r.wall_s, r.epochs);
+    for e in &r.examples {
+        line!("  example {:?}: mission #{} seed {} ({}, {:?}): {}", e.issue, e.index, e.seed, e.world, e.planner, e.detail);
+    }
+    s
 }
 
 pub(super) fn worlds(a: WorldsArgs) -> Res {

@@ -450,6 +450,13 @@ pub(crate) struct SoakArgs {
     /// Print the counts as one JSON object (sarbox_sim::experiments::soak::SoakReport) instead of the text.
     #[arg(long)]
     pub(crate) json: bool,
+    /// Also write the report into this folder (soak.json, summary.txt); finished missions are
+    /// kept beside it as they finish, so the same command run again after Ctrl-C or a kill resumes.
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    /// Replace an earlier soak folder at --out.
+    #[arg(long)]
+    pub(crate) force: bool,
 }
 
 #[derive(Args, Debug)]

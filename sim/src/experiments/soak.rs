@@ -22,7 +22,7 @@
 //!   returned an empty plan, and the lawnmower planned or the drone hovered).
 
 use super::ExperimentError;
-use super::engine::{self, Experiment, Record};
+use super::engine::{self, Experiment, JobDone, Record};
 use crate::mission::{MissionOptions, MissionReport, ViolationKind, run_world};
 use crate::seed::child_seed;
 use crate::world::random::{RandSize, random_world};
@@ -292,9 +292,16 @@ impl Experiment for SoakSpec {
 
 /// Flies the soak (parallel; deterministic except `wall_s`).
 pub fn soak(spec: &SoakSpec) -> SoakReport {
+    soak_stored(spec, &|_| {}, &engine::NoStore)
+}
+
+/// [`soak`], calling `progress` per finished mission and resuming from (and keeping finished
+/// missions in) `store`: an interrupted soak run again with the same store flies only the
+/// missions it had not finished, and its report equals the uninterrupted one (`wall_s` aside).
+pub fn soak_stored(spec: &SoakSpec, progress: &(dyn Fn(&JobDone) + Sync), store: &dyn engine::JobStore) -> SoakReport {
     let t0 = std::time::Instant::now();
     // A soak job never fails: a mission's error or panic is what it counts.
-    let records = engine::run(spec, None, &|_| {}).unwrap_or_default();
+    let records = engine::run_stored(spec, None, progress, store).unwrap_or_default();
     let mut r = SoakReport::from_records(spec, &records);
     r.wall_s = t0.elapsed().as_secs_f64();
     r
