@@ -55,6 +55,9 @@ pub enum FolderError {
     /// A world file does not load.
     #[error(transparent)]
     World(#[from] WorldError),
+    /// The replays of a 3D comparison could not be written.
+    #[error("replays")]
+    Replay(#[source] Box<crate::replay::ReplayError>),
 }
 
 /// `experiment.ron`: what was run, by which sarbox.
@@ -210,6 +213,9 @@ pub struct WriteOptions {
     pub curves_csv: bool,
     /// Skip the figures.
     pub no_figures: bool,
+    /// 3D comparisons: fly the first this many seeds of every (world, arm) again and write their
+    /// replay pages under `runs/` with an `index.html` ([`crate::replay::write_compare_replays`]).
+    pub replays: u32,
 }
 
 fn jsonl<R: Serialize>(records: &[R]) -> Result<String, FolderError> {
@@ -269,6 +275,9 @@ pub fn write_folder(dir: &Path, outcome: &Outcome, opts: WriteOptions) -> Result
             Ok(f) => figs = f,
             Err(e) => eprintln!("warning: figures not drawn: {e}"),
         }
+    }
+    if opts.replays > 0 {
+        crate::replay::write_compare_replays(&w, outcome, opts.replays).map_err(|e| FolderError::Replay(Box::new(e)))?;
     }
     let tmp = w.dir().to_path_buf();
     let out = w.commit()?;

@@ -8,7 +8,8 @@
 //! - [`plot`]: the figures (path plot, belief maps, probability of success, sweep heatmap,
 //!   planner comparison), headless, with the font kept in `assets/fonts/`;
 //! - [`export`]: the flown or planned path as a QGroundControl `.plan` mission and as GeoJSON;
-//! - [`experiments`]: experiment folders (2D sweep, 2D and 3D comparisons): write, read, merge shards.
+//! - [`experiments`]: experiment folders (2D sweep, 2D and 3D comparisons): write, read, merge shards;
+//! - [`replay`]: the self-contained `replay.html` page of a run (and a 3D comparison's replays).
 
 #![warn(missing_docs)]
 
@@ -16,6 +17,7 @@ pub mod bundled;
 pub mod experiments;
 pub mod export;
 pub mod plot;
+pub mod replay;
 pub mod runfolder;
 
 pub use sarbox_sim::VERSION;

@@ -15,6 +15,7 @@
 //! | `success.csv` | probability of success over time |
 //! | `path.png/.svg`, `belief.png/.svg`, `success.png/.svg` | figures ([`crate::plot`]) |
 //! | `path.plan`, `path.geojson` | exports ([`crate::export`]), when the world has a geographic origin |
+//! | `replay.html` | the replay page ([`crate::replay`]): open it in a browser to watch the mission |
 
 use sarbox_sim::metrics::cop::CopMetrics;
 use sarbox_sim::mission::{EndReason, MissionOptions, MissionReport};

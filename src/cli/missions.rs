@@ -65,7 +65,7 @@ pub(super) fn run(a: RunArgs) -> Res {
     let live = spinner.clone();
     let name = cfg.world.name.clone();
     let result = std::thread::spawn(move || {
-        mission::run_world_with(&world, None, &opts, &mut |p| {
+        sarbox::replay::fly_with_frames(&world, &opts, &mut |p| {
             live.set_message(format!(
                 "flying `{name}` with {planner}: t = {:.0} s, epoch {}, {}/{} targets reported",
                 p.t_s, p.epochs, p.reported, p.expected
@@ -74,7 +74,7 @@ pub(super) fn run(a: RunArgs) -> Res {
     })
     .join();
     spinner.finish_and_clear();
-    let report = match result {
+    let (report, frames) = match result {
         Ok(Ok(r)) => r,
         Ok(Err(MissionError::World(e))) => return Err(Fail::Input(e.into())),
         Ok(Err(e)) => return Err(Fail::Run(anyhow!(e).context("the mission could not be flown"))),
@@ -96,6 +96,10 @@ pub(super) fn run(a: RunArgs) -> Res {
         && let Err(e) = sarbox::plot::run_figures(writer.dir(), &cfg.world, &report)
     {
         eprintln!("warning: figures not drawn: {e}");
+    }
+    match sarbox::replay::page(&cfg.world, &report, Some(&frames)) {
+        Ok(html) => writer.write("replay.html", html.as_bytes()).map_err(folder_fail)?,
+        Err(e) => eprintln!("warning: replay.html not written: {e}"),
     }
     if cfg.world.map.origin.is_some() {
         for f in [Format::Plan, Format::GeoJson] {
@@ -258,8 +262,22 @@ pub(super) fn worlds(a: WorldsArgs) -> Res {
 }
 
 // ------------------------------------------------------------------------------------------
-// plot, export
+// plot, export, view
 // ------------------------------------------------------------------------------------------
+
+pub(super) fn view(a: ViewArgs) -> Res {
+    use sarbox::replay::ReplayError;
+    let (path, note) = sarbox::replay::write_for_folder(&a.dir).map_err(|e| match e {
+        ReplayError::Folder(f) => folder_fail(f),
+        e @ (ReplayError::NotAFolder { .. } | ReplayError::NotARun { .. } | ReplayError::Mission(_)) => Fail::Input(e.into()),
+        e => Fail::Run(e.into()),
+    })?;
+    if let Some(why) = note {
+        eprintln!("note: belief from report.json's snapshots only: {why}");
+    }
+    println!("{}", path.display());
+    Ok(())
+}
 
 /// Draws figures into a temporary folder inside `dir`, then renames each into `dir`.
 fn redraw_into(dir: &Path, draw: impl FnOnce(&Path) -> Result<Vec<PathBuf>, sarbox::plot::PlotError>) -> Res<Vec<PathBuf>> {

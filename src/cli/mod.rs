@@ -88,7 +88,8 @@ The run folder (default runs/<world>-<planner>-<seed>-<UTC time>/) holds config.
 resolved world + planner + seed + sarbox version: `--config` repeats the run bit for bit),
 report.json, summary.txt, trajectory.csv, epochs.csv, reports.csv, success.csv, the figures
 path/belief/success as PNG and SVG, and path.plan / path.geojson when the world has
-map.origin. It is written into a temporary folder and renamed at the end.")]
+map.origin, and replay.html (open it in a browser to watch the mission; `sarbox view`). It is
+written into a temporary folder and renamed at the end.")]
     Run(RunArgs),
     /// Validate world files (syntax with line:column, then every semantic rule).
     #[command(after_help = "\
@@ -109,6 +110,20 @@ Prints `ok: <summary>` per good file on stdout, the errors on stderr; exit 2 if 
         after_help = "Examples:\n  sarbox plot runs/small-shrinking-1-20261214T101500Z\n  sarbox plot /tmp/compare2d      an experiment folder: redraws compare.png/.svg\n  sarbox plot /tmp/c3d            a 3D comparison folder: redraws cop, cop_by_world, success (.png/.svg)"
     )]
     Plot(PlotArgs),
+    /// Write a run folder's replay.html: one self-contained page to watch the mission.
+    #[command(after_help = "\
+Examples:
+  sarbox view runs/small-shrinking-1-20261214T101500Z   writes <run folder>/replay.html
+  then open it in any browser (file:// works; no network); add #t=120 to the URL to open at 120 s
+
+The page shows the world (buildings with heights on hover, trees, no-fly zones in their time
+windows, regions of interest), the drone along its path with its camera footprint, the belief
+as a heat map over time, each decision epoch's planned cells, detections, COP reports, the
+ground truth (toggle) and probability of success / COP completeness over time. `sarbox run`
+writes it too. To draw the belief densely the run is flown again from config.ron (checked
+against report.json's fingerprint); a run that does not repeat (a measured planning clock)
+shows report.json's snapshots instead.")]
+    View(ViewArgs),
     /// Export a run's path as a QGroundControl .plan mission or as GeoJSON (needs map.origin).
     #[command(after_help = "\
 Examples:
@@ -152,7 +167,8 @@ the README's figure uses 30). It reports COP completeness, accuracy and latency 
 seeds, and writes DIR/experiment.ron (the resolved spec + version; `--spec` it to repeat),
 records.jsonl/.csv, summary.md/.csv, paired.csv, curves.csv (with
 --curves) and the figures cop.png/.svg (the paper's COP box plots, pooled over worlds),
-cop_by_world.png/.svg and success.png/.svg (mean probability of success over time).")]
+cop_by_world.png/.svg and success.png/.svg (mean probability of success over time), and
+index.html with the replays (runs/<world>-<planner>-seed<k>/replay.html) of --replays seeds.")]
     Compare(CompareArgs),
     /// The latency frontier: 3D missions with the planning cost swept from free to seconds per search.
     #[command(after_help = "\
@@ -247,6 +263,12 @@ pub(crate) struct WorldsArgs {
 #[derive(Args, Debug)]
 pub(crate) struct PlotArgs {
     /// A run folder written by `sarbox run` (or an experiment folder).
+    pub(crate) dir: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub(crate) struct ViewArgs {
+    /// A run folder written by `sarbox run`.
     pub(crate) dir: PathBuf,
 }
 
@@ -374,6 +396,11 @@ pub(crate) struct CompareArgs {
     /// 3D only: do not draw the figures.
     #[arg(long)]
     pub(crate) no_figures: bool,
+    /// 3D only: fly the first N seeds of every (world, planner) again (checked against their
+    /// records) and write runs/<world>-<planner>-seed<k>/replay.html and index.html, the
+    /// planners of one world and seed side by side (default 1; 0 = none).
+    #[arg(long, value_name = "N")]
+    pub(crate) replays: Option<u32>,
     #[command(flatten)]
     pub(crate) clock: ClockArgs,
     /// 3D only: perception models, comma-separated: world (each world's own), strong,
@@ -598,6 +625,7 @@ pub fn main() -> ExitCode {
         Cmd::Worlds(a) => missions::worlds(a),
         Cmd::Plot(a) => missions::plot(a),
         Cmd::Export(a) => missions::export(a),
+        Cmd::View(a) => missions::view(a),
         Cmd::Soak(a) => missions::soak(a),
         Cmd::Sweep(a) => studies::sweep(a),
         Cmd::Compare(a) => studies::compare(a),

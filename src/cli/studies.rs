@@ -86,7 +86,12 @@ pub(super) fn sweep(a: SweepArgs) -> Res {
 
 pub(super) fn compare(a: CompareArgs) -> Res {
     let c = &a.common;
-    let opts = WriteOptions { curves_csv: a.curves, no_figures: a.no_figures };
+    let replays = match (a.sim, a.replays) {
+        (SimArg::ThreeD, r) => r.unwrap_or(1),
+        (SimArg::TwoD, None | Some(0)) => 0,
+        (SimArg::TwoD, Some(_)) => return Err(Fail::Input(anyhow!("--replays only applies to `--sim 3d` (2D runs have no replay page)"))),
+    };
+    let opts = WriteOptions { curves_csv: a.curves, no_figures: a.no_figures, replays };
     if a.sim == SimArg::ThreeD {
         return compare3d(&a, opts);
     }
@@ -213,7 +218,8 @@ fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, for
         Err(_) => return Err(Fail::Run(anyhow!("the experiment panicked (a bug: please report it with the spec)"))),
     };
     eprintln!("{}: {} runs in {:.1} s", spec.kind(), outcome.len(), bar.elapsed().as_secs_f64());
-    finish(&out, &outcome, opts)?;
+    // On the pool too: a 3D comparison's replays fly again in parallel while writing.
+    pool.install(|| finish(&out, &outcome, opts))?;
     journal.remove();
     Ok(())
 }
@@ -304,7 +310,13 @@ pub(super) fn frontier(a: FrontierArgs) -> Res {
     if a.shard.is_some() {
         spec.shard = a.shard;
     }
-    run_spec(ExperimentSpec::Frontier(spec), a.jobs, a.out.clone(), a.force, WriteOptions { curves_csv: false, no_figures: a.no_figures })
+    run_spec(
+        ExperimentSpec::Frontier(spec),
+        a.jobs,
+        a.out.clone(),
+        a.force,
+        WriteOptions { curves_csv: false, no_figures: a.no_figures, replays: 0 },
+    )
 }
 
 pub(super) fn merge(a: MergeArgs) -> Res {
