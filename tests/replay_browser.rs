@@ -44,6 +44,8 @@ fn browse(chrome: &Path, url: &str, extra: &[&str]) -> Browsed {
             "--disable-background-networking",
             "--disable-component-update",
             "--disable-sync",
+            // Containers often have a tiny /dev/shm, which crashes the renderer.
+            "--disable-dev-shm-usage",
             "--force-device-scale-factor=1",
             "--hide-scrollbars",
             "--enable-logging=stderr",
