@@ -170,6 +170,23 @@ fn bounded_means_keep_their_interval_inside_zero_one() {
 }
 
 #[test]
+fn capped_epochs_keep_their_interval_under_the_cap() {
+    // 2D runs that hit the 100-epoch cap count as 100: the README printed 99.8 ± 0.2 [99.3, 100.2].
+    let xs = [100.0, 100.0, 100.0, 94.0, 100.0, 100.0];
+    let cap = Bounds::Range { lo: 0.0, hi: 100.0 };
+    assert!(ci95(&xs).unwrap().1 > 100.0, "the unclipped interval passes the cap");
+    let ci = Summary::of_bounded(&xs, cap).unwrap().ci95.unwrap();
+    assert_eq!((ci.hi, ci.method), (100.0, IntervalMethod::ClippedStudentT));
+    // Differences of capped values lie within [-100, 100].
+    let d = paired_bounded(&[100.0, 100.0, 100.0, 0.0], &[0.0, 0.0, 0.0, 0.0], cap).ci95.unwrap();
+    assert!(d.lo >= -100.0 && d.hi <= 100.0, "{d:?}");
+    // The 2D tables use it for epochs, with the scenario's own cap.
+    let m = sarbox_sim::experiments::grid2d::metrics_2d(60);
+    assert_eq!(m.iter().find(|d| d.name == "epochs").unwrap().bounds, Bounds::Range { lo: 0.0, hi: 60.0 });
+    assert_eq!(m.iter().find(|d| d.name == "distance_m").unwrap().bounds, Bounds::NonNegative);
+}
+
+#[test]
 fn proportions_get_wilson_intervals_inside_zero_one() {
     // Reference values: Wilson score interval, 95%.
     let p = Proportion::new(5, 20);

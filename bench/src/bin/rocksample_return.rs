@@ -1,9 +1,11 @@
 //! RockSample(7,8) with the original POMCP settings: mean discounted return
 //! +- standard error and simulations per CPU second, at one or more budgets.
 //!
-//! Usage: `rocksample_return [--episodes N] [--episodes-large M] [--sims A,B,..] [--seed S]`
+//! Usage: `rocksample_return [--episodes N] [--episodes-large M] [--sims A,B,..] [--seed S] [--rollout fast|generic]`
 //! (defaults: 200 episodes, 50 at budgets above 4096 sims/step, sims 1024,16384,
-//! seed 1). Episode i uses env seed `S * 1_000_000 + i` and planner seed
+//! seed 1, fast). `--rollout generic` makes every rollout step do the original C++ POMCP's
+//! work (a legal-action list, and an observation drawn for each check), for a like-for-like
+//! comparison with it; `fast` skips the observation draws a rollout throws away. Episode i uses env seed `S * 1_000_000 + i` and planner seed
 //! `S * 1_000_000 + 500_000 + i`, the same as `planner/tests/rocksample.rs` for S = 1 (its first 200 episodes).
 
 use rand::SeedableRng;
@@ -19,7 +21,8 @@ fn cpu_seconds() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-fn parse_args() -> Result<(usize, usize, Vec<u32>, u64), String> {
+fn parse_args() -> Result<(usize, usize, Vec<u32>, u64, bool), String> {
+    let mut generic = false;
     let mut episodes = 200usize;
     let mut episodes_large = 50usize;
     let mut sims = vec![1024u32, 16384];
@@ -31,6 +34,13 @@ fn parse_args() -> Result<(usize, usize, Vec<u32>, u64), String> {
             "--episodes" => episodes = val()?.parse().map_err(|e| format!("--episodes: {e}"))?,
             "--episodes-large" => episodes_large = val()?.parse().map_err(|e| format!("--episodes-large: {e}"))?,
             "--seed" => seed = val()?.parse().map_err(|e| format!("--seed: {e}"))?,
+            "--rollout" => {
+                generic = match val()?.as_str() {
+                    "fast" => false,
+                    "generic" => true,
+                    other => return Err(format!("--rollout `{other}`: expected fast or generic")),
+                }
+            }
             "--sims" => {
                 sims = val()?
                     .split(',')
@@ -38,7 +48,10 @@ fn parse_args() -> Result<(usize, usize, Vec<u32>, u64), String> {
                     .collect::<Result<_, _>>()?
             }
             "-h" | "--help" => {
-                return Err("usage: rocksample_return [--episodes N] [--episodes-large M] [--sims A,B,..] [--seed S]".into());
+                return Err(
+                    "usage: rocksample_return [--episodes N] [--episodes-large M] [--sims A,B,..] [--seed S] [--rollout fast|generic]"
+                        .into(),
+                );
             }
             other => return Err(format!("unknown argument `{other}` (try --help)")),
         }
@@ -46,19 +59,22 @@ fn parse_args() -> Result<(usize, usize, Vec<u32>, u64), String> {
     if episodes == 0 || episodes_large == 0 {
         return Err("--episodes and --episodes-large must be at least 1".into());
     }
-    Ok((episodes, episodes_large, sims, seed))
+    Ok((episodes, episodes_large, sims, seed, generic))
 }
 
 fn main() {
-    let (episodes, episodes_large, sims_list, seed) = match parse_args() {
+    let (episodes, episodes_large, sims_list, seed, generic) = match parse_args() {
         Ok(x) => x,
         Err(e) => {
             eprintln!("{e}");
             std::process::exit(2);
         }
     };
-    let model = RockSample::standard_7_8();
-    println!("RockSample(7,8), c = 20, discount 0.95, horizon 90, legal-action random rollouts");
+    let model = RockSample::standard_7_8().with_generic_rollout(generic);
+    println!(
+        "RockSample(7,8), c = 20, discount 0.95, horizon 90, legal-action random rollouts ({})",
+        if generic { "generic: legal list + observation draws, the C++ code's work" } else { "fast: bit mask, no discarded draws" }
+    );
     println!(
         "| sims/step | episodes | mean discounted return | SE | mean steps | refills/ep | sims per CPU-s | sims per planning-s (wall) |"
     );

@@ -73,6 +73,9 @@ pub struct RockSample {
     eta: Vec<f64>,
     /// Bit i set for every rock i.
     all_rocks: u64,
+    /// Rollouts do the original code's work: build the legal-action list and draw every
+    /// check's observation ([`crate::pomcp::random_rollout`]); same return distribution.
+    generic_rollout: bool,
 }
 
 impl RockSample {
@@ -158,7 +161,17 @@ impl RockSample {
             rock_at,
             eta,
             all_rocks: if k == 64 { u64::MAX } else { (1u64 << k) - 1 },
+            generic_rollout: false,
         })
+    }
+
+    /// This model with rollouts that do the same work as the original C++ POMCP's (`true`:
+    /// a legal-action list per step and an observation drawn for every check), for a
+    /// like-for-like speed comparison; `false` (the default) is the bit-mask rollout that
+    /// skips the discarded observation draws. Both have the same return distribution.
+    pub fn with_generic_rollout(mut self, on: bool) -> Self {
+        self.generic_rollout = on;
+        self
     }
 
     /// Grid side n.
@@ -329,6 +342,9 @@ impl Pomdp for RockSample {
         // discards observations, so when the uniform draw lands on a check the
         // step only spends its time (no observation is drawn, and which rock
         // does not matter). Same return distribution as `random_rollout`.
+        if self.generic_rollout {
+            return crate::pomcp::random_rollout(self, s, depth, cfg, rng);
+        }
         let mut s = *s;
         let mut total = 0.0;
         let mut disc = 1.0;
@@ -602,6 +618,20 @@ mod tests {
         // Two independent means of the same distribution: 4 SE of the difference.
         assert!((mf - ms).abs() < 4.0 * se, "fast {mf} vs generic {ms}, SE {se}");
         assert!((vf.sqrt() - vs.sqrt()).abs() < 0.05 * vs.sqrt(), "sd {} vs {}", vf.sqrt(), vs.sqrt());
+    }
+
+    #[test]
+    fn generic_rollout_is_the_generic_random_rollout() {
+        // The like-for-like option must do exactly the generic rollout's work and draws.
+        let m = RockSample::standard_7_8().with_generic_rollout(true);
+        let cfg = m.original_pomcp_config(1);
+        let (mut a, mut b) = (SimRng::seed_from_u64(9), SimRng::seed_from_u64(9));
+        for _ in 0..2000 {
+            let s = m.sample_initial(&mut a);
+            let _ = m.sample_initial(&mut b);
+            assert_eq!(m.rollout(&s, 0, &cfg, &mut a), random_rollout(&m, &s, 0, &cfg, &mut b));
+        }
+        assert_ne!(RockSample::standard_7_8(), m, "the option is part of the model");
     }
 
     #[test]

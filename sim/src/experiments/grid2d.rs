@@ -138,6 +138,16 @@ pub const METRICS_2D: [MetricDef<Run2dRecord>; 4] = [
     .measured(),
 ];
 
+/// [`METRICS_2D`] with the epochs bounded by the scenario's epoch cap: a run that hits the
+/// cap counts as `epoch_limit` epochs, so no mean or interval can lie above it.
+pub fn metrics_2d(epoch_limit: u32) -> [MetricDef<Run2dRecord>; 4] {
+    let mut m = METRICS_2D;
+    for d in m.iter_mut().filter(|d| d.name == "epochs") {
+        d.bounds = Bounds::Range { lo: 0.0, hi: f64::from(epoch_limit) };
+    }
+    m
+}
+
 /// Makes the scenario and config agree on world facts: the planner's p_detect, raster and
 /// height parameters are taken from the scenario.
 pub(super) fn align(cfg: &mut PlannerConfig, sc: &Scenario2d) {
@@ -340,7 +350,7 @@ impl Compare2dSpec {
     pub fn table(&self, records: &[Run2dRecord]) -> Comparison {
         let groups: Vec<String> = self.beliefs.iter().map(|b| b.label().to_string()).collect();
         let arms: Vec<String> = self.planners.iter().map(|p| p.name().to_string()).collect();
-        Comparison::build(records, &groups, &arms, Some(self.baseline.name()), &METRICS_2D)
+        Comparison::build(records, &groups, &arms, Some(self.baseline.name()), &metrics_2d(self.scenario.epoch_limit))
     }
 }
 

@@ -3,7 +3,7 @@
 
 use super::ExperimentError;
 use super::engine::{Shard, Spec, check_seeds_and_shard};
-use super::grid2d::{Grid2dSpec, Job2d, METRICS_2D, Run2dRecord, align, paper_base, planner_err, seeds_of, worlds};
+use super::grid2d::{Grid2dSpec, Job2d, Run2dRecord, align, paper_base, planner_err, seeds_of, worlds};
 use super::table::Comparison;
 use crate::grid2d::{BeliefKind, Scenario2d};
 use sarbox_planner::{PlannerConfig, PlannerKind};
@@ -74,7 +74,7 @@ impl SweepSpec {
             beliefs: self.beliefs.clone(),
             cells: self.cells(),
             planner: self.base.kind,
-            table: Comparison::build(records, &groups, &arms, None, &METRICS_2D),
+            table: Comparison::build(records, &groups, &arms, None, &super::grid2d::metrics_2d(self.scenario.epoch_limit)),
         }
     }
 }

@@ -45,6 +45,14 @@ pub struct MetricDef<R> {
     pub value: fn(&R) -> Option<f64>,
 }
 
+// Every field is Copy (a fn pointer, not an R), whatever R is.
+impl<R> Clone for MetricDef<R> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<R> Copy for MetricDef<R> {}
+
 impl<R> MetricDef<R> {
     /// A deterministic metric: `name`, `label`, value range, better direction, decimals, shown in
     /// the Markdown table, compared pairwise, and how to read it from a record.

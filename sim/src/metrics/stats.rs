@@ -144,7 +144,7 @@ pub fn median(xs: &[f64]) -> Option<f64> {
 }
 
 /// The range a metric's values are known to lie in; intervals never leave it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Bounds {
     /// Any real value.
     Unbounded,
@@ -152,6 +152,14 @@ pub enum Bounds {
     Unit,
     /// Values >= 0 (times, distances, counts); differences are unbounded.
     NonNegative,
+    /// Values in [lo, hi] (decision epochs under an epoch cap); differences lie in
+    /// [-(hi - lo), hi - lo].
+    Range {
+        /// Smallest possible value.
+        lo: f64,
+        /// Largest possible value.
+        hi: f64,
+    },
 }
 
 impl Bounds {
@@ -162,6 +170,11 @@ impl Bounds {
             Bounds::NonNegative => (lo.max(0.0), hi, lo < 0.0),
             Bounds::Unit => {
                 let (a, b) = if diff { (-1.0, 1.0) } else { (0.0, 1.0) };
+                let (l, h) = (lo.max(a), hi.min(b));
+                (l, h, l != lo || h != hi)
+            }
+            Bounds::Range { lo: a, hi: b } => {
+                let (a, b) = if diff { (-(b - a), b - a) } else { (a, b) };
                 let (l, h) = (lo.max(a), hi.min(b));
                 (l, h, l != lo || h != hi)
             }

@@ -1,0 +1,89 @@
+"""Loading worlds and their errors: the same messages, files, lines, columns and fields as `sarbox check`."""
+
+import subprocess
+
+import pytest
+
+import sarbox
+from conftest import REPO
+
+SMALL = (REPO / "worlds" / "small.ron").read_text()
+
+
+def test_bundled_and_file_are_the_same_world(small):
+    from_file = sarbox.World.load(REPO / "worlds" / "small.ron")
+    assert "small" in sarbox.World.bundled_names()
+    assert from_file.to_ron() == small.to_ron()
+    assert (small.name, small.grid_n, small.size_m, small.expected_targets) == ("small", 10, 100.0, 2)
+    assert small.cell_size_m == 10.0
+    assert len(small.prior()) == 100
+    assert small.height["h_init_m"] > 0
+
+
+def test_check_gives_the_cli_summary(small, sarbox_bin):
+    out = subprocess.run([sarbox_bin, "check", "small"], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == f"ok: {small.check()}"
+
+
+def test_syntax_error_has_file_line_column(tmp_path, sarbox_bin):
+    bad = tmp_path / "bad.ron"
+    bad.write_text(SMALL.replace("mission: (time_limit_s: 120),", "mission: (time_limit_s: 120, wind: 3),"))
+    with pytest.raises(sarbox.WorldError) as ei:
+        sarbox.World.load(bad)
+    e = ei.value
+    assert e.file == str(bad)
+    assert e.line == 7
+    assert SMALL.splitlines()[6].startswith("    mission:")
+    assert e.column == SMALL.splitlines()[6].index("(time_limit_s") + len("(time_limit_s: 120, ") + 1
+    assert "wind" in str(e)
+    cli = subprocess.run([sarbox_bin, "check", str(bad)], capture_output=True, text=True)
+    assert cli.returncode != 0
+    assert str(e) in cli.stderr
+
+
+def test_semantic_errors_name_the_field(tmp_path, sarbox_bin):
+    bad = tmp_path / "neg.ron"
+    bad.write_text(SMALL.replace("height_m: 8)", "height_m: -8)").replace("time_limit_s: 120", "time_limit_s: 0"))
+    with pytest.raises(sarbox.WorldError) as ei:
+        sarbox.World.load(bad)
+    e = ei.value
+    assert "buildings[0].height_m" in e.fields
+    assert any(f.startswith("mission.time_limit_s") for f in e.fields), e.fields
+    assert e.field == e.fields[0]
+    assert e.line is not None and e.column is not None
+    by_field = {i["field"]: i for i in e.issues}
+    assert by_field["buildings[0].height_m"]["line"] == 9
+    cli = subprocess.run([sarbox_bin, "check", str(bad)], capture_output=True, text=True)
+    assert str(e) in cli.stderr
+
+
+def test_unknown_names_and_types():
+    with pytest.raises(sarbox.WorldError, match="small"):
+        sarbox.World.bundled("nosuchworld")
+    with pytest.raises(sarbox.WorldError, match="no world file or bundled world"):
+        sarbox.run_mission("nosuchworld.ron")
+    with pytest.raises(TypeError, match="sarbox.World"):
+        sarbox.run_mission(42)
+    with pytest.raises(sarbox.WorldError) as ei:
+        sarbox.World.load("/nonexistent/dir/w.ron")
+    assert ei.value.file == "/nonexistent/dir/w.ron"
+
+
+def test_boxed_in_start_is_reported_by_check():
+    # Four tall buildings around the start cell's neighbours: the drone cannot leave.
+    text = SMALL.replace(
+        "buildings: [",
+        "buildings: [\n"
+        "        (center: (x: 15, y: 5), size: (x: 9.5, y: 9.5), height_m: 200),\n"
+        "        (center: (x: 5, y: 15), size: (x: 9.5, y: 9.5), height_m: 200),\n"
+        "        (center: (x: 15, y: 15), size: (x: 9.5, y: 9.5), height_m: 200),",
+    )
+    try:
+        w = sarbox.World.from_str(text, "boxed.ron")
+    except sarbox.WorldError as e:  # the validator may already refuse it: then it names the field
+        assert e.fields
+        return
+    with pytest.raises(sarbox.WorldError) as ei:
+        w.check()
+    assert ei.value.field == "start.position"
+    assert "cannot leave its start" in str(ei.value)
