@@ -32,6 +32,15 @@ pub enum PlannerError {
         /// Row of the drone's cell.
         j: u16,
     },
+    /// A user's planner failed while planning (for a Python planner: the last line of the
+    /// exception's traceback, e.g. `ZeroDivisionError: division by zero`).
+    #[error("planner `{planner}` failed: {message}")]
+    Failed {
+        /// The planner's name.
+        planner: String,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 impl PlannerError {
