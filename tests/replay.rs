@@ -160,6 +160,9 @@ fn a_3d_comparison_gets_replays_side_by_side() {
         assert_eq!(d["epochs"].as_array().unwrap().len() as u64, rec["epochs"].as_u64().unwrap(), "{planner}: the recorded run");
         assert_eq!(d["duration"].as_f64().unwrap(), (rec["duration_s"].as_f64().unwrap() * 100.0).round() / 100.0);
         assert!(!c.join(format!("runs/small-{planner}-seed1")).exists(), "only --replays 1 seed");
+        // The re-flight records dense belief frames (a sink, so still the recorded run).
+        let frames = d["belief"]["t"].as_array().unwrap().len();
+        assert!(frames > 20, "{planner}: {frames} belief frames, more than the report's snapshots");
     }
     // Shrinking before Lawnmower in one row, as in the spec.
     assert!(index.find("small-shrinking-seed0").unwrap() < index.find("small-lawnmower-seed0").unwrap());

@@ -538,7 +538,10 @@ pub fn write_compare_replays(w: &RunFolderWriter, outcome: &Outcome, seeds: u32)
         .par_iter()
         .map(|rec| {
             let job = &jobs[rec.job];
-            let report = run.fly(rec.job, job).map_err(|e| ReplayError::Job { job: rec.job, message: e.to_string() })?;
+            let world = &spec.worlds[job.world].1;
+            // A sink only observes: the flight (and its fingerprint) is the recorded one.
+            let mut frames = BeliefFrames::for_world(world);
+            let report = run.fly_with(rec.job, job, &mut frames).map_err(|e| ReplayError::Job { job: rec.job, message: e.to_string() })?;
             if report.fingerprint() != rec.fingerprint {
                 return Err(ReplayError::Job {
                     job: rec.job,
@@ -552,8 +555,7 @@ pub fn write_compare_replays(w: &RunFolderWriter, outcome: &Outcome, seeds: u32)
                     ),
                 });
             }
-            let world = &spec.worlds[job.world].1;
-            let html = page(world, &report, None)?;
+            let html = page(world, &report, Some(&frames))?;
             let html =
                 html.replacen("<h1>sarbox replay: ", "<h1><a href=\"../../index.html\" target=\"_top\">compare</a> / sarbox replay: ", 1);
             Ok((compare_run_name(&rec.world, &rec.arm, rec.seed), html))
@@ -612,10 +614,9 @@ figure {{ margin: 0; }}
 iframe {{ width: 1140px; height: 790px; border: 0; transform: scale(0.5); transform-origin: 0 0; }}
 </style></head><body>
 <h1>sarbox compare: replays</h1>
-<p>Each run below was flown again from experiment.ron and checked against its record's fingerprint: it is the recorded run, exactly. The planners of one world and seed stand side by side; summary.md has the tables. Belief frames are the runs' {snaps} recorded snapshots.</p>
+<p>Each run below was flown again from experiment.ron and checked against its record's fingerprint: it is the recorded run, exactly. The planners of one world and seed stand side by side; summary.md has the tables. Belief frames: at most one a second of mission time (fewer on large grids).</p>
 {note}{rows}</body></html>
 "#,
-        snaps = MissionOptions::default().belief_snapshots
     );
     w.write("index.html", index.as_bytes())?;
     Ok(pages.len())

@@ -28,7 +28,7 @@ use super::engine::{self, Experiment, Record, Shard, Spec, check_seeds_and_shard
 use super::table::{Better, Comparable, Comparison, MetricDef};
 use super::{ExperimentError, JobDone};
 use crate::metrics::stats::Bounds;
-use crate::mission::{EndReason, MissionOptions, MissionReport, MissionSetup};
+use crate::mission::{EndReason, MissionOptions, MissionReport, MissionSetup, MissionSink};
 use crate::sensing::camera::CoverageSampling;
 use crate::world::{PerceptionProfile, World};
 use sarbox_planner::{Planner, PlannerConfig, PlannerError, PlannerKind, RolloutKind};
@@ -564,6 +564,12 @@ impl Compare3dRun<'_> {
     /// Flies one job and returns the whole mission report (trajectory, epochs, reports, belief
     /// snapshots: what the path plot and belief-map figures need), exactly as [`run`] flies it.
     pub fn fly(&self, index: usize, job: &Job3d) -> Result<MissionReport, ExperimentError> {
+        self.fly_with(index, job, &mut ())
+    }
+
+    /// [`fly`](Self::fly), with `sink` seeing every event (a replay's belief frames, say); a
+    /// sink only observes, so the report and its fingerprint are the same as without it.
+    pub fn fly_with(&self, index: usize, job: &Job3d, sink: &mut dyn MissionSink) -> Result<MissionReport, ExperimentError> {
         let spec = self.spec;
         let label = spec.worlds.get(job.world).map_or("?", |w| w.0.as_str());
         let err = |e| ExperimentError::Mission {
@@ -590,7 +596,7 @@ impl Compare3dRun<'_> {
                 (user.build)(setup).map_err(|e| err(e.into()))?
             }
         };
-        setup.fly(planner.as_mut(), &spec.mission_options(job.seed), &mut ()).map_err(err)
+        setup.fly(planner.as_mut(), &spec.mission_options(job.seed), sink).map_err(err)
     }
 }
 
