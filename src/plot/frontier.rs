@@ -85,7 +85,7 @@ where
             // No search: the same runs stand for every cost point — a flat line.
             curve.first().map(|(_, s)| vec![(0.0, s.mean), (x_max, s.mean)]).unwrap_or_default()
         };
-        let label = arm.label();
+        let label = arm.display();
         if arm.plan_while_flying {
             chart
                 .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))?

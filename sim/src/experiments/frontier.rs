@@ -50,6 +50,10 @@ impl FrontierArm {
     pub fn label(&self) -> String {
         format!("{}{}", self.planner.name(), if self.plan_while_flying { "+pwf" } else { "" })
     }
+    /// The arm as a reader sees it, for figures: `Shrinking POMCP, planning while flying`.
+    pub fn display(&self) -> String {
+        format!("{}{}", self.planner.label(), if self.plan_while_flying { ", planning while flying" } else { "" })
+    }
     /// Parses a label (`mcts+pwf`).
     pub fn parse(s: &str) -> Option<Self> {
         let (name, pwf) = match s.strip_suffix("+pwf") {
