@@ -78,12 +78,8 @@ def test_boxed_in_start_is_reported_by_check():
         "        (center: (x: 5, y: 15), size: (x: 9.5, y: 9.5), height_m: 200),\n"
         "        (center: (x: 15, y: 15), size: (x: 9.5, y: 9.5), height_m: 200),",
     )
-    try:
-        w = sarbox.World.from_str(text, "boxed.ron")
-    except sarbox.WorldError as e:  # the validator may already refuse it: then it names the field
-        assert e.fields
-        return
+    w = sarbox.World.from_str(text, "boxed.ron")  # loads: each building alone is fine
     with pytest.raises(sarbox.WorldError) as ei:
         w.check()
     assert ei.value.field == "start.position"
-    assert "cannot leave its start" in str(ei.value)
+    assert str(ei.value).startswith("boxed.ron: error: `start.position`: the drone cannot leave its start")
