@@ -117,7 +117,8 @@ fn a_killed_soak_resumes_and_reports_what_an_uninterrupted_one_does() {
     let fresh = Command::new(env!("CARGO_BIN_EXE_sarbox")).args(args("f")).current_dir(tmp.path()).output().unwrap();
     assert_eq!(fresh.status.code(), Some(0));
     let report = |d: &str| -> serde_json::Value {
-        let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join(d).join("soak.json")).unwrap()).unwrap();
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(tmp.path().join(d).join("soak.json")).unwrap()).unwrap();
         v["wall_s"] = serde_json::Value::Null; // the one measured field
         v
     };

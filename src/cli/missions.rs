@@ -182,7 +182,12 @@ pub(super) fn soak(a: SoakArgs) -> Res {
                 .context("cannot keep the finished missions beside the output folder")
                 .input()?;
             if journal.resumed() > 0 {
-                eprintln!("soak: resuming: {} of {} missions already finished ({})", journal.resumed(), a.missions, journal.path().display());
+                eprintln!(
+                    "soak: resuming: {} of {} missions already finished ({})",
+                    journal.resumed(),
+                    a.missions,
+                    journal.path().display()
+                );
             }
             let r = pool.install(|| soak_stored(&spec, &progress, &journal));
             let w = RunFolderWriter::create_with_marker(out, "soak.json").map_err(super::folder_fail)?;
