@@ -213,3 +213,37 @@ fn the_shared_distance_cache_changes_nothing_but_speed() {
         }
     }
 }
+
+/// Never print a number the data cannot support: under an epoch cap, no epochs or steps interval
+/// may reach past what a run could fly (the README once printed 95.4 ± 3.5 [88.3, 102.5] steps
+/// for a one-step planner capped at 100 epochs).
+#[test]
+fn capped_runs_keep_epoch_and_step_intervals_within_what_a_run_can_fly() {
+    let mut spec = small_compare();
+    spec.scenario.epoch_limit = 8; // most runs hit the cap
+    spec.seeds = 6;
+    let recs = records(&spec);
+    for r in &recs {
+        let per_epoch = if r.planner == PlannerKind::Shrinking { spec.base.max_level as u64 } else { 1 };
+        assert_eq!(r.max_steps, Some(8 * per_epoch), "{:?}", r.planner);
+        assert!(u64::from(r.steps) <= r.max_steps.unwrap());
+    }
+    let table = spec.table(&recs);
+    let mut clipped = 0;
+    for row in &table.rows {
+        let cap_steps = recs.iter().filter(|r| r.arm == row.arm).filter_map(|r| r.max_steps).max().unwrap() as f64;
+        for (name, hi) in [("epochs", 8.0), ("steps", cap_steps)] {
+            let Some(ci) = table.summary(row, name).and_then(|s| s.ci95) else { continue };
+            assert!(ci.hi <= hi + 1e-9 && ci.lo >= 0.0, "{} {name}: {ci:?} past [0, {hi}]", row.arm);
+            clipped += usize::from(ci.hi == hi);
+        }
+    }
+    assert!(clipped > 0, "with most runs at the cap some interval is clipped there");
+    for p in &table.paired {
+        for (name, d) in &p.metrics {
+            if let Some(ci) = d.ci95 {
+                assert!(ci.lo.is_finite() && ci.hi.is_finite(), "{name}");
+            }
+        }
+    }
+}

@@ -50,6 +50,10 @@ pub struct Run2dRecord {
     pub epochs: u32,
     /// Moves flown.
     pub steps: u32,
+    /// The most moves the run could fly: the epoch limit times the planner's longest action
+    /// sequence (Shrinking's max_level, 1 for the others). None in records of older versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<u64>,
     /// Flight distance, metres.
     pub distance_m: f64,
     /// Planner CPU time, seconds (a measurement: differs between runs of the same job).
@@ -82,6 +86,9 @@ impl Run2dRecord {
             epochs_to_find_all: run.epochs_to_find_all(),
             epochs: run.epochs,
             steps: run.steps,
+            max_steps: Some(
+                u64::from(run.epoch_limit) * if cfg.kind == sarbox_planner::PlannerKind::Shrinking { cfg.max_level as u64 } else { 1 },
+            ),
             distance_m: run.distance_m,
             planner_time_s: run.planner_time_s,
             iterations: run.iterations,
@@ -130,7 +137,8 @@ impl Comparable for Run2dRecord {
 /// The 2D metrics, in table order.
 pub const METRICS_2D: [MetricDef<Run2dRecord>; 4] = [
     MetricDef::new("epochs", "Epochs", Bounds::NonNegative, Better::Lower, 1, true, true, |r| Some(r.epochs_to_find_all as f64)),
-    MetricDef::new("steps", "Steps", Bounds::NonNegative, Better::Lower, 1, true, true, |r| Some(r.steps as f64)),
+    MetricDef::new("steps", "Steps", Bounds::NonNegative, Better::Lower, 1, true, true, |r: &Run2dRecord| Some(r.steps as f64))
+        .bounded_by(|r| r.max_steps.map(|m| m as f64)),
     MetricDef::new("distance_m", "Distance (m)", Bounds::NonNegative, Better::Lower, 0, true, true, |r| Some(r.distance_m)),
     MetricDef::new("planning_time_s", "Planning time (s)", Bounds::NonNegative, Better::Lower, 3, true, true, |r: &Run2dRecord| {
         Some(r.planner_time_s)

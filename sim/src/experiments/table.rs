@@ -43,6 +43,9 @@ pub struct MetricDef<R> {
     pub measured: bool,
     /// The run's value (None = undefined for this run, e.g. accuracy without reports).
     pub value: fn(&R) -> Option<f64>,
+    /// The largest value this run could have had, when the metric's range depends on the run
+    /// (moves flown under an epoch cap): a row's intervals stay in [0, its runs' largest].
+    pub upper: Option<fn(&R) -> Option<f64>>,
 }
 
 // Every field is Copy (a fn pointer, not an R), whatever R is.
@@ -67,7 +70,21 @@ impl<R> MetricDef<R> {
         paired: bool,
         value: fn(&R) -> Option<f64>,
     ) -> Self {
-        Self { name, label, bounds, better, precision, show, paired, measured: false, value }
+        Self { name, label, bounds, better, precision, show, paired, measured: false, value, upper: None }
+    }
+    /// The same metric, with each run's own largest possible value (see [`MetricDef::upper`]).
+    pub const fn bounded_by(self, upper: fn(&R) -> Option<f64>) -> Self {
+        Self { upper: Some(upper), ..self }
+    }
+    /// The bounds of this metric over `runs`: [0, the largest of their upper values] when every
+    /// run has one, else the metric's own bounds.
+    fn bounds_over(&self, runs: &[&R]) -> Bounds {
+        let Some(f) = self.upper else { return self.bounds };
+        let his: Option<Vec<f64>> = runs.iter().map(|r| f(r)).collect();
+        match his {
+            Some(h) if !h.is_empty() => Bounds::Range { lo: 0.0, hi: h.into_iter().fold(0.0, f64::max) },
+            _ => self.bounds,
+        }
     }
     /// The same metric, marked as a wall-clock measurement (not deterministic).
     pub const fn measured(self) -> Self {
@@ -200,7 +217,7 @@ impl Comparison {
                     runs: rs.len(),
                     metrics: metrics
                         .iter()
-                        .map(|m| Summary::of_options(&rs.iter().map(|r| (m.value)(r)).collect::<Vec<_>>(), m.bounds))
+                        .map(|m| Summary::of_options(&rs.iter().map(|r| (m.value)(r)).collect::<Vec<_>>(), m.bounds_over(&rs)))
                         .collect(),
                     success: Proportion::of(rs.iter().map(|r| r.success())),
                     violations: rs.iter().map(|r| r.violations()).sum(),
@@ -220,7 +237,9 @@ impl Comparison {
                 let diff = |m: &MetricDef<R>| {
                     let x: Vec<f64> = pairs.iter().map(|(r, _)| (m.value)(r).unwrap_or(f64::NAN)).collect();
                     let y: Vec<f64> = pairs.iter().map(|(_, q)| (m.value)(q).unwrap_or(f64::NAN)).collect();
-                    (m.name.to_string(), paired_bounded(&x, &y, m.bounds))
+                    // Both sides lie in [0, hi]: the difference in [-hi, hi].
+                    let both: Vec<&R> = pairs.iter().flat_map(|(r, q)| [*r, *q]).collect();
+                    (m.name.to_string(), paired_bounded(&x, &y, m.bounds_over(&both)))
                 };
                 paired.push(PairedRow {
                     group: g.clone(),
