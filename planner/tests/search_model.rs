@@ -21,30 +21,50 @@ fn state(grid: &Grid, cell: Cell, targets: Vec<u32>) -> SearchState {
     SearchState { cell, pos: grid.center(cell), visited, targets, captured: 0, entered: vec![] }
 }
 
+/// What a `SearchPomdp` borrows, built once per test from an airspace: the cells' valid
+/// positions, the shortest-path table, the A* scratch space and the leaf memo.
+struct Parts {
+    grid: Grid,
+    cells: CellAirspace,
+    table: std::sync::Arc<sarbox_planner::rollout::DistanceTable>,
+    search: RefCell<RasterSearch>,
+    memo: LeafMemo,
+}
+
+impl Parts {
+    fn new(air: &RasterAirspace, grid: Grid) -> Self {
+        let cells = CellAirspace::compute(air, &grid, &HeightParams::default(), 0.0);
+        let table = DistanceCache::new().table(air, &grid, 5, 1.0, 10.0, 0.0);
+        Self { grid, cells, table, search: RefCell::new(RasterSearch::new()), memo: LeafMemo::default() }
+    }
+    /// The model over these parts: `p_norm` the target distribution, `token` the belief the
+    /// first-visit token reads, detection certain.
+    fn model<'a>(&'a self, p_norm: &'a [f64], token: &'a [f64], alpha: f64, rollout: RolloutKind) -> SearchPomdp<'a> {
+        SearchPomdp {
+            grid: self.grid,
+            cells: &self.cells,
+            p_norm,
+            token,
+            alpha,
+            p_detect: 1.0,
+            rollout,
+            distances: &self.table,
+            search: &self.search,
+            leaf_memo: &self.memo,
+        }
+    }
+}
+
 #[test]
 fn reward_is_capture_plus_alpha_times_first_visit_token() {
     let grid = Grid::new(4, 40.0);
     let air = open_air(40.0);
-    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let parts = Parts::new(&air, grid);
     let mut p = [1.0; 16];
     p[grid.index(Cell::new(1, 0))] = 5.0;
     let total: f64 = p.iter().sum();
     let p_norm: Vec<f64> = p.iter().map(|x| x / total).collect();
-    let cache = DistanceCache::new();
-    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
-    let search = RefCell::new(RasterSearch::new());
-    let model = SearchPomdp {
-        grid,
-        cells: &cells,
-        p_norm: &p_norm,
-        token: &p_norm,
-        alpha: 10.0,
-        p_detect: 1.0,
-        rollout: RolloutKind::AStar,
-        distances: &table,
-        search: &search,
-        leaf_memo: &LeafMemo::default(),
-    };
+    let model = parts.model(&p_norm, &p_norm, 10.0, RolloutKind::AStar);
     let target = grid.index(Cell::new(2, 0)) as u32;
     let mut s = state(&grid, Cell::new(0, 0), vec![target]);
     let mut rng = SimRng::seed_from_u64(1);
@@ -76,24 +96,11 @@ fn no_fly_cells_are_illegal_moves() {
     let mut raster = ObstacleRaster::free(40.0, 1.0);
     raster.block_rect(10.0, 0.0, 20.0, 10.0); // cell (1,0) is solid
     let air = RasterAirspace { raster, radius_m: 0.5 };
-    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let parts = Parts::new(&air, grid);
+    let cells = &parts.cells;
     assert!(cells.is_no_fly(Cell::new(1, 0)));
     let p_norm = vec![1.0 / 16.0; 16];
-    let cache = DistanceCache::new();
-    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
-    let search = RefCell::new(RasterSearch::new());
-    let model = SearchPomdp {
-        grid,
-        cells: &cells,
-        p_norm: &p_norm,
-        token: &p_norm,
-        alpha: 1.0,
-        p_detect: 1.0,
-        rollout: RolloutKind::AStar,
-        distances: &table,
-        search: &search,
-        leaf_memo: &LeafMemo::default(),
-    };
+    let model = parts.model(&p_norm, &p_norm, 1.0, RolloutKind::AStar);
     let s = state(&grid, Cell::new(0, 0), vec![5]);
     assert!(!model.legal(&s, Move::East.index()));
 }
@@ -115,13 +122,9 @@ proptest! {
     fn shrinking_sequence_stops_at_first_non_sparse_cell_or_max_level(
         seed in 0u64..1000, pi in 0u16..10, pj in 0u16..10, max_level in 1usize..12, p_eps in 0.0f64..0.05) {
         let (grid, air, belief) = peaked_setup(10, Cell::new(pi, pj));
-        let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+        let parts = Parts::new(&air, grid);
         let p_norm = belief.normalized();
-        let cache = DistanceCache::new();
-        let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
-        let search = RefCell::new(RasterSearch::new());
-        let model = SearchPomdp { grid, cells: &cells, p_norm: &p_norm,
-        token: &p_norm, alpha: 1.0, p_detect: 1.0, rollout: RolloutKind::AStar, distances: &table, search: &search, leaf_memo: &LeafMemo::default() };
+        let model = parts.model(&p_norm, &p_norm, 1.0, RolloutKind::AStar);
         let root = state(&grid, Cell::new(0, 0), vec![]);
         let sampler = sarbox_planner::belief::CellSampler::new(&belief);
         let mut rng = SimRng::seed_from_u64(seed);
@@ -333,28 +336,14 @@ fn two_peak_leaf() -> (Grid, RasterAirspace, Vec<f64>) {
 #[test]
 fn expected_astar_leaf_is_the_astar_leaf_averaged_over_target_placements() {
     let (grid, air, p_norm) = two_peak_leaf();
-    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
-    let cache = DistanceCache::new();
-    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
-    let search = RefCell::new(RasterSearch::new());
+    let parts = Parts::new(&air, grid);
     let cfg = PomcpConfig { discount: 0.95, ..Default::default() };
     let mut rng = SimRng::seed_from_u64(5);
     for p_detect in [1.0, 0.6] {
+        // Each leaf kind keeps its own memo (a memo is per search).
         let (memo_a, memo_e) = (LeafMemo::default(), LeafMemo::default());
-        let base = SearchPomdp {
-            grid,
-            cells: &cells,
-            p_norm: &p_norm,
-            token: &p_norm,
-            alpha: 1.0,
-            p_detect,
-            rollout: RolloutKind::AStar,
-            distances: &table,
-            search: &search,
-            leaf_memo: &memo_a,
-        };
-        let expected = SearchPomdp { rollout: RolloutKind::ExpectedAStar, leaf_memo: &memo_e, ..base };
-        let astar = SearchPomdp { rollout: RolloutKind::AStar, ..base };
+        let astar = SearchPomdp { p_detect, leaf_memo: &memo_a, ..parts.model(&p_norm, &p_norm, 1.0, RolloutKind::AStar) };
+        let expected = SearchPomdp { rollout: RolloutKind::ExpectedAStar, leaf_memo: &memo_e, ..astar };
         // A leaf at (2, 6) whose simulation entered (1, 7), (2, 7) twice and (2, 6): all in the
         // north-west peak.
         let entered: Vec<u32> = [(1, 7), (2, 7), (2, 7), (2, 6)].iter().map(|&(i, j)| grid.index(Cell::new(i, j)) as u32).collect();
@@ -404,23 +393,8 @@ fn expected_astar_leaf_is_the_astar_leaf_averaged_over_target_placements() {
 #[test]
 fn expected_astar_leaf_counts_nothing_beyond_the_search_horizon() {
     let (grid, air, p_norm) = two_peak_leaf();
-    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
-    let cache = DistanceCache::new();
-    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
-    let search = RefCell::new(RasterSearch::new());
-    let memo = LeafMemo::default();
-    let model = SearchPomdp {
-        grid,
-        cells: &cells,
-        p_norm: &p_norm,
-        token: &p_norm,
-        alpha: 1.0,
-        p_detect: 1.0,
-        rollout: RolloutKind::ExpectedAStar,
-        distances: &table,
-        search: &search,
-        leaf_memo: &memo,
-    };
+    let parts = Parts::new(&air, grid);
+    let model = parts.model(&p_norm, &p_norm, 1.0, RolloutKind::ExpectedAStar);
     let mut rng = SimRng::seed_from_u64(5);
     let s = state(&grid, Cell::new(0, 0), vec![0]);
     // From the south-west corner the nearest mass (the south-east peak) is ~6 moves away.
@@ -436,25 +410,11 @@ fn expected_astar_leaf_counts_nothing_beyond_the_search_horizon() {
 fn the_token_reads_its_own_belief_not_the_target_distribution() {
     let grid = Grid::new(4, 40.0);
     let air = open_air(40.0);
-    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let parts = Parts::new(&air, grid);
     let p_norm = vec![1.0 / 16.0; 16];
     let mut token = vec![0.0; 16];
     token[grid.index(Cell::new(1, 0))] = 0.5;
-    let cache = DistanceCache::new();
-    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
-    let search = RefCell::new(RasterSearch::new());
-    let model = SearchPomdp {
-        grid,
-        cells: &cells,
-        p_norm: &p_norm,
-        token: &token,
-        alpha: 2.0,
-        p_detect: 1.0,
-        rollout: RolloutKind::AStar,
-        distances: &table,
-        search: &search,
-        leaf_memo: &LeafMemo::default(),
-    };
+    let model = parts.model(&p_norm, &token, 2.0, RolloutKind::AStar);
     let mut s = state(&grid, Cell::new(0, 0), vec![15]);
     let mut rng = SimRng::seed_from_u64(1);
     assert!((model.step(&mut s, Move::East.index(), &mut rng).reward - 2.0 * 0.5).abs() < 1e-12);
@@ -469,29 +429,16 @@ fn next_cell_rollout_is_f_of_the_path_into_the_next_cell_plus_what_the_walk_coll
     let mut raster = ObstacleRaster::free(40.0, 1.0);
     raster.block_rect(0.0, 10.0, 10.0, 20.0); // cell (0,1) is solid: from (0,0) only east is legal
     let air = RasterAirspace { raster, radius_m: 0.5 };
-    let cells = CellAirspace::compute(&air, &grid, &HeightParams::default(), 0.0);
+    let parts = Parts::new(&air, grid);
+    let cells = &parts.cells;
     assert!(cells.is_no_fly(Cell::new(0, 1)));
     let p_norm = vec![1.0 / 15.0; 16];
-    let cache = DistanceCache::new();
-    let table = cache.table(&air, &grid, 5, 1.0, 10.0, 0.0);
-    let search = RefCell::new(RasterSearch::new());
-    let model = SearchPomdp {
-        grid,
-        cells: &cells,
-        p_norm: &p_norm,
-        token: &p_norm,
-        alpha: 0.0,
-        p_detect: 1.0,
-        rollout: RolloutKind::NextCell,
-        distances: &table,
-        search: &search,
-        leaf_memo: &LeafMemo::default(),
-    };
+    let model = parts.model(&p_norm, &p_norm, 0.0, RolloutKind::NextCell);
     let cfg = PomcpConfig { discount: 0.9, ..Default::default() };
     let mut rng = SimRng::seed_from_u64(3);
     let target = grid.index(Cell::new(1, 0)) as u32;
     let s = state(&grid, Cell::new(0, 0), vec![target]);
-    let l = table.length_m(s.pos, Cell::new(1, 0), &mut search.borrow_mut());
+    let l = parts.table.length_m(s.pos, Cell::new(1, 0), &mut parts.search.borrow_mut());
     assert!(l.is_finite() && l > 0.0);
     let v = model.rollout(&s, 0, &cfg, &mut rng);
     assert!((v - (0.9f64.powf(l / grid.cell_size()) + 1.0)).abs() < 1e-12, "{v} vs f({l}) + 1");
