@@ -371,7 +371,18 @@ impl JobJournal {
             }
         }
         let file = if same {
-            std::fs::OpenOptions::new().append(true).open(&path)?
+            let mut f = std::fs::OpenOptions::new().read(true).append(true).open(&path)?;
+            // A kill in the middle of a line leaves it without its newline: end it, or the next
+            // record would be glued to the fragment and lost on the next resume.
+            let ends_cut = {
+                use std::io::{Read as _, Seek as _, SeekFrom};
+                let mut last = [0u8; 1];
+                f.seek(SeekFrom::End(-1)).is_ok() && f.read_exact(&mut last).is_ok() && last[0] != b'\n'
+            };
+            if ends_cut {
+                writeln!(f)?;
+            }
+            f
         } else {
             let mut f = std::fs::File::create(&path)?;
             writeln!(f, "{header}")?;
@@ -404,5 +415,35 @@ impl sarbox_sim::experiments::engine::JobStore for JobJournal {
             let _ = f.write_all(format!("{index}\t{json}\n").as_bytes());
             let _ = f.flush();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sarbox_sim::experiments::engine::JobStore as _;
+
+    /// A journal cut in the middle of a line (a kill while writing) loses only that line: the
+    /// records written after the resume survive the next resume too.
+    #[test]
+    fn a_journal_cut_mid_line_keeps_every_later_record() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("study");
+        let spec = serde_json::json!({ "test": 1 });
+        let j = JobJournal::open(&out, &spec).unwrap();
+        j.put(0, "{\"a\":0}");
+        j.put(1, "{\"a\":1}");
+        let path = j.path().to_path_buf();
+        drop(j);
+        let mut text = std::fs::read_to_string(&path).unwrap();
+        text.push_str("2\t{\"a\":");
+        std::fs::write(&path, text).unwrap();
+        let j = JobJournal::open(&out, &spec).unwrap();
+        assert_eq!(j.resumed(), 2, "the cut line is dropped");
+        j.put(2, "{\"a\":2}");
+        drop(j);
+        let j = JobJournal::open(&out, &spec).unwrap();
+        assert_eq!(j.resumed(), 3, "the record written after the resume is kept");
+        assert_eq!(j.get(2).as_deref(), Some("{\"a\":2}"));
     }
 }

@@ -109,3 +109,28 @@ fn geojson_carries_zones_regions_targets_and_says_what_its_altitude_is() {
     let text = export_text(&w, &report, sarbox::export::Format::GeoJson, PathSource::Flown, MissionEnd::default()).unwrap();
     assert_eq!(serde_json::from_str::<Value>(&text).unwrap(), g);
 }
+
+/// The `.plan`'s `tallest_obstacle_m` (what a return altitude must clear) is the top of the
+/// tallest solid in the scene: just below it at a tall tree's axis is blocked, just above is free
+/// everywhere. It once took a tree's top as trunk + 2 x canopy radius.
+#[test]
+fn tallest_obstacle_is_the_top_of_the_scene() {
+    let mut w = World::load(concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/neighborhood.ron")).unwrap();
+    let tall = sarbox_sim::world::Tree {
+        position: sarbox_planner::Point2::new(12.0, 388.0),
+        trunk_radius_m: 0.4,
+        trunk_height_m: 30.0,
+        canopy_radius_m: 2.0,
+        canopy_height_m: 9.0,
+    };
+    w.trees.push(tall.clone());
+    let top = sarbox::export::tallest_obstacle_m(&w);
+    let scene = Scene::build(&w).unwrap();
+    let (x, y) = (tall.position.x, tall.position.y);
+    // The scene's test is a drone-sized ball: clear of a solid when its centre is a radius above.
+    let r = scene.drone_radius_m();
+    assert!(scene.intersects_obstacle(Point3::new(x, y, top + r - 0.05)), "solid just below {top} m");
+    for p in w.buildings.iter().map(|b| b.center).chain(w.trees.iter().map(|t| t.position)) {
+        assert!(!scene.intersects_obstacle(Point3::new(p.x, p.y, top + r + 0.05)), "free above {top} m at ({}, {})", p.x, p.y);
+    }
+}

@@ -307,16 +307,15 @@ impl SearchPomdp<'_> {
     }
 }
 
-/// Position in `reach` of cell `k`: by binary search on its moves when known (the same float the
-/// memo sorted on), else by a scan.
+/// Position in `reach` of cell `k`: by binary search on its moves when known, else (or when the
+/// float differs from the one the memo sorted on: the memo is per lattice point, computed from
+/// the first position seen there) by a scan.
 fn rank(reach: &Reach, k: u32, moves: Option<f64>) -> Option<usize> {
-    match moves {
-        Some(m) => {
-            let lo = reach.moves.partition_point(|x| *x < m);
-            (lo..reach.moves.len()).take_while(|j| reach.moves[*j] <= m).find(|j| reach.cell[*j] == k)
-        }
-        None => reach.cell.iter().position(|c| *c == k),
-    }
+    let by_moves = moves.and_then(|m| {
+        let lo = reach.moves.partition_point(|x| *x < m);
+        (lo..reach.moves.len()).take_while(|j| reach.moves[*j] <= m).find(|j| reach.cell[*j] == k)
+    });
+    by_moves.or_else(|| reach.cell.iter().position(|c| *c == k))
 }
 
 impl Pomdp for SearchPomdp<'_> {
@@ -370,5 +369,22 @@ impl Pomdp for SearchPomdp<'_> {
             RolloutKind::Random => random_rollout(self, s, depth, cfg, rng),
             RolloutKind::NextCell => self.next_cell_value(s, depth, cfg, rng),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cell whose distance from this exact position differs from the float the memo sorted on
+    /// is still found (it was silently dropped, so its miss did not remove its mass).
+    #[test]
+    fn rank_finds_a_cell_whose_distance_float_differs_from_the_memo() {
+        let reach =
+            Reach { moves: vec![1.0, 2.0, 2.0, 3.5], cell: vec![7, 3, 9, 4], p: vec![0.25; 4], w: vec![1.0; 4], prefix: vec![0.0; 5] };
+        assert_eq!(rank(&reach, 9, Some(2.0)), Some(2));
+        assert_eq!(rank(&reach, 9, Some(2.000_000_1)), Some(2), "a nearby float");
+        assert_eq!(rank(&reach, 4, None), Some(3));
+        assert_eq!(rank(&reach, 5, Some(1.0)), None, "not a cell with mass");
     }
 }
