@@ -127,6 +127,11 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
+    /// The most moves one plan of this planner holds: Shrinking's `max_level`, 1 for MCTS and the
+    /// baselines (one action per epoch).
+    pub fn max_sequence_len(&self) -> usize {
+        if self.kind == PlannerKind::Shrinking { self.max_level } else { 1 }
+    }
     /// The default configuration of one planner.
     pub fn of(kind: PlannerKind) -> Self {
         Self { kind, ..Self::default() }

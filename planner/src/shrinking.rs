@@ -127,9 +127,6 @@ impl ShrinkingPomcp {
     pub fn distance_fields_computed(&self) -> usize {
         self.distances.fields_computed()
     }
-    fn max_level(&self) -> usize {
-        if self.cfg.kind == PlannerKind::Mcts { 1 } else { self.cfg.max_level }
-    }
 }
 
 /// The paper's GetActionSequence: from the root follow `argmax_a Q` while the entered cell is
@@ -248,7 +245,7 @@ impl Planner for ShrinkingPomcp {
             },
             rng,
         );
-        let (_, mut seq) = action_sequence(&tree, &model, root_cell, self.cfg.p_eps, self.max_level());
+        let (_, mut seq) = action_sequence(&tree, &model, root_cell, self.cfg.p_eps, self.cfg.max_sequence_len());
         if seq.is_empty() {
             // The search never tried an action (a zero-iteration budget): take the first legal move.
             if let Some(c) = (0..4).find_map(|a| model.target_cell(root_cell, a)) {

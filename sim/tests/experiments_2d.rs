@@ -224,7 +224,11 @@ fn capped_runs_keep_epoch_and_step_intervals_within_what_a_run_can_fly() {
     spec.seeds = 6;
     let recs = records(&spec);
     for r in &recs {
-        let per_epoch = if r.planner == PlannerKind::Shrinking { spec.base.max_level as u64 } else { 1 };
+        // One action per epoch, but Shrinking's sequences of up to max_level.
+        let per_epoch = match r.planner {
+            PlannerKind::Shrinking => spec.base.max_level as u64,
+            _ => 1,
+        };
         assert_eq!(r.max_steps, Some(8 * per_epoch), "{:?}", r.planner);
         assert!(u64::from(r.steps) <= r.max_steps.unwrap());
     }

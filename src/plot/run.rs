@@ -101,7 +101,13 @@ where
     let l = world.map.size_m;
     let mut chart = ChartBuilder::on(&map_area)
         .caption(
-            format!("{} — {} (seed {}), {:.0} s", world.name, planner_label(&report.planner), report.seed, report.duration_s),
+            format!(
+                "{} — {} (seed {}), {:.0} s",
+                world.name,
+                sarbox_sim::experiments::table::arm_display(&report.planner),
+                report.seed,
+                report.duration_s
+            ),
             font(22),
         )
         .margin(12)
@@ -233,11 +239,6 @@ where
         legend_area.draw(&Text::new(txt, (14, y0 + 20 * k as i32), font(13)))?;
     }
     Ok(())
-}
-
-/// A planner's human-readable name ("Shrinking POMCP" for `shrinking`); a user's planner keeps its own.
-fn planner_label(name: &str) -> String {
-    sarbox_planner::PlannerKind::from_name(name).map_or_else(|| name.to_string(), |k| k.label().to_string())
 }
 
 /// The paper's path plot of one run: `base.png` and `base.svg`.

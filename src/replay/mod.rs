@@ -260,16 +260,12 @@ pub fn footprint(cam: &mut Camera, position: Point3, yaw_rad: f64) -> Vec<Point2
 
 fn nofly_points(shape: &NoFlyShape) -> (&'static str, Vec<Value>) {
     match shape {
-        NoFlyShape::Box { center, size, yaw_deg } => ("box", rect_corners(*center, size.x, size.y, *yaw_deg).into_iter().map(xy).collect()),
+        NoFlyShape::Box { center, size, yaw_deg } => {
+            ("box", sarbox_sim::world::geometry::rect_corners(*center, *size, *yaw_deg).into_iter().map(xy).collect())
+        }
         NoFlyShape::Cylinder { center, radius_m } => ("cylinder", vec![xy(*center), json!(r1(*radius_m))]),
         NoFlyShape::Polygon { points } => ("polygon", points.iter().copied().map(xy).collect()),
     }
-}
-
-fn rect_corners(c: Point2, w: f64, d: f64, yaw_deg: f64) -> [Point2; 4] {
-    let (s, co) = yaw_deg.to_radians().sin_cos();
-    let at = |a: f64, b: f64| Point2::new(c.x + a * co - b * s, c.y + a * s + b * co);
-    [at(-w / 2.0, -d / 2.0), at(w / 2.0, -d / 2.0), at(w / 2.0, d / 2.0), at(-w / 2.0, d / 2.0)]
 }
 
 /// Standard base64 (the page decodes it with `atob`).

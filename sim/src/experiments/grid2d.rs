@@ -86,9 +86,7 @@ impl Run2dRecord {
             epochs_to_find_all: run.epochs_to_find_all(),
             epochs: run.epochs,
             steps: run.steps,
-            max_steps: Some(
-                u64::from(run.epoch_limit) * if cfg.kind == sarbox_planner::PlannerKind::Shrinking { cfg.max_level as u64 } else { 1 },
-            ),
+            max_steps: Some(u64::from(run.epoch_limit) * cfg.max_sequence_len() as u64),
             distance_m: run.distance_m,
             planner_time_s: run.planner_time_s,
             iterations: run.iterations,
