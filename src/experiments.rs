@@ -276,7 +276,8 @@ pub fn write_folder(dir: &Path, outcome: &Outcome, opts: WriteOptions) -> Result
             Err(e) => eprintln!("warning: figures not drawn: {e}"),
         }
     }
-    if opts.replays > 0 {
+    // A shard's folder is input to `merge`, which keeps records only: no replays flown for it.
+    if opts.replays > 0 && outcome.spec().shard().is_none() {
         crate::replay::write_compare_replays(&w, outcome, opts.replays).map_err(|e| FolderError::Replay(Box::new(e)))?;
     }
     let tmp = w.dir().to_path_buf();

@@ -167,6 +167,31 @@ fn a_3d_comparison_gets_replays_side_by_side() {
     // Shrinking before Lawnmower in one row, as in the spec.
     assert!(index.find("small-shrinking-seed0").unwrap() < index.find("small-lawnmower-seed0").unwrap());
 
+    // A shard flies no replays: its folder is for `merge`, which keeps records only.
+    let out = sarbox(
+        &[
+            "compare",
+            "--sim",
+            "3d",
+            "--worlds",
+            "small",
+            "--planners",
+            "lawnmower",
+            "--seeds",
+            "2",
+            "--shard",
+            "0/2",
+            "--no-figures",
+            "--out",
+            "s",
+        ],
+        tmp.path(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        tmp.path().join("s/records.jsonl").is_file() && !tmp.path().join("s/index.html").exists() && !tmp.path().join("s/runs").exists()
+    );
+
     let out = sarbox(&["compare", "--sim", "2d", "--replays", "1", "--seeds", "1", "--out", "d"], tmp.path());
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
     assert!(text(&out.stderr).contains("--replays only applies to `--sim 3d`"));

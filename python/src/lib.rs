@@ -356,15 +356,20 @@ fn run_mission_json(
     }
     world.validate().map_err(|e| world_err(py, &e))?;
     world.planner_config().validate().map_err(|e| MissionError::new_err(format!("planner: {e}")))?;
+    let setup = py.detach(|| MissionSetup::new(&world)).map_err(|e| mission_err(py, &e))?;
+    // As `sarbox run` does: a start the drone cannot leave is refused, not hovered through.
+    if let Some(why) = setup.start_is_boxed_in() {
+        return Err(MissionError::new_err(format!(
+            "world `{}`: the drone cannot leave its start: {why}; move the start or clear a way out",
+            world.name
+        )));
+    }
     let report = py
-        .detach(|| {
-            let setup = MissionSetup::new(&world)?;
-            match user.as_mut() {
-                Some(u) => setup.fly(u, &opts, &mut ()),
-                None => {
-                    let mut p = setup.planner(None)?;
-                    setup.fly(p.as_mut(), &opts, &mut ())
-                }
+        .detach(|| match user.as_mut() {
+            Some(u) => setup.fly(u, &opts, &mut ()),
+            None => {
+                let mut p = setup.planner(None)?;
+                setup.fly(p.as_mut(), &opts, &mut ())
             }
         })
         .map_err(|e| mission_err(py, &e))?;

@@ -83,3 +83,6 @@ def test_boxed_in_start_is_reported_by_check():
         w.check()
     assert ei.value.field == "start.position"
     assert str(ei.value).startswith("boxed.ron: error: `start.position`: the drone cannot leave its start")
+    # run_mission refuses it as `sarbox run` does, rather than hovering for the whole mission.
+    with pytest.raises(sarbox.MissionError, match="the drone cannot leave its start"):
+        sarbox.run_mission(w, seed=0)

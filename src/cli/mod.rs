@@ -398,7 +398,8 @@ pub(crate) struct CompareArgs {
     pub(crate) no_figures: bool,
     /// 3D only: fly the first N seeds of every (world, planner) again (checked against their
     /// records) and write runs/<world>-<planner>-seed<k>/replay.html and index.html, the
-    /// planners of one world and seed side by side (default 1; 0 = none).
+    /// planners of one world and seed side by side (default 1; 0 = none; none for a --shard,
+    /// whose folder `merge` reads records from).
     #[arg(long, value_name = "N")]
     pub(crate) replays: Option<u32>,
     #[command(flatten)]
