@@ -1,12 +1,13 @@
 //! Set a world up once, fly several seeds, and watch a mission's events through a sink.
 //!
 //! `MissionSetup` holds what depends on the world only (scene, grid, prior, sensors, COP
-//! truth, the planners' shortest-path cache); `Mission::step` is one simulation step of
-//! decide -> fly -> referee -> sense -> update, and every event goes to a `MissionSink`.
+//! truth, the planners' shortest-path cache); `Mission::advance` flies one simulation step of
+//! decide -> fly -> referee -> sense -> update, or stops at a decision epoch for the caller's
+//! plan (`Mission::submit`), and every event goes to a `MissionSink`.
 //!
 //! `cargo run --release --example mission_events [WORLD.ron]` (default: worlds/small.ron).
 
-use sarbox_sim::mission::{EpochRecord, Frame, Mission, MissionOptions, MissionSetup, MissionSink};
+use sarbox_sim::mission::{Advance, EpochRecord, Frame, Mission, MissionOptions, MissionSetup, MissionSink};
 use sarbox_sim::world::World;
 use sarbox_sim::worldmodel::ModelReport;
 
@@ -50,11 +51,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let report = setup.fly(planner.as_mut(), &MissionOptions { seed, ..Default::default() }, &mut EpochLog::default())?;
         println!("  -> {:?} after {:.0} s, COP completeness {:?}\n", report.end, report.duration_s, report.cop.completeness);
     }
-    // Or step a mission yourself.
+    // Or drive a mission yourself: you get control back at every decision epoch.
     let mut planner = setup.planner(None)?;
-    let mut mission: Mission<'_> = setup.start(planner.as_mut(), &MissionOptions::default())?;
-    let mut sink = ();
-    while mission.time_s() < 10.0 && mission.step(&mut sink).is_none() {}
-    println!("stepped to t = {:.1} s: drone at {:?}", mission.time_s(), mission.position());
+    let mut mission: Mission<'_> = setup.start(&MissionOptions::default())?;
+    while mission.time_s() < 10.0 {
+        let plan = match mission.advance(&mut ()) {
+            Advance::Decide(d) => {
+                println!(
+                    "  decision at t = {:.1} s from ({:.0}, {:.0})",
+                    d.observation.time_s, d.observation.position.x, d.observation.position.y
+                );
+                planner.plan(&d.observation, d.rng)
+            }
+            Advance::Flying => continue,
+            Advance::Ended(_) => break,
+        };
+        mission.submit(plan)?;
+    }
+    println!("driven to t = {:.1} s: drone at {:?}", mission.time_s(), mission.position());
     Ok(())
 }

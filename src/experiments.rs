@@ -130,23 +130,16 @@ pub const DEFAULT_WORLDS: [&str; 4] = ["one_peak", "three_peaks", "uniform", "ne
 
 /// Loads worlds by bundled name or path; each labelled with its `name` (made unique with `#2`, `#3`...).
 pub fn load_worlds(args: &[String]) -> Result<Vec<(String, World)>, FolderError> {
-    let mut out: Vec<(String, World)> = Vec::new();
+    let mut out = Vec::with_capacity(args.len());
     for a in args {
         let w = match crate::bundled::load_world(a) {
             Ok(w) => w,
             Err(crate::bundled::WorldArgError::Unknown { name, bundled }) => return Err(FolderError::UnknownWorld { name, bundled }),
             Err(crate::bundled::WorldArgError::World(e)) => return Err(e.into()),
         };
-        let mut label = if w.name.is_empty() { a.clone() } else { w.name.clone() };
-        let base = label.clone();
-        let mut k = 2;
-        while out.iter().any(|(l, _)| *l == label) {
-            label = format!("{base}#{k}");
-            k += 1;
-        }
-        out.push((label, w));
+        out.push((a.clone(), w));
     }
-    Ok(out)
+    Ok(crate::request::label_worlds(out))
 }
 
 impl SpecFile3d {

@@ -9,7 +9,9 @@
 //!   planner comparison), headless, with the font kept in `assets/fonts/`;
 //! - [`export`]: the flown or planned path as a QGroundControl `.plan` mission and as GeoJSON;
 //! - [`experiments`]: experiment folders (2D sweep, 2D and 3D comparisons): write, read, merge shards;
-//! - [`replay`]: the self-contained `replay.html` page of a run (and a 3D comparison's replays).
+//! - [`replay`]: the self-contained `replay.html` page of a run (and a 3D comparison's replays);
+//! - [`request`]: the setup rules every front end shares (world labels, the planning-cost
+//!   override, the start check) with typed errors.
 
 #![warn(missing_docs)]
 
@@ -18,6 +20,7 @@ pub mod experiments;
 pub mod export;
 pub mod plot;
 pub mod replay;
+pub mod request;
 pub mod runfolder;
 
 pub use sarbox_sim::VERSION;

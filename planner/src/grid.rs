@@ -25,6 +25,10 @@ impl Cell {
     pub fn manhattan(self, o: Cell) -> u32 {
         (self.i as i32 - o.i as i32).unsigned_abs() + (self.j as i32 - o.j as i32).unsigned_abs()
     }
+    /// Chebyshev (king-move) distance in cells: 1 for the eight cells around this one.
+    pub fn chebyshev(self, o: Cell) -> u32 {
+        (self.i as i32 - o.i as i32).unsigned_abs().max((self.j as i32 - o.j as i32).unsigned_abs())
+    }
 }
 
 /// The paper's action set: move to the adjacent cell West, South, East or North.

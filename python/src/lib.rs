@@ -13,7 +13,7 @@ use pyo3::types::PyDict;
 use sarbox_planner::{PlannerError, PlannerKind};
 use sarbox_sim::experiments::ExperimentError as SimExperimentError;
 use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride, run_with};
-use sarbox_sim::mission::{MissionError as SimMissionError, MissionOptions, MissionSetup, PlanningCost};
+use sarbox_sim::mission::{MissionError as SimMissionError, MissionOptions, PlanningCost};
 use sarbox_sim::world::{World, WorldError as SimWorldError};
 
 mod env;
@@ -86,6 +86,28 @@ impl WorldErrInfo {
         let _ = v.setattr("fields", self.fields);
         let _ = v.setattr("issues", issues);
         err
+    }
+}
+
+/// A request error: world problems (a bad file, a start the drone cannot leave) as
+/// `sarbox.WorldError` (located; `field` names what to change), the rest as `MissionError`.
+/// With `source` (the world's file or name), the message is `sarbox check`'s.
+pub(crate) fn request_err(py: Python<'_>, e: &sarbox::request::RequestError, source: Option<&str>) -> PyErr {
+    use sarbox::request::RequestError;
+    match e {
+        RequestError::World(w) => world_err(py, w),
+        RequestError::BoxedIn { .. } if source.is_some() => {
+            let fields = e.fields();
+            WorldErrInfo {
+                text: e.check_text(source.unwrap_or_default()),
+                file: source.map(str::to_string),
+                location: None,
+                issues: fields.iter().map(|f| (f.clone(), String::new(), None)).collect(),
+                fields,
+            }
+            .into_err(py)
+        }
+        other => MissionError::new_err(other.to_string()),
     }
 }
 
@@ -181,26 +203,12 @@ impl PyWorld {
     }
 
     /// What `sarbox check` checks beyond loading (the mission can be set up, the drone can
-    /// leave its start); returns its one-line summary or raises `sarbox.WorldError` with its message.
+    /// leave its start and reach the map); returns its one-line summary or raises
+    /// `sarbox.WorldError` with its message.
     fn check(&self, py: Python<'_>) -> PyResult<String> {
-        let w = &self.source;
-        let fail = |text: String, fields: Vec<String>| WorldErrInfo {
-            text,
-            file: Some(w.clone()),
-            location: None,
-            fields: fields.clone(),
-            issues: fields.iter().map(|f| (f.clone(), String::new(), None)).collect(),
-        };
-        let outcome = py.detach(|| MissionSetup::new(&self.world).map(|s| s.start_is_boxed_in()));
-        match outcome {
-            Ok(None) => Ok(sarbox::bundled::summary(&self.world)),
-            Ok(Some(why)) => Err(fail(
-                format!("{w}: error: `start.position`: the drone cannot leave its start: {why}; move the start or clear a way out"),
-                vec!["start.position".into()],
-            )
-            .into_err(py)),
-            Err(SimMissionError::World(e)) => Err(world_err(py, &e)),
-            Err(e) => Err(fail(format!("{w}: error: {e}"), vec![]).into_err(py)),
+        match py.detach(|| sarbox::request::check_world(&self.world)) {
+            Ok(summary) => Ok(summary),
+            Err(e) => Err(request_err(py, &e, Some(&self.source))),
         }
     }
 
@@ -303,6 +311,11 @@ fn planner_kind(name: &str) -> PyResult<PlannerKind> {
     })
 }
 
+/// A `planning_cost=` option's value, or a ValueError naming the option.
+pub(crate) fn parse_planning_cost(s: &str) -> PyResult<PlanningCost> {
+    PlanningCost::parse(s).map_err(|e| PyValueError::new_err(format!("planning_cost: {e}")))
+}
+
 /// Applies the mission options a Python caller may give (`**options`) to a world and the
 /// mission options; an unknown name is a TypeError.
 fn apply_options(world: &mut World, opts: &mut MissionOptions, options: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
@@ -316,8 +329,7 @@ fn apply_options(world: &mut World, opts: &mut MissionOptions, options: Option<&
             "iterations" => world.planner.pomcp.iterations = v.extract()?,
             "planning_cost" => {
                 let s: String = v.extract()?;
-                world.mission.planning_cost = PlanningCost::parse(&s).map_err(|e| PyValueError::new_err(format!("planning_cost: {e}")))?;
-                world.mission.planning_latency_s = None;
+                sarbox::request::set_planning_cost(world, &parse_planning_cost(&s)?);
             }
             "plan_while_flying" => world.mission.plan_while_flying = v.extract()?,
             other => {
@@ -354,16 +366,9 @@ fn run_mission_json(
             Err(_) => user = Some(pyplanner::PyPlanner::new(p, &world)?),
         },
     }
-    world.validate().map_err(|e| world_err(py, &e))?;
-    world.planner_config().validate().map_err(|e| MissionError::new_err(format!("planner: {e}")))?;
-    let setup = py.detach(|| MissionSetup::new(&world)).map_err(|e| mission_err(py, &e))?;
-    // As `sarbox run` does: a start the drone cannot leave is refused, not hovered through.
-    if let Some(why) = setup.start_is_boxed_in() {
-        return Err(MissionError::new_err(format!(
-            "world `{}`: the drone cannot leave its start: {why}; move the start or clear a way out",
-            world.name
-        )));
-    }
+    // As `sarbox run` does: an invalid world or planner, or a start the drone cannot leave,
+    // is refused, not hovered through.
+    let setup = py.detach(|| sarbox::request::prepare(&world)).map_err(|e| request_err(py, &e, None))?.setup;
     let report = py
         .detach(|| match user.as_mut() {
             Some(u) => setup.fly(u, &opts, &mut ()),
@@ -396,26 +401,26 @@ fn compare_json(
     iterations: Option<u32>,
     planning_cost: Option<String>,
 ) -> PyResult<(String, String, String, String, String)> {
-    let mut spec_worlds: Vec<(String, World)> = Vec::new();
+    let mut args: Vec<(String, World)> = Vec::new();
     for w in worlds.try_iter()? {
-        let w = w?;
-        let (world, arg) = world_arg(&w)?;
-        // Labels as the CLI's --worlds gives them: the world's name, made unique.
-        let base = if world.name.is_empty() { arg } else { world.name.clone() };
-        let mut label = base.clone();
-        let mut k = 2;
-        while spec_worlds.iter().any(|(l, _)| *l == label) {
-            label = format!("{base}#{k}");
-            k += 1;
-        }
-        spec_worlds.push((label, world));
+        let (world, arg) = world_arg(&w?)?;
+        args.push((arg, world));
     }
+    // Labels as the CLI's --worlds gives them: the world's name, made unique.
+    let mut spec_worlds = sarbox::request::label_worlds(args);
     if let Some(s) = &planning_cost {
-        let cost = PlanningCost::parse(s).map_err(|e| PyValueError::new_err(format!("planning_cost: {e}")))?;
+        let cost = parse_planning_cost(s)?;
         for (_, w) in &mut spec_worlds {
-            w.mission.planning_cost = cost.clone();
-            w.mission.planning_latency_s = None;
+            sarbox::request::set_planning_cost(w, &cost);
         }
+    }
+    // The worlds `run_mission` and `World.check()` refuse are refused here too.
+    if let Err((label, e)) = py.detach(|| sarbox::request::check_worlds(&spec_worlds)) {
+        return Err(match e {
+            sarbox::request::RequestError::World(w) => world_err(py, &w),
+            e @ sarbox::request::RequestError::BoxedIn { .. } => MissionError::new_err(e.to_string()),
+            e => MissionError::new_err(format!("world `{label}`: {e}")),
+        });
     }
     let mut spec = Compare3dSpec::new(spec_worlds, seeds);
     spec.planners.clear();

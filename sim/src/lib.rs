@@ -9,7 +9,7 @@
 //! ```text
 //! world        World (RON) --validate--> World                     world/ (schema, validate, errors, random worlds)
 //! mission      MissionSetup::new(&world): scene, grid, prior, sensors, COP truth, planner caches   mission/setup.rs
-//!   per step   decide   planner (sarbox-planner) at an epoch event -> plan steps    mission/flight.rs, decide.rs
+//!   per step   decide   at an epoch event the caller plans (Mission::advance/submit) mission/flight.rs, decide.rs
 //!              fly      navigator path -> quadrotor one step                       physics/navigator.rs, quadrotor.rs
 //!              referee  pose vs obstacles and active no-fly volumes                 mission/referee.rs, physics/scene.rs
 //!              sense    camera frustum + occlusion rays -> noisy detections         sensing/camera.rs, perception.rs
@@ -33,6 +33,7 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 pub mod clock;
 pub mod experiments;
 pub mod grid2d;
+mod held;
 pub mod metrics;
 pub mod mission;
 pub mod physics;

@@ -42,7 +42,7 @@ fn a_plan_step_outside_the_grid_or_off_the_map_is_refused_with_its_reason() {
         for e in &r.epochs {
             let f = e.fallback.as_ref().expect("every epoch falls back");
             match &f.reason {
-                PlanFailure::InvalidStep { step: 0, why } => assert!(why.contains(expect), "{why}"),
+                PlanFailure::InvalidStep { step: 0, why } => assert!(why.to_string().contains(expect), "{why}"),
                 other => panic!("{other:?}"),
             }
         }

@@ -6,8 +6,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sarbox::bundled;
 use sarbox::experiments;
 use sarbox::export::{self, Format, MissionEnd, PathSource};
+use sarbox::request;
 use sarbox::runfolder::{self, RunConfig, RunFolderWriter, SavedRun};
-use sarbox_sim::mission::{self, MissionError};
+use sarbox_sim::mission::MissionError;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -38,14 +39,7 @@ pub(super) fn run(a: RunArgs) -> Res {
         cfg.world.perception = p.spec(&cfg.world.perception);
     }
     cfg.sarbox_version = sarbox::VERSION.to_string();
-    cfg.world.validate().input()?;
-    cfg.world.planner_config().validate().map_err(|e| anyhow!("planner: {e}")).input()?;
-    if let Some(why) = mission::MissionSetup::new(&cfg.world).input()?.start_is_boxed_in() {
-        return Err(Fail::Input(anyhow!(
-            "world `{}`: the drone cannot leave its start: {why}; move the start or clear a way out",
-            cfg.world.name
-        )));
-    }
+    request::prepare(&cfg.world).map_err(|e| Fail::Input(e.into()))?;
 
     let planner = cfg.world.planner.kind.name();
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(runfolder::default_name(&cfg.world.name, planner, cfg.seed)));
@@ -126,14 +120,7 @@ pub(super) fn check(a: CheckArgs) -> Res {
     let mut bad = 0;
     for w in &a.worlds {
         let verdict: Result<String, (String, Vec<String>)> = match bundled::load_world(w) {
-            Ok(world) => match mission::MissionSetup::new(&world).map(|s| s.start_is_boxed_in()) {
-                Ok(None) => Ok(bundled::summary(&world)),
-                Ok(Some(why)) => Err((
-                    format!("{w}: error: `start.position`: the drone cannot leave its start: {why}; move the start or clear a way out"),
-                    vec!["start.position".to_string()],
-                )),
-                Err(e) => Err((format!("{w}: error: {e}"), Vec::new())),
-            },
+            Ok(world) => request::check_world(&world).map_err(|e| (e.check_text(w), e.fields())),
             Err(bundled::WorldArgError::World(e)) => {
                 let paths = e.paths().iter().map(|p| p.to_string()).collect();
                 Err((e.to_string(), paths))

@@ -181,6 +181,18 @@ fn run_experiment(spec: ExperimentSpec, c: &ExpCommon, opts: WriteOptions) -> Re
 
 fn run_spec(spec: ExperimentSpec, jobs: Option<usize>, out: Option<PathBuf>, force: bool, opts: WriteOptions) -> Res {
     spec.validate().input()?;
+    // The worlds `run` and `check` would refuse are refused here too, before any compute.
+    let worlds = match &spec {
+        ExperimentSpec::Compare3d(s) => Some(&s.worlds),
+        ExperimentSpec::Frontier(s) => Some(&s.worlds),
+        ExperimentSpec::Sweep(_) | ExperimentSpec::Compare2d(_) => None,
+    };
+    if let Some(worlds) = worlds {
+        sarbox::request::check_worlds(worlds).map_err(|(label, e)| match e {
+            e @ sarbox::request::RequestError::BoxedIn { .. } => Fail::Input(e.into()),
+            e => Fail::Input(anyhow!(e).context(format!("world `{label}` cannot be flown"))),
+        })?;
+    }
     let (pool, threads) = pool_of(jobs)?;
     let out = out.unwrap_or_else(|| default_out(spec.kind(), spec.shard()));
     refuse_existing(&out, "experiment.ron", force)?;

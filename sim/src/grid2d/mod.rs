@@ -6,13 +6,15 @@
 //! once: a [`RasterAirspace`] (buildings rasterised at `raster_m`, no-fly cells
 //! blocked wholly, so the height adjustment marks them no-fly), the per-cell
 //! valid positions ([`CellAirspace`]), the navigation raster and the initial
-//! belief. [`World2d::run`] flies one mission:
+//! belief. [`World2d::start`] begins one mission, driven by its caller
+//! ([`Mission2d::advance`] stops at each decision epoch, [`Mission2d::submit`] flies the plan;
+//! [`World2d::run`] is the driver that asks a planner):
 //!
 //! 1. The targets are placed by sampling the initial belief (seeded).
 //! 2. The drone observes its start cell, then each decision epoch it builds an
 //!    [`Observation`](sarbox_planner::Observation) (position = the last waypoint, belief, visited cells,
-//!    targets remaining, unreachable cells), calls [`Planner::plan`] and flies
-//!    the plan's steps in order.
+//!    targets remaining, unreachable cells), the caller's planner plans and the
+//!    plan's steps are flown in order.
 //! 3. Each step must enter an adjacent, legal cell at a free waypoint inside it;
 //!    anything else is recorded as a [`Violation`] and the rest of the plan is
 //!    dropped (the drone does not move). A waypoint with no collision-free path
@@ -32,9 +34,11 @@
 //! [`streams`] for how the seed is split into independent random streams.
 //! Only `Run2d::planner_time_s` is a wall-clock measurement.
 
+mod mission;
 mod run;
 mod scenario;
 
+pub use mission::{Advance2d, Mission2d};
 pub use run::{EndReason, Run2d, Violation, ViolationKind};
 pub use scenario::{BeliefKind, RectM, Scenario2d};
 

@@ -1,10 +1,11 @@
-//! Decide: one decision epoch's planner call with its fallbacks, and where a boxed-in drone waits.
+//! Decide: what a decision epoch's plan comes to (the planner's, the lawnmower's, or none),
+//! and where a boxed-in drone waits.
 
-use super::error::PlanFailure;
+use super::error::{InvalidStepReason, PlanFailure};
 use crate::physics::navigator::Navigator;
 use crate::physics::scene::Scene;
 use sarbox_planner::geom::distance;
-use sarbox_planner::{Cell, Finite, Grid, Lawnmower, Observation, Plan, PlanStep, Planner, Point3, SimRng};
+use sarbox_planner::{Cell, Finite, Grid, Lawnmower, Observation, Plan, PlanStep, Planner, PlannerError, Point3, SimRng};
 
 /// What a decision epoch produced.
 pub(super) enum EpochOutcome {
@@ -14,10 +15,15 @@ pub(super) enum EpochOutcome {
     Failed { reason: PlanFailure },
 }
 
-/// Asks the planner; if it fails or returns nothing, the lawnmower plans instead (same random
-/// stream, so the fallback is as reproducible as the planner).
-pub(super) fn decide_epoch(planner: &mut dyn Planner, fallback: &mut Lawnmower, obs: &Observation<'_>, rng: &mut SimRng) -> EpochOutcome {
-    let reason = match planner.plan(obs, rng) {
+/// Takes the planner's answer; if it failed or is empty or unusable, the lawnmower plans instead
+/// (from the same observation and random stream, so the fallback is as reproducible as the planner).
+pub(super) fn resolve_epoch(
+    planned: Result<Plan, PlannerError>,
+    fallback: &mut Lawnmower,
+    obs: &Observation<'_>,
+    rng: &mut SimRng,
+) -> EpochOutcome {
+    let reason = match planned {
         Ok(p) if !p.steps.is_empty() => match check_steps(&p, obs.belief.grid()) {
             None => return EpochOutcome::Planned { plan: p, fallback: None },
             Some(bad) => bad,
@@ -37,9 +43,9 @@ fn check_steps(plan: &Plan, grid: &Grid) -> Option<PlanFailure> {
     let n = grid.n;
     plan.steps.iter().enumerate().find_map(|(step, s)| {
         let why = if s.cell.i >= n || s.cell.j >= n {
-            format!("cell ({}, {}) is outside the {n} x {n} grid", s.cell.i, s.cell.j)
+            InvalidStepReason::CellOutsideGrid { cell: s.cell, n }
         } else if !s.waypoint.is_finite() || grid.cell_of(s.waypoint.xy()).is_none() {
-            format!("waypoint ({}, {}, {}) is not a point over the map", s.waypoint.x, s.waypoint.y, s.waypoint.z)
+            InvalidStepReason::WaypointOffMap { waypoint: s.waypoint }
         } else {
             return None;
         };

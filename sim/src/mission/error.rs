@@ -8,7 +8,7 @@ use crate::physics::scene::SceneError;
 use crate::sensing::camera::CameraError;
 use crate::sensing::perception::PerceptionError;
 use crate::world::WorldError;
-use sarbox_planner::PlannerError;
+use sarbox_planner::{Cell, PlannerError, Point3};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use thiserror::Error;
@@ -59,8 +59,36 @@ pub enum PlanFailure {
         /// Step number, from 0.
         step: usize,
         /// What is wrong with it.
-        why: String,
+        why: InvalidStepReason,
     },
+}
+
+/// What makes a plan step unusable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum InvalidStepReason {
+    /// The step's cell is outside the `n` x `n` grid (it would index past the belief or alias another cell).
+    CellOutsideGrid {
+        /// The cell asked for.
+        cell: Cell,
+        /// Cells per side of the grid.
+        n: u16,
+    },
+    /// The step's waypoint is not a finite point over the map.
+    WaypointOffMap {
+        /// The waypoint asked for.
+        waypoint: Point3,
+    },
+}
+
+impl fmt::Display for InvalidStepReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            InvalidStepReason::CellOutsideGrid { cell, n } => write!(f, "cell ({}, {}) is outside the {n} x {n} grid", cell.i, cell.j),
+            InvalidStepReason::WaypointOffMap { waypoint: w } => {
+                write!(f, "waypoint ({}, {}, {}) is not a point over the map", w.x, w.y, w.z)
+            }
+        }
+    }
 }
 
 impl fmt::Display for PlanFailure {

@@ -104,6 +104,16 @@ pub enum EndReason {
     TimeLimit,
 }
 
+impl EndReason {
+    /// The documented name: `all_reported` or `time_limit` (Python, the gym's `info["end"]`).
+    pub fn name(self) -> &'static str {
+        match self {
+            EndReason::AllReported => "all_reported",
+            EndReason::TimeLimit => "time_limit",
+        }
+    }
+}
+
 /// Receives a mission's events; every method has an empty default, so a sink implements what it needs.
 ///
 /// Events come in mission order. `step` follows every flight step (after the referee, the

@@ -1,12 +1,32 @@
-//! The mission loop: one fixed simulation step at a time, decide → fly → referee → sense → update.
+//! The mission loop, driven by its caller: [`Mission::advance`] flies one simulation step
+//! (decide → fly → referee → sense → update) or stops at a decision epoch with the
+//! observation, and [`Mission::submit`] hands the plan back.
+//!
+//! ```text
+//!            ┌────────────── advance ──────────────┐
+//!  StepStart ─ end? ──────────────────────────────────────────────▶ Ended(reason)
+//!     │  plan flown out (or unreachable), not hovering:
+//!     │     the plan searched while flying is ready ─▶ queue it
+//!     │     otherwise ─▶ Decide(on the spot) ── submit ─▶ apply the epoch's outcome
+//!     ▼
+//!  Dispatch: next plan step to the navigator; when it is the plan's last leg and the clock
+//!     plans while flying ─▶ Decide(while flying) ── submit ─▶ PlanAhead::Ready
+//!     ▼
+//!  Fly: quadrotor step, referee, camera frame, belief update ─▶ Flying
+//! ```
+//!
+//! The caller owns the planner: [`Mission::run`] is the shortest driver (ask the planner at
+//! every `Decide`), the CLI, the experiments and Python all fly through it or through their
+//! own loop over `advance` / `submit` (the Gymnasium session submits the agent's move).
 
-use super::decide::{EpochOutcome, decide_epoch, refuge};
-use super::error::MissionError;
+use super::decide::{EpochOutcome, refuge, resolve_epoch};
+use super::error::{Fallback, FallbackAction, MissionError};
 use super::events::{Disagreement, EndReason, EpochRecord, Frame, MissionSink, Progress, Violation};
-use super::referee::{RapierReferee, Referee, SceneReferee};
+use super::referee::{RapierReferee, Referee, scene_verdict};
 use super::report::TimingSplit;
 use super::setup::{MissionOptions, MissionSetup};
 use crate::clock::PlanningClock;
+use crate::held::Held;
 use crate::metrics::cop::{Cop, CopMetrics, Report, ReportId};
 use crate::physics::navigator::{FollowStatus, NavError, Navigator, PathFollower};
 use crate::physics::quadrotor::Quadrotor;
@@ -15,23 +35,87 @@ use crate::sensing::camera::Camera;
 use crate::world::Vehicle;
 use crate::worldmodel::WorldModel;
 use sarbox_planner::geom::distance;
-use sarbox_planner::{Airspace, Belief, Cell, Lawnmower, PlanStep, Planner, Point3, SimRng, Vector3};
+use sarbox_planner::{Airspace, Belief, Cell, Lawnmower, Observation, Plan, PlanStep, Planner, PlannerError, Point3, SimRng, Vector3};
 use std::collections::VecDeque;
+use std::sync::Arc;
 use std::time::Instant;
+use thiserror::Error;
 
-/// A mission in flight: the drone, its sensors, the world model and the COP, advanced one
-/// simulation step at a time by [`Mission::step`].
+/// What [`Mission::advance`] stopped at.
+pub enum Advance<'m> {
+    /// A decision epoch: plan from the observation, then [`Mission::submit`] the plan.
+    /// Calling `advance` again before submitting returns the same decision.
+    Decide(Decision<'m>),
+    /// One simulation step was flown (or hovered); call `advance` again.
+    Flying,
+    /// The mission is over (the sink's `end` has been called once).
+    Ended(EndReason),
+}
+
+/// A decision epoch as the caller sees it: what the planner may know, and its random stream.
+pub struct Decision<'m> {
+    /// The drone's pose (the predicted one when planning while flying), belief, visited cells,
+    /// unreachable cells and the airspace at the epoch's time.
+    pub observation: Observation<'m>,
+    /// The mission's seeded planner stream (the fallback draws from it after the planner).
+    pub rng: &'m mut SimRng,
+    /// True when the drone is flying its last leg and the plan is for after it.
+    pub while_flying: bool,
+}
+
+/// A call the mission's state does not allow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Error)]
+pub enum SubmitError {
+    /// [`Mission::submit`] was called when no decision was pending.
+    #[error("the mission is not waiting for a plan: call advance until it returns Decide")]
+    NotDeciding,
+}
+
+/// Which decision the mission waits for.
+#[derive(Clone, Copy, Debug)]
+enum Pending {
+    /// The drone is waiting (plan flown out or a waypoint unreachable): plan from where it is.
+    OnTheSpot { position: Point3 },
+    /// The drone flies the plan's last leg (to `cell`, at `position`): plan for after it.
+    WhileFlying { position: Point3, cell: Cell },
+}
+
+/// Where the mission stands between two calls.
+#[derive(Clone, Copy, Debug)]
+enum Phase {
+    /// A simulation step starts at the next `advance`.
+    StepStart,
+    /// Waiting for the plan of a decision epoch.
+    Deciding(Pending),
+    /// Plans are in: the next plan step goes to the navigator, then the step is flown.
+    Dispatch,
+    /// The step's decisions are made: fly, referee, sense, update.
+    Fly,
+    /// Over.
+    Ended(EndReason),
+}
+
+/// Plan-while-flying: the plan searched during the last leg, and when it is ready.
+#[derive(Clone, Debug, Default)]
+enum PlanAhead {
+    /// No plan was searched while flying.
+    #[default]
+    None,
+    /// A plan searched while flying, ready at mission time `ready_at_s` (its search's charge).
+    Ready { steps: Vec<PlanStep>, ready_at_s: f64 },
+}
+
+/// A mission in flight: the drone, its sensors, the world model and the COP, driven by
+/// [`Mission::advance`] and [`Mission::submit`] (or [`Mission::run`] with a planner).
 pub struct Mission<'a> {
-    setup: &'a MissionSetup,
-    planner: &'a mut dyn Planner,
+    /// The setup a mission flies in: borrowed (experiments, the CLI) or shared (a Python session).
+    setup: Held<'a, MissionSetup>,
     fallback: Lawnmower,
     quad: Quadrotor,
     nav: Navigator,
     camera: Camera,
     /// The judge of every step: rapier's collision pipeline over the swept motion.
-    referee: Box<dyn Referee + 'a>,
-    /// The cross-check: the scene's exact ball test at the new pose.
-    scene_check: SceneReferee<'a>,
+    referee: RapierReferee,
     wm: WorldModel,
     cop: Cop,
     cop_ids: Vec<Option<ReportId>>,
@@ -39,6 +123,8 @@ pub struct Mission<'a> {
     perception_rng: SimRng,
     coverage: crate::sensing::camera::CoverageSampling,
     visited: Vec<bool>,
+    /// The visited cells a plan searched while flying assumes (the leg's cell counted).
+    predicted_visited: Vec<bool>,
     queue: VecDeque<PlanStep>,
     follower: Option<(PathFollower, Cell)>,
     unreachable: Vec<Cell>,
@@ -46,8 +132,12 @@ pub struct Mission<'a> {
     hover_until: f64,
     /// The planning-cost clock of this run.
     clock: PlanningClock,
-    /// A plan computed while flying the last leg, and when it is ready.
-    pending: Option<(Vec<PlanStep>, f64)>,
+    phase: Phase,
+    plan_ahead: PlanAhead,
+    /// When the pending decision was handed out (its wall time is the planner call's).
+    asked_at: Option<Instant>,
+    /// Epoch records made by `submit`, delivered to the sink at the next `advance`.
+    unsent: Vec<EpochRecord>,
     charged_s: f64,
     waited_s: f64,
     t: f64,
@@ -63,7 +153,15 @@ pub struct Mission<'a> {
 }
 
 impl<'a> Mission<'a> {
-    pub(super) fn new(setup: &'a MissionSetup, planner: &'a mut dyn Planner, opts: &MissionOptions) -> Result<Self, MissionError> {
+    pub(super) fn borrowed(setup: &'a MissionSetup, opts: &MissionOptions) -> Result<Self, MissionError> {
+        Self::new(Held::Borrowed(setup), opts)
+    }
+
+    pub(super) fn shared(setup: Arc<MissionSetup>, opts: &MissionOptions) -> Result<Mission<'static>, MissionError> {
+        Mission::new(Held::Shared(setup), opts)
+    }
+
+    fn new(setup: Held<'a, MissionSetup>, opts: &MissionOptions) -> Result<Self, MissionError> {
         let w = &setup.world;
         let quad = Quadrotor::new(setup.start, w.start.heading_deg.to_radians(), setup.limits)?;
         let nav = Navigator::new(setup.limits, setup.navigator)?;
@@ -76,8 +174,7 @@ impl<'a> Mission<'a> {
             quad,
             nav,
             camera: setup.camera.clone(),
-            referee: Box::new(RapierReferee::new(w, &setup.scene, setup.start)),
-            scene_check: SceneReferee::new(&setup.scene),
+            referee: RapierReferee::new(w, &setup.scene, setup.start),
             wm: WorldModel::new(setup.prior.clone(), w.interest.clone(), setup.world_model.clone()),
             // The COP scores the world model's reports against the truth the planner never sees.
             cop: setup.cop.clone(),
@@ -85,6 +182,7 @@ impl<'a> Mission<'a> {
             planner_rng: seed::rng(opts.seed, Stream::Planner),
             perception_rng: seed::rng(opts.seed, Stream::Perception),
             coverage: opts.coverage,
+            predicted_visited: visited.clone(),
             visited,
             queue: VecDeque::new(),
             follower: None,
@@ -92,7 +190,10 @@ impl<'a> Mission<'a> {
             airspace_version: setup.scene.version_at(0.0),
             hover_until: 0.0,
             clock: opts.planning.clone().unwrap_or_else(|| setup.planning.clone()),
-            pending: None,
+            phase: Phase::StepStart,
+            plan_ahead: PlanAhead::None,
+            asked_at: None,
+            unsent: Vec::new(),
             charged_s: 0.0,
             waited_s: 0.0,
             t: 0.0,
@@ -106,165 +207,274 @@ impl<'a> Mission<'a> {
             timing: TimingSplit::default(),
             wall: Instant::now(),
             setup,
-            planner,
         })
     }
 
-    /// Advances one simulation step, sending its events to `sink`; `Some` once the mission is over.
-    pub fn step(&mut self, sink: &mut dyn MissionSink) -> Option<EndReason> {
+    /// Flies the mission to its end with `planner`, telling `sink` every event: the shortest
+    /// driver over [`advance`](Self::advance) and [`submit`](Self::submit).
+    pub fn run(&mut self, planner: &mut dyn Planner, sink: &mut dyn MissionSink) -> EndReason {
+        loop {
+            let plan = match self.advance(sink) {
+                Advance::Decide(d) => planner.plan(&d.observation, d.rng),
+                Advance::Flying => continue,
+                Advance::Ended(end) => return end,
+            };
+            // Cannot fail: the mission has just handed out a decision.
+            let _ = self.submit(plan);
+        }
+    }
+
+    /// Advances the mission to the next thing its caller must know: a decision epoch
+    /// (plan, then [`submit`](Self::submit)), one flown simulation step, or the end.
+    pub fn advance(&mut self, sink: &mut dyn MissionSink) -> Advance<'_> {
+        for e in self.unsent.drain(..) {
+            sink.epoch(&e);
+        }
+        loop {
+            match self.phase {
+                Phase::Ended(end) => return Advance::Ended(end),
+                Phase::Deciding(pending) => break Advance::Decide(self.decision(pending)),
+                Phase::StepStart => {
+                    if let Some(end) = self.end_reason() {
+                        self.timing.total_s = self.wall.elapsed().as_secs_f64();
+                        self.phase = Phase::Ended(end);
+                        sink.end(self, end);
+                        return Advance::Ended(end);
+                    }
+                    self.phase = self.decide();
+                }
+                Phase::Dispatch => self.phase = self.dispatch(sink),
+                Phase::Fly => {
+                    self.phase = Phase::StepStart;
+                    let before = self.fly();
+                    self.referee(before, sink);
+                    self.sense_and_update(sink);
+                    sink.step(self);
+                    if self.t + 1e-9 >= self.next_second {
+                        self.next_second += 1.0;
+                        sink.second(self);
+                    }
+                    return Advance::Flying;
+                }
+            }
+        }
+    }
+
+    /// Hands the mission the plan of the pending decision epoch (the planner's answer, an
+    /// error included: the lawnmower then plans instead, as for an empty or unusable plan).
+    pub fn submit(&mut self, plan: Result<Plan, PlannerError>) -> Result<(), SubmitError> {
+        let Phase::Deciding(pending) = self.phase else { return Err(SubmitError::NotDeciding) };
+        let asked = self.asked_at.take().map_or(0.0, |t| t.elapsed().as_secs_f64());
+        let (position, while_flying) = match pending {
+            Pending::OnTheSpot { position } => (position, false),
+            Pending::WhileFlying { position, .. } => (position, true),
+        };
+        let t0 = Instant::now();
+        let outcome = {
+            let setup = &*self.setup;
+            let obs = Observation {
+                time_s: self.t,
+                position,
+                belief: &self.wm.belief,
+                visited: if while_flying { &self.predicted_visited } else { &self.visited },
+                targets_remaining: targets_remaining(setup.expected_targets, self.wm.reported_count()),
+                unreachable: &self.unreachable,
+                airspace: &setup.scene,
+            };
+            resolve_epoch(plan, &mut self.fallback, &obs, &mut self.planner_rng)
+        };
+        let wall_s = asked + t0.elapsed().as_secs_f64();
+        self.timing.planner_s += wall_s;
+        self.phase = match pending {
+            Pending::OnTheSpot { position } => {
+                let steps = self.apply_on_the_spot(outcome, position, wall_s);
+                self.queue.extend(steps);
+                Phase::Dispatch
+            }
+            Pending::WhileFlying { position, .. } => {
+                if let EpochOutcome::Planned { plan, fallback } = outcome {
+                    let t = self.t;
+                    let charge_s = self.record(
+                        position,
+                        &plan,
+                        fallback.map(|reason| Fallback { reason, action: FallbackAction::Lawnmower }),
+                        wall_s,
+                        true,
+                    );
+                    self.plan_ahead = PlanAhead::Ready { steps: plan.steps, ready_at_s: t + charge_s };
+                }
+                // A failed search while flying is not an epoch: the drone is not waiting,
+                // so the next epoch simply comes on arrival.
+                Phase::Fly
+            }
+        };
+        Ok(())
+    }
+
+    /// Why the mission is over, if it is.
+    fn end_reason(&self) -> Option<EndReason> {
         if self.t >= self.setup.world.mission.time_limit_s {
             return Some(EndReason::TimeLimit);
         }
         let expected = self.setup.expected_targets;
-        if self.wm.reported_count() >= expected && expected > 0 {
-            return Some(EndReason::AllReported);
-        }
-        self.decide(sink);
-        let before = self.fly();
-        self.referee(before, sink);
-        self.sense_and_update(sink);
-        sink.step(self);
-        if self.t + 1e-9 >= self.next_second {
-            self.next_second += 1.0;
-            sink.second(self);
-        }
-        None
+        (self.wm.reported_count() >= expected && expected > 0).then_some(EndReason::AllReported)
     }
 
-    /// Flies the mission to its end and tells `sink`.
-    pub fn run(&mut self, sink: &mut dyn MissionSink) -> EndReason {
-        let end = loop {
-            if let Some(end) = self.step(sink) {
-                break end;
-            }
-        };
-        self.timing.total_s = self.wall.elapsed().as_secs_f64();
-        sink.end(self, end);
-        end
-    }
-
-    /// Decide: at a decision epoch (the last plan is flown out, or a waypoint proved
-    /// unreachable) ask the planner — or take the plan computed while flying — then hand the
-    /// next plan step to the navigator.
-    fn decide(&mut self, sink: &mut dyn MissionSink) {
+    /// Decide, at the start of a step: while the drone flies a leg or hovers there is nothing
+    /// to decide. Once the plan is flown out, the plan searched while flying is queued (the
+    /// drone waits for the rest of its search if the leg was shorter), or an epoch starts.
+    fn decide(&mut self) -> Phase {
         if self.follower.is_some() || self.t < self.hover_until {
-            return;
+            return Phase::Fly;
         }
-        if self.queue.is_empty() {
-            match self.pending.take() {
-                Some((steps, ready_at)) => {
-                    self.queue.extend(steps);
-                    if ready_at > self.t {
-                        // The leg was shorter than the search: wait for the rest of it.
-                        self.waited_s += ready_at - self.t;
-                        self.hover_until = ready_at;
-                    }
-                }
-                None => {
-                    let position = self.quad.position();
-                    if let Some((steps, charge)) = self.epoch(position, None, sink) {
-                        self.queue.extend(steps);
-                        // The planning cost: the drone hovers while the planner thinks.
-                        self.waited_s += charge;
-                        self.hover_until = self.hover_until.max(self.t + charge);
-                    }
-                }
-            }
+        if !self.queue.is_empty() {
+            return Phase::Dispatch;
         }
-        if self.t >= self.hover_until
-            && let Some(step) = self.queue.pop_front()
-        {
-            let t0 = Instant::now();
-            let res = self.nav.plan(&self.setup.scene, self.quad.position(), step.waypoint, self.t);
-            self.timing.navigator_s += t0.elapsed().as_secs_f64();
-            match res {
-                Ok(path) => {
-                    self.follower = Some((PathFollower::new(&path), step.cell));
-                    if self.clock.plan_while_flying && self.queue.is_empty() {
-                        // The last leg of the plan: search the next one from where it ends.
-                        let (t, cell) = (self.t, step.cell);
-                        if let Some((steps, charge)) = self.epoch(step.waypoint, Some(cell), sink) {
-                            self.pending = Some((steps, t + charge));
-                        }
-                    }
+        match std::mem::take(&mut self.plan_ahead) {
+            PlanAhead::Ready { steps, ready_at_s } => {
+                self.queue.extend(steps);
+                if ready_at_s > self.t {
+                    self.waited_s += ready_at_s - self.t;
+                    self.hover_until = ready_at_s;
                 }
-                Err(NavError::Unreachable { .. }) | Err(NavError::BadInput { .. }) => {
-                    self.unreachable.push(step.cell);
-                    sink.unreachable(self.t, step.cell);
-                    self.queue.clear();
-                }
+                Phase::Dispatch
             }
+            PlanAhead::None => self.ask(Pending::OnTheSpot { position: self.quad.position() }),
         }
     }
 
-    /// One decision epoch from `position`: the planner (or its fallback) plans; returns the
-    /// plan's steps and the clock's charge. `arriving` is the cell of the leg being flown when
-    /// planning while flying (counted as visited; no fallback hover or step-aside then, since
-    /// the drone is not waiting: a failed search simply leaves the next epoch to arrival).
-    fn epoch(&mut self, position: Point3, arriving: Option<Cell>, sink: &mut dyn MissionSink) -> Option<(Vec<PlanStep>, f64)> {
-        let scene = &self.setup.scene;
+    /// Dispatch: the next plan step to the navigator (unless the drone still hovers for a
+    /// plan). On the plan's last leg, a clock that plans while flying asks for the next plan.
+    fn dispatch(&mut self, sink: &mut dyn MissionSink) -> Phase {
+        if self.t < self.hover_until {
+            return Phase::Fly;
+        }
+        let Some(step) = self.queue.pop_front() else { return Phase::Fly };
+        let t0 = Instant::now();
+        let res = self.nav.plan(&self.setup.scene, self.quad.position(), step.waypoint, self.t);
+        self.timing.navigator_s += t0.elapsed().as_secs_f64();
+        match res {
+            Ok(path) => {
+                self.follower = Some((PathFollower::new(&path), step.cell));
+                if self.clock.plan_while_flying && self.queue.is_empty() {
+                    return self.ask(Pending::WhileFlying { position: step.waypoint, cell: step.cell });
+                }
+            }
+            Err(NavError::Unreachable { .. }) | Err(NavError::BadInput { .. }) => {
+                self.unreachable.push(step.cell);
+                sink.unreachable(self.t, step.cell);
+                self.queue.clear();
+            }
+        }
+        Phase::Fly
+    }
+
+    /// Opens a decision epoch: the observation is built when the caller asks for it.
+    fn ask(&mut self, pending: Pending) -> Phase {
         // Cells found unreachable under one set of active volumes may be reachable under the
         // next: forget them when the airspace changes.
-        let version = scene.version_at(self.t);
+        let version = self.setup.scene.version_at(self.t);
         if version != self.airspace_version {
             self.airspace_version = version;
             self.unreachable.clear();
         }
-        let predicted_visits;
-        let visited: &[bool] = match arriving {
-            Some(cell) => {
-                let mut v = self.visited.clone();
-                v[self.setup.grid.index(cell)] = true;
-                predicted_visits = v;
-                &predicted_visits
-            }
-            None => &self.visited,
+        if let Pending::WhileFlying { cell, .. } = pending {
+            self.predicted_visited.clone_from(&self.visited);
+            self.predicted_visited[self.setup.grid.index(cell)] = true;
+        }
+        Phase::Deciding(pending)
+    }
+
+    /// The pending decision, borrowed from the mission's state.
+    fn decision(&mut self, pending: Pending) -> Decision<'_> {
+        self.asked_at.get_or_insert_with(Instant::now);
+        let (position, while_flying) = match pending {
+            Pending::OnTheSpot { position } => (position, false),
+            Pending::WhileFlying { position, .. } => (position, true),
         };
-        let t0 = Instant::now();
-        let obs = sarbox_planner::Observation {
-            time_s: self.t,
-            position,
-            belief: &self.wm.belief,
-            visited,
-            targets_remaining: self.setup.expected_targets.saturating_sub(self.wm.reported_count()).max(1),
-            unreachable: &self.unreachable,
-            airspace: scene,
-        };
-        let outcome = decide_epoch(&mut *self.planner, &mut self.fallback, &obs, &mut self.planner_rng);
-        let wall_s = t0.elapsed().as_secs_f64();
-        self.timing.planner_s += wall_s;
-        let (cells, waypoints, stats, fallback, steps) = match outcome {
+        let setup: &MissionSetup = &self.setup;
+        Decision {
+            observation: Observation {
+                time_s: self.t,
+                position,
+                belief: &self.wm.belief,
+                visited: if while_flying { &self.predicted_visited } else { &self.visited },
+                targets_remaining: targets_remaining(setup.expected_targets, self.wm.reported_count()),
+                unreachable: &self.unreachable,
+                airspace: &setup.scene,
+            },
+            rng: &mut self.planner_rng,
+            while_flying,
+        }
+    }
+
+    /// Applies an on-the-spot epoch's outcome: its steps to fly, or — when nothing could be
+    /// planned (boxed in) — a step aside from a no-fly volume about to open over the drone, or
+    /// a second's hover before asking again. The drone hovers for the clock's charge.
+    fn apply_on_the_spot(&mut self, outcome: EpochOutcome, position: Point3, wall_s: f64) -> Vec<PlanStep> {
+        let (steps, charge_s) = match outcome {
             EpochOutcome::Planned { plan, fallback } => {
-                let cells = plan.steps.iter().map(|s| s.cell).collect();
-                let waypoints = plan.steps.iter().map(|s| s.waypoint).collect();
-                let fallback = fallback.map(|reason| super::Fallback { reason, action: super::FallbackAction::Lawnmower });
-                (cells, waypoints, plan.stats, fallback, Some(plan.steps))
+                let fallback = fallback.map(|reason| Fallback { reason, action: FallbackAction::Lawnmower });
+                let charge_s = self.record(position, &plan, fallback, wall_s, false);
+                (plan.steps, charge_s)
             }
-            EpochOutcome::Failed { .. } if arriving.is_some() => return None,
             EpochOutcome::Failed { reason } => {
-                // Nothing can be planned (boxed in). Hover a second and ask again — but first
-                // step aside if a no-fly volume is about to open over the drone.
-                let escape = refuge(scene, &mut self.nav, &self.setup.grid, position, self.t);
+                let escape = refuge(&self.setup.scene, &mut self.nav, &self.setup.grid, position, self.t);
                 let action = match escape {
                     Some(step) => {
                         self.queue.push_back(step);
-                        super::FallbackAction::SteppedAside
+                        FallbackAction::SteppedAside
                     }
                     None => {
                         self.hover_until = self.t + 1.0;
-                        super::FallbackAction::Hovered
+                        FallbackAction::Hovered
                     }
                 };
                 self.unreachable.clear();
                 let waypoints = escape.map(|p| p.waypoint).into_iter().collect();
-                (vec![], waypoints, Default::default(), Some(super::Fallback { reason, action }), None)
+                let plan = Plan::default();
+                let charge_s = self.record_with(position, &plan, vec![], waypoints, Some(Fallback { reason, action }), wall_s, false);
+                (Vec::new(), charge_s)
             }
         };
-        let charge_s = self.clock.charge_s(stats.iterations, wall_s);
+        // The planning cost: the drone hovers while the planner thinks.
+        self.waited_s += charge_s;
+        self.hover_until = self.hover_until.max(self.t + charge_s);
+        steps
+    }
+
+    /// Charges and records an epoch that planned `plan`; returns the charge.
+    fn record(&mut self, position: Point3, plan: &Plan, fallback: Option<Fallback>, wall_s: f64, while_flying: bool) -> f64 {
+        let cells = plan.steps.iter().map(|s| s.cell).collect();
+        let waypoints = plan.steps.iter().map(|s| s.waypoint).collect();
+        self.record_with(position, plan, cells, waypoints, fallback, wall_s, while_flying)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record_with(
+        &mut self,
+        position: Point3,
+        plan: &Plan,
+        cells: Vec<Cell>,
+        waypoints: Vec<Point3>,
+        fallback: Option<Fallback>,
+        wall_s: f64,
+        while_flying: bool,
+    ) -> f64 {
+        let charge_s = self.clock.charge_s(plan.stats.iterations, wall_s);
         self.charged_s += charge_s;
         self.epochs += 1;
-        sink.epoch(&EpochRecord { t_s: self.t, position, cells, waypoints, stats, fallback, charge_s, while_flying: arriving.is_some() });
-        Some((steps.unwrap_or_default(), charge_s))
+        self.unsent.push(EpochRecord {
+            t_s: self.t,
+            position,
+            cells,
+            waypoints,
+            stats: plan.stats.clone(),
+            fallback,
+            charge_s,
+            while_flying,
+        });
+        charge_s
     }
 
     /// Fly: one quadrotor step along the navigator's path (or hover); returns the pose before.
@@ -299,7 +509,7 @@ impl<'a> Mission<'a> {
         let (p, t) = (self.quad.position(), self.t);
         let t0 = Instant::now();
         let verdict = self.referee.check(before, p, t);
-        let scene = self.scene_check.check(before, p, t);
+        let scene = scene_verdict(&self.setup.scene, p, t);
         self.timing.referee_s += t0.elapsed().as_secs_f64();
         if verdict != scene {
             sink.disagreement(&Disagreement { t_s: t, from: before, to: p, referee: verdict.clone(), scene: scene.clone() });
@@ -325,7 +535,7 @@ impl<'a> Mission<'a> {
             return;
         }
         let (t, p) = (self.t, self.quad.position());
-        let setup = self.setup;
+        let setup: &MissionSetup = &self.setup;
         self.next_frame += self.camera.frame_period_s();
         self.camera.set_pose(p, self.quad.yaw_rad());
         let t0 = Instant::now();
@@ -372,7 +582,18 @@ impl<'a> Mission<'a> {
 
     /// The world being flown.
     pub fn setup(&self) -> &MissionSetup {
-        self.setup
+        &self.setup
+    }
+    /// True while the mission waits for [`submit`](Self::submit).
+    pub fn is_deciding(&self) -> bool {
+        matches!(self.phase, Phase::Deciding(_))
+    }
+    /// Why the mission ended, once it has.
+    pub fn ended(&self) -> Option<EndReason> {
+        match self.phase {
+            Phase::Ended(end) => Some(end),
+            _ => None,
+        }
     }
     /// Mission time, seconds.
     pub fn time_s(&self) -> f64 {
@@ -389,6 +610,10 @@ impl<'a> Mission<'a> {
     /// The current belief (what the planner sees).
     pub fn belief(&self) -> &Belief {
         &self.wm.belief
+    }
+    /// Cells visited so far (row-major): the start cell, every cell flown over or arrived in.
+    pub fn visited(&self) -> &[bool] {
+        &self.visited
     }
     /// Probability that a target drawn from the prior would have been detected by now.
     pub fn probability_of_success(&self) -> f64 {
@@ -430,12 +655,14 @@ impl<'a> Mission<'a> {
     pub fn planning_waited_s(&self) -> f64 {
         self.waited_s
     }
-    /// The planner's name.
-    pub fn planner_name(&self) -> &str {
-        self.planner.name()
-    }
     /// The live progress numbers.
     pub fn progress(&self) -> Progress {
         Progress { t_s: self.t, epochs: self.epochs, reported: self.reported(), expected: self.setup.expected_targets }
     }
+}
+
+/// Targets the planner is told remain: at least one, so a planner always has something to
+/// look for (a world without targets of interest still flies its mission).
+fn targets_remaining(expected: usize, reported: usize) -> usize {
+    expected.saturating_sub(reported).max(1)
 }

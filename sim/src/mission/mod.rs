@@ -3,10 +3,11 @@
 //! ```text
 //! MissionSetup::new(&world)      once per world (setup.rs): validate; scene, grid, prior,
 //!                                camera, perception, COP truth, the planners' distance cache
-//!   .start(planner, &options)    one run (flight.rs): drone, navigator, world model, seeded streams
-//!   Mission::step, every sim_dt_s:
-//!     decide   (flight.rs, decide.rs)  at an epoch event the planner plans (lawnmower fallback);
-//!                                      the next plan step goes to the navigator
+//!   .start(&options)             one run (flight.rs): drone, navigator, world model, seeded streams
+//!   Mission::advance, every sim_dt_s, driven by the caller:
+//!     decide   (flight.rs, decide.rs)  at an epoch event it returns Decide(observation); the
+//!                                      caller's plan comes back by Mission::submit (lawnmower
+//!                                      fallback); the next plan step goes to the navigator
 //!     fly      (flight.rs)             the quadrotor follows the navigator's path one step
 //!     referee  (referee.rs)            rapier: the swept step against obstacles, vehicles and active
 //!                                      no-fly volumes; cross-checked by the scene at the new pose
@@ -14,6 +15,7 @@
 //!     update   (flight.rs)             Bayesian belief update, tracks, COP reports (worldmodel.rs)
 //!   events → MissionSink (events.rs): ReportRecorder builds the MissionReport (report.rs),
 //!                                      ProgressSink drives a progress display
+//!   Mission::run(planner, sink)        the shortest driver: ask the planner at every Decide
 //! ```
 //!
 //! No wall clock drives anything: one fixed step `sim_dt_s` at a time. The planner is called
@@ -30,17 +32,19 @@ mod flight;
 mod referee;
 mod report;
 mod setup;
+mod start;
 
 pub use crate::clock::{PlanningClock, PlanningCost};
 pub use decide::REFUGE_HORIZON_S;
-pub use error::{Fallback, FallbackAction, MissionError, PlanFailure};
+pub use error::{Fallback, FallbackAction, InvalidStepReason, MissionError, PlanFailure};
 pub use events::{
     Disagreement, EndReason, EpochRecord, Frame, MissionSink, Progress, ProgressSink, TrajectorySample, Violation, ViolationKind,
 };
-pub use flight::Mission;
-pub use referee::{RapierReferee, Referee, SceneReferee};
+pub use flight::{Advance, Decision, Mission, SubmitError};
+pub use referee::{RapierReferee, Referee, SceneReferee, scene_verdict};
 pub use report::{MAX_DISAGREEMENTS, MissionReport, PlanningSummary, ReportRecorder, TimingSplit};
 pub use setup::{MissionOptions, MissionSetup};
+pub use start::{BoxedIn, BoxedInReason, StartCheck, ZoneExit};
 
 use crate::world::World;
 use sarbox_planner::{Planner, PlannerKind};

@@ -34,36 +34,45 @@ impl<'a> SceneReferee<'a> {
 
 impl Referee for SceneReferee<'_> {
     fn check(&mut self, _from: Point3, to: Point3, t_s: f64) -> Option<ViolationKind> {
-        if self.scene.intersects_obstacle(to) {
-            Some(ViolationKind::Collision)
-        } else {
-            self.scene.in_no_fly(to, t_s).map(|k| ViolationKind::NoFly(self.scene.no_fly()[k].name.clone()))
-        }
+        scene_verdict(self.scene, to, t_s)
+    }
+}
+
+/// The scene's verdict on the drone ball at `to` at mission time `t_s`: an obstacle touched,
+/// else the active no-fly volume its centre is in.
+pub fn scene_verdict(scene: &Scene, to: Point3, t_s: f64) -> Option<ViolationKind> {
+    if scene.intersects_obstacle(to) {
+        Some(ViolationKind::Collision)
+    } else {
+        scene.in_no_fly(to, t_s).map(|k| ViolationKind::NoFly(scene.no_fly()[k].name.clone()))
     }
 }
 
 /// Rapier's verdict on the swept step: a collision with an obstacle or a vehicle, else the
 /// first active no-fly volume the drone's centre passed through.
+///
+/// It owns its rapier sets and the no-fly volumes' names, and borrows nothing, so a mission
+/// that owns its setup (a Python session) can own its referee too.
 #[derive(Debug)]
-pub struct RapierReferee<'a> {
+pub struct RapierReferee {
     world: RapierWorld,
-    scene: &'a Scene,
+    no_fly_names: Vec<String>,
 }
 
-impl<'a> RapierReferee<'a> {
+impl RapierReferee {
     /// A referee of `world` (built from the same `scene`), the drone starting at `start`.
-    pub fn new(world: &World, scene: &'a Scene, start: Point3) -> Self {
-        Self { world: RapierWorld::build(world, scene, start), scene }
+    pub fn new(world: &World, scene: &Scene, start: Point3) -> Self {
+        Self { world: RapierWorld::build(world, scene, start), no_fly_names: scene.no_fly().iter().map(|v| v.name.clone()).collect() }
     }
 }
 
-impl Referee for RapierReferee<'_> {
+impl Referee for RapierReferee {
     fn check(&mut self, from: Point3, to: Point3, t_s: f64) -> Option<ViolationKind> {
         let v = self.world.judge(from, to, t_s);
         if v.obstacle.is_some() || v.vehicle.is_some() {
             Some(ViolationKind::Collision)
         } else {
-            v.no_fly.map(|k| ViolationKind::NoFly(self.scene.no_fly()[k].name.clone()))
+            v.no_fly.map(|k| ViolationKind::NoFly(self.no_fly_names.get(k).cloned().unwrap_or_else(|| format!("no-fly volume {k}"))))
         }
     }
 }

@@ -216,14 +216,14 @@ pub struct ReportRecorder {
 }
 
 impl ReportRecorder {
-    /// A recorder for `mission`, which has not flown yet.
-    pub fn new(mission: &Mission<'_>, opts: &MissionOptions) -> Self {
+    /// A recorder for `mission`, which has not flown yet, flown by the planner called `planner`.
+    pub fn new(mission: &Mission<'_>, planner: &str, opts: &MissionOptions) -> Self {
         let limit = mission.setup().world().mission.time_limit_s;
         let snapshot_every_s = if opts.belief_snapshots > 2 { limit / (opts.belief_snapshots - 1) as f64 } else { f64::INFINITY };
         let report = MissionReport {
             sarbox_version: env!("CARGO_PKG_VERSION").to_string(),
             world: mission.setup().world().name.clone(),
-            planner: mission.planner_name().to_string(),
+            planner: planner.to_string(),
             seed: opts.seed,
             end: EndReason::TimeLimit,
             duration_s: 0.0,

@@ -118,33 +118,6 @@ impl MissionSetup {
         })
     }
 
-    /// Checks that the drone can leave its start: at least one neighbouring cell of the start
-    /// cell has a valid position (the planner's height adjustment at t = 0) that the navigator
-    /// reaches from the start at h_init. A boxed-in start would hover for the whole mission.
-    /// Returns the reason when it cannot.
-    pub fn start_is_boxed_in(&self) -> Option<String> {
-        use sarbox_planner::{CellAirspace, Move};
-        let Some(here) = self.grid.cell_of(self.start.xy()) else { return Some("the start is outside the map".into()) };
-        let cells = CellAirspace::compute(&self.scene, &self.grid, &self.world.height_params(), 0.0);
-        let Ok(mut nav) = crate::physics::navigator::Navigator::new(self.limits, self.navigator) else {
-            return Some("the navigator cannot be built".into());
-        };
-        let mut tried = 0;
-        for m in Move::ALL {
-            let Some(c) = self.grid.step(here, m) else { continue };
-            let Some(wp) = cells.waypoint(c, self.start.xy()) else { continue };
-            tried += 1;
-            if nav.plan(&self.scene, self.start, wp, 0.0).is_ok() {
-                return None;
-            }
-        }
-        Some(if tried == 0 {
-            format!("no neighbouring cell of the start cell ({}, {}) has a free position up to h_max", here.i, here.j)
-        } else {
-            format!("the navigator reaches none of the {tried} free neighbouring cells of the start cell ({}, {})", here.i, here.j)
-        })
-    }
-
     /// The world (validated).
     pub fn world(&self) -> &World {
         &self.world
@@ -193,16 +166,22 @@ impl MissionSetup {
         &self.planning
     }
 
-    /// A mission of this world flown by `planner`, ready to [`step`](Mission::step).
-    pub fn start<'a>(&'a self, planner: &'a mut dyn Planner, opts: &MissionOptions) -> Result<Mission<'a>, MissionError> {
-        Mission::new(self, planner, opts)
+    /// A mission of this world, ready to [`advance`](Mission::advance); its caller plans.
+    pub fn start(&self, opts: &MissionOptions) -> Result<Mission<'_>, MissionError> {
+        Mission::borrowed(self, opts)
     }
 
-    /// Flies a whole mission; `sink` sees every event as well. Returns the mission's report.
+    /// [`start`](Self::start) for a caller that keeps the mission between calls (a Python
+    /// session): the mission holds the setup through the `Arc`.
+    pub fn start_shared(self: Arc<Self>, opts: &MissionOptions) -> Result<Mission<'static>, MissionError> {
+        Mission::shared(self, opts)
+    }
+
+    /// Flies a whole mission with `planner`; `sink` sees every event as well. Returns the mission's report.
     pub fn fly(&self, planner: &mut dyn Planner, opts: &MissionOptions, sink: &mut dyn MissionSink) -> Result<MissionReport, MissionError> {
-        let mut mission = self.start(planner, opts)?;
-        let mut recorder = ReportRecorder::new(&mission, opts);
-        let _: EndReason = mission.run(&mut (&mut recorder, sink));
+        let mut mission = self.start(opts)?;
+        let mut recorder = ReportRecorder::new(&mission, planner.name(), opts);
+        let _: EndReason = mission.run(planner, &mut (&mut recorder, sink));
         Ok(recorder.finish())
     }
 }

@@ -152,6 +152,10 @@ impl NoFlyVolume {
     pub fn active_during(&self, t0_s: f64, t1_s: f64) -> bool {
         self.no_earlier_than_s.is_none_or(|a| a <= t1_s) && self.no_later_than_s.is_none_or(|b| b >= t0_s)
     }
+    /// True when the volume is active at every time in `[t0_s, t1_s]` (a wall for that whole span).
+    pub fn active_throughout(&self, t0_s: f64, t1_s: f64) -> bool {
+        self.no_earlier_than_s.is_none_or(|a| a <= t0_s) && self.no_later_than_s.is_none_or(|b| b >= t1_s)
+    }
 }
 
 /// A set of no-fly volumes (by index) considered active, e.g. at one time or over a window.
@@ -161,6 +165,14 @@ pub struct ActiveSet {
 }
 
 impl ActiveSet {
+    /// The set of these volume indices.
+    pub fn of(indices: impl IntoIterator<Item = usize>) -> Self {
+        let mut s = Self::default();
+        for i in indices {
+            s.insert(i);
+        }
+        s
+    }
     /// True when volume `i` is in the set.
     pub fn contains(&self, i: usize) -> bool {
         self.bits.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)
