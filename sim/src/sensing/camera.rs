@@ -220,7 +220,7 @@ impl Camera {
     /// The planning cells whose ground this frame sees, in row-major cell order.
     ///
     /// `p_of_range` is the detection probability at a slant range (see
-    /// [`world::PerceptionParams::p_detect_at`]).
+    /// [`crate::sensing::conditions::PerceptionParams::p_detect_at`]).
     pub fn seen_cells(&self, scene: &Scene, grid: &Grid, sampling: &CoverageSampling, p_of_range: impl Fn(f64) -> f64) -> Vec<SeenCell> {
         let s = sampling.samples_per_side.max(1);
         let total = (s * s) as f64;

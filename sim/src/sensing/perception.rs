@@ -3,7 +3,7 @@
 //! For each vehicle present (its `appears_at_s` has passed) and seen by the camera (in the
 //! frustum, ray unblocked) at slant range r:
 //! - it is detected with probability `p(r) = p_detect_max / (1 + (r / range_half_m)²)`
-//!   ([`world::PerceptionParams::p_detect_at`]; halves at `range_half_m`);
+//!   ([`PerceptionParams::p_detect_at`]; halves at `range_half_m`);
 //! - the reported class is wrong with probability `class_confusion` (then uniform over the
 //!   *other* classes), the colour likewise with `colour_confusion`;
 //! - the reported position is the true one plus isotropic Gaussian noise of
@@ -13,13 +13,15 @@
 //! points the camera sees, drawn uniformly over the image (up to [`FALSE_POSITIVE_TRIES`]
 //! draws each; one that finds no seen ground is dropped), with uniform class and colour.
 //! The scenario's conditions (fog, night, rain) are applied by
-//! [`world::PerceptionSpec::effective`] before any of this. All randomness comes from the
-//! `SimRng` passed in, drawn in a fixed order (vehicles in file order, then false
-//! positives), so a frame is a function of its inputs and the generator state.
+//! [`world::PerceptionSpec::effective`] ([`crate::sensing::conditions`]) before any of this.
+//! All randomness comes from the `SimRng` passed in, drawn in a fixed order (vehicles in file
+//! order, then false positives), so a frame is a function of its inputs and the generator
+//! state.
 
 use crate::physics::scene::Scene;
 use crate::sensing::camera::{Camera, TARGET_SIGHT_HEIGHT_M};
-use crate::world::{self, Colour, PerceptionParams, Vehicle, VehicleClass};
+use crate::sensing::conditions::PerceptionParams;
+use crate::world::{self, Colour, Vehicle, VehicleClass};
 use rand::RngExt;
 use rand_distr::{Distribution, Normal, Poisson};
 use sarbox_planner::geom::AtHeight;

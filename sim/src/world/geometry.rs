@@ -1,8 +1,12 @@
-//! Small 2D geometry used by validation and the belief prior: rotated rectangles (and
-//! segments against them), point-in-polygon, simple-polygon tests and polygon coverage of
-//! grid cells.
+//! Small 2D geometry over the schema's shapes, used by validation, the belief prior, the
+//! airspace and the exports: rotated rectangles (and segments against them), point-in-polygon,
+//! simple-polygon tests, polygon coverage of grid cells and no-fly volumes in space and time.
+//!
+//! The dependency runs one way: this module reads schema types, the schema (plain data) never
+//! calls into it.
 
-use super::schema::RegionOfInterest;
+use super::schema::{NoFlyShape, NoFlyZone, RegionOfInterest};
+use sarbox_planner::geom::distance;
 use sarbox_planner::{Grid, Point2, Vector2};
 
 /// True when `p` lies inside the rectangle of `size` centred at `c`, rotated by `yaw_deg`,
@@ -244,4 +248,24 @@ pub fn polygon_weights(grid: &Grid, regions: &[RegionOfInterest]) -> Vec<f64> {
         }
     }
     w
+}
+
+/// A no-fly zone as a volume: its footprint, altitude band and time window.
+impl NoFlyZone {
+    /// True when the zone is active at mission time `t_s` (closed window).
+    pub fn active_at(&self, t_s: f64) -> bool {
+        self.no_earlier_than_s.is_none_or(|a| t_s >= a) && self.no_later_than_s.is_none_or(|b| t_s <= b)
+    }
+    /// True when the horizontal point `p` lies inside the zone's footprint (boundary included).
+    pub fn contains_xy(&self, p: Point2) -> bool {
+        match &self.shape {
+            NoFlyShape::Box { center, size, yaw_deg } => in_rotated_rect(p, *center, *size, *yaw_deg, 0.0),
+            NoFlyShape::Cylinder { center, radius_m } => distance(&p, center) <= *radius_m,
+            NoFlyShape::Polygon { points } => point_in_polygon(p, points),
+        }
+    }
+    /// True when the altitude `z_m` lies inside the zone's band.
+    pub fn covers_altitude(&self, z_m: f64) -> bool {
+        z_m >= self.z_min_m && z_m <= self.z_max_m
+    }
 }

@@ -3,17 +3,31 @@
 //! `World::load("worlds/neighborhood.ron")` reads, parses and validates a world file;
 //! errors carry the file, line and column (see [`WorldError`]). The format is
 //! documented field by field in `docs/world-format.md`.
+//!
+//! - [`schema`]: the file's types as plain serde data, nothing else;
+//! - `route`: route kinematics (where a moving vehicle is, and faces, at a mission time);
+//! - [`geometry`]: 2D math over the schema's shapes (it reads the schema, never the reverse);
+//! - [`limits`], `validate`, `locate`, [`error`]: size limits, semantic checks, and error
+//!   positions in the source text;
+//! - [`random`]: seeded random worlds.
+//!
+//! What the `perception` section means for the detector (the conditions' factors, named
+//! profiles) lives in [`crate::sensing`]; those types are re-exported here too, beside the
+//! section they interpret.
 
 pub mod error;
 pub mod geometry;
+pub mod limits;
 mod locate;
 pub mod random;
+mod route;
 pub mod schema;
 mod validate;
 
+pub use crate::sensing::conditions::{ConditionFactors, PerceptionParams};
+pub use crate::sensing::profile::PerceptionProfile;
 pub use error::{Issue, WorldError};
 pub use schema::*;
-pub use validate::limits;
 
 use sarbox_planner::{Belief, BeliefShape, Grid, HeightParams, PlannerConfig, Point2};
 use std::path::Path;
@@ -178,8 +192,8 @@ impl World {
         cfg
     }
 
-    /// The mission's planning-cost clock: `mission.planning_cost` (or the old
-    /// `planning_latency_s` as a flat charge), plan-while-flying and the anytime budget.
+    /// The mission's planning-cost clock: `mission.planning_cost` (or `planning_latency_s`, its
+    /// other spelling, as a flat charge), plan-while-flying and the anytime budget.
     pub fn planning_clock(&self) -> Result<crate::clock::PlanningClock, crate::clock::ClockError> {
         let m = &self.mission;
         let cost = match (m.planning_latency_s, &m.planning_cost) {

@@ -4,9 +4,12 @@
 //! defaults listed in `docs/world-format.md`. Units are metres, seconds and
 //! degrees (x east, y north, z up). 2D points are [`Point2`] written in struct
 //! form, `(x: 10, y: 20)`, the same form the planner's [`Peak`] uses.
+//!
+//! Behaviour lives beside the data, not in it: route kinematics in `world/route.rs`, shapes
+//! in [`super::geometry`], what the perception section means in [`crate::sensing`].
 
 pub use crate::clock::PlanningCost;
-use sarbox_planner::geom::{Point2, Vector2, distance};
+use sarbox_planner::geom::{Point2, Vector2};
 use sarbox_planner::{Peak, PlannerConfig};
 use serde::{Deserialize, Serialize};
 
@@ -151,7 +154,8 @@ pub struct MissionSpec {
     /// Anytime budget: search seconds per planner call, converted by the planning-cost clock
     /// (None = the planner's iteration count).
     pub planning_budget_s: Option<f64>,
-    /// Old spelling of `planning_cost: Flat(s)`, seconds per call (cannot be set with `planning_cost`).
+    /// Another spelling of `planning_cost: Flat(s)`, seconds per call, accepted so that world
+    /// files written with it keep loading (cannot be set together with `planning_cost`).
     pub planning_latency_s: Option<f64>,
     /// Posterior probability at which a detection becomes a COP report.
     pub report_threshold: f64,
@@ -240,26 +244,6 @@ pub struct NoFlyZone {
     /// The zone stops being active after this mission time, seconds (None = until the end).
     #[serde(default)]
     pub no_later_than_s: Option<f64>,
-}
-
-impl NoFlyZone {
-    /// True when the zone is active at mission time `t_s` (closed window).
-    pub fn active_at(&self, t_s: f64) -> bool {
-        self.no_earlier_than_s.is_none_or(|a| t_s >= a) && self.no_later_than_s.is_none_or(|b| t_s <= b)
-    }
-    /// True when the horizontal point `p` lies inside the zone's footprint (boundary included).
-    pub fn contains_xy(&self, p: Point2) -> bool {
-        use super::geometry::{in_rotated_rect, point_in_polygon};
-        match &self.shape {
-            NoFlyShape::Box { center, size, yaw_deg } => in_rotated_rect(p, *center, *size, *yaw_deg, 0.0),
-            NoFlyShape::Cylinder { center, radius_m } => distance(&p, center) <= *radius_m,
-            NoFlyShape::Polygon { points } => point_in_polygon(p, points),
-        }
-    }
-    /// True when the altitude `z_m` lies inside the zone's band.
-    pub fn covers_altitude(&self, z_m: f64) -> bool {
-        z_m >= self.z_min_m && z_m <= self.z_max_m
-    }
 }
 
 /// Horizontal shape of a no-fly zone.
@@ -388,152 +372,6 @@ pub enum RouteMode {
     Once,
 }
 
-/// Where a route's clock puts a vehicle (see [`Route::state`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum RouteState {
-    /// Not moving: before `start_s`, or the route cannot be driven (no length, bad numbers).
-    Waiting,
-    /// On leg `leg`, at this fraction of its length in [0, 1] (1 only when rounding ends the path).
-    OnLeg { leg: usize, fraction: f64 },
-    /// A `Once` route is over: at the end of the last leg.
-    Done,
-}
-
-impl Route {
-    /// Number of legs: one per waypoint, plus the closing leg back to the start for `Loop`.
-    pub fn leg_count(&self) -> usize {
-        match (self.waypoints.len(), self.mode) {
-            (0, _) => 0,
-            (n, RouteMode::Once) => n,
-            (n, RouteMode::Loop) => n + 1,
-        }
-    }
-
-    /// Leg `i` (from, to) of the route driven from `start` (the vehicle's `position`); for `Loop`
-    /// the last leg runs from the last waypoint back to `start`. None past the last leg.
-    pub fn leg(&self, start: Point2, i: usize) -> Option<(Point2, Point2)> {
-        if i >= self.leg_count() {
-            return None;
-        }
-        let at = |k: usize| if k == 0 || k > self.waypoints.len() { start } else { self.waypoints[k - 1] };
-        Some((at(i), at(i + 1)))
-    }
-
-    /// Every leg (from, to) of the route driven from `start`, in order.
-    pub fn legs(&self, start: Point2) -> impl Iterator<Item = (Point2, Point2)> + '_ {
-        (0..self.leg_count()).filter_map(move |i| self.leg(start, i))
-    }
-
-    /// Length of the whole path driven from `start` (closing leg included for `Loop`), metres.
-    pub fn length_m(&self, start: Point2) -> f64 {
-        self.legs(start).map(|(a, b)| distance(&a, &b)).sum()
-    }
-
-    /// Where the route's clock puts the vehicle at mission time `t_s`. Never panics; a
-    /// non-finite time, speed, start or path length gives `Waiting`.
-    fn state(&self, start: Point2, t_s: f64) -> RouteState {
-        let ok = t_s.is_finite() && self.start_s.is_finite() && self.speed_mps.is_finite() && self.speed_mps > 0.0;
-        if !ok || t_s < self.start_s {
-            return RouteState::Waiting;
-        }
-        let length = self.length_m(start);
-        if !(length.is_finite() && length > 0.0) {
-            return RouteState::Waiting;
-        }
-        let elapsed = t_s - self.start_s;
-        let driven = elapsed * self.speed_mps;
-        let mut s = match self.mode {
-            RouteMode::Once if driven >= length => return RouteState::Done,
-            RouteMode::Once => driven,
-            RouteMode::Loop if driven.is_finite() => driven % length,
-            // So late that the distance overflows: wrap the time by the lap time instead.
-            RouteMode::Loop => (elapsed % (length / self.speed_mps)) * self.speed_mps,
-        };
-        if !(s.is_finite() && s >= 0.0) {
-            return RouteState::Waiting;
-        }
-        let mut last = None;
-        for (i, (a, b)) in self.legs(start).enumerate() {
-            let d = distance(&a, &b);
-            if d > 0.0 {
-                if s < d {
-                    return RouteState::OnLeg { leg: i, fraction: s / d };
-                }
-                last = Some(i);
-            }
-            s -= d;
-        }
-        // Rounding left a sliver past the end: the end of the last leg with a length.
-        match last {
-            Some(leg) => RouteState::OnLeg { leg, fraction: 1.0 },
-            None => RouteState::Waiting,
-        }
-    }
-
-    /// Where the route driven from `start` puts a vehicle at mission time `t_s` (see
-    /// [`Vehicle::position_at`]); `start` for any non-finite input.
-    pub fn position_at(&self, start: Point2, t_s: f64) -> Point2 {
-        let p = match self.state(start, t_s) {
-            RouteState::Waiting => start,
-            RouteState::OnLeg { leg, fraction } => match self.leg(start, leg) {
-                Some((a, b)) => a + (b - a) * fraction,
-                None => start,
-            },
-            RouteState::Done => self.waypoints.last().copied().unwrap_or(start),
-        };
-        if p.x.is_finite() && p.y.is_finite() { p } else { start }
-    }
-
-    /// Heading of leg `i`, degrees counter-clockwise from east; a zero-length leg keeps the
-    /// heading of the nearest earlier leg with a length, else None.
-    fn heading_deg(&self, start: Point2, i: usize) -> Option<f64> {
-        (0..=i).rev().find_map(|j| {
-            let (a, b) = self.leg(start, j)?;
-            let (dx, dy) = (b.x - a.x, b.y - a.y);
-            let h = dy.atan2(dx).to_degrees();
-            (dx.hypot(dy) > 0.0 && h.is_finite()).then_some(h)
-        })
-    }
-}
-
-impl Vehicle {
-    /// Where the vehicle is at mission time `t_s`: `position` without a route; with one, the
-    /// point reached after driving (t_s - start_s) * speed_mps along the path [position,
-    /// waypoints...] (wrapping round for `Loop`, stopping at the last waypoint for `Once`),
-    /// and `position` before `start_s`. A non-finite `t_s` gives `position`.
-    pub fn position_at(&self, t_s: f64) -> Point2 {
-        match &self.route {
-            None => self.position,
-            Some(r) => r.position_at(self.position, t_s),
-        }
-    }
-
-    /// The vehicle's heading at mission time `t_s`, degrees counter-clockwise from east:
-    /// `yaw_deg` without a route; with one, the direction of the current leg (the first leg
-    /// while waiting to start, the last leg once a `Once` route is over; a zero-length leg
-    /// keeps the previous leg's direction, or `yaw_deg` when there is none).
-    pub fn yaw_deg_at(&self, t_s: f64) -> f64 {
-        let Some(r) = &self.route else {
-            return self.yaw_deg;
-        };
-        let leg = match r.state(self.position, t_s) {
-            RouteState::Waiting => 0,
-            RouteState::OnLeg { leg, .. } => leg,
-            RouteState::Done => r.leg_count().saturating_sub(1),
-        };
-        r.heading_deg(self.position, leg).unwrap_or(self.yaw_deg)
-    }
-
-    /// True when the vehicle ever moves: it has a route with a positive finite speed, a finite
-    /// start time and a path of positive finite length.
-    pub fn is_moving(&self) -> bool {
-        self.route.as_ref().is_some_and(|r| {
-            let l = r.length_m(self.position);
-            r.speed_mps.is_finite() && r.speed_mps > 0.0 && r.start_s.is_finite() && l.is_finite() && l > 0.0
-        })
-    }
-}
-
 /// What the mission looks for, e.g. a red sedan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -613,63 +451,6 @@ pub enum Conditions {
     Rain,
 }
 
-/// Multipliers a [`Conditions`] value applies to the clear-weather perception parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ConditionFactors {
-    /// Multiplies `p_detect_max` (result capped at 1).
-    pub p_detect: f64,
-    /// Multiplies `range_half_m`.
-    pub range: f64,
-    /// Multiplies `class_confusion` (result capped at 0.5).
-    pub class_confusion: f64,
-    /// Multiplies `colour_confusion` (result capped at 0.5).
-    pub colour_confusion: f64,
-    /// Multiplies `false_positives_per_frame`.
-    pub false_positives: f64,
-    /// Multiplies `location_sigma_m`.
-    pub location_sigma: f64,
-}
-
-impl Conditions {
-    /// The documented factors of each condition.
-    pub const fn factors(self) -> ConditionFactors {
-        match self {
-            Conditions::Clear => ConditionFactors {
-                p_detect: 1.0,
-                range: 1.0,
-                class_confusion: 1.0,
-                colour_confusion: 1.0,
-                false_positives: 1.0,
-                location_sigma: 1.0,
-            },
-            Conditions::Fog => ConditionFactors {
-                p_detect: 0.9,
-                range: 0.5,
-                class_confusion: 2.0,
-                colour_confusion: 2.0,
-                false_positives: 2.0,
-                location_sigma: 1.5,
-            },
-            Conditions::Night => ConditionFactors {
-                p_detect: 0.85,
-                range: 0.6,
-                class_confusion: 1.5,
-                colour_confusion: 3.0,
-                false_positives: 1.5,
-                location_sigma: 1.3,
-            },
-            Conditions::Rain => ConditionFactors {
-                p_detect: 0.95,
-                range: 0.8,
-                class_confusion: 1.5,
-                colour_confusion: 1.5,
-                false_positives: 1.5,
-                location_sigma: 1.2,
-            },
-        }
-    }
-}
-
 /// Seeded perception noise model (clear-weather values; see [`PerceptionSpec::effective`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -700,106 +481,6 @@ impl Default for PerceptionSpec {
             colour_confusion: 0.05,
             false_positives_per_frame: 0.01,
             location_sigma_m: 1.5,
-        }
-    }
-}
-
-/// A named perception model: the detector the mission flies with, for comparisons that
-/// separate the planner from the perception (the paper's COP figure mixes the two).
-///
-/// The figures are stated assumptions about detector classes, not measurements of a product;
-/// `docs/world-format.md` lists them. `World` keeps the world file's own section.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub enum PerceptionProfile {
-    /// The world file's own `perception` section.
-    #[default]
-    World,
-    /// A strong, prompted detector (the paper's own VLM-based perception): few confusions,
-    /// almost no false positives.
-    Strong,
-    /// An open-vocabulary detector (the YOLO v8 World class the paper's lawnmower flew with):
-    /// shorter range, frequent class and colour confusions, more false positives.
-    OpenVocabulary,
-}
-
-impl PerceptionProfile {
-    /// Every profile, in table order.
-    pub const ALL: [PerceptionProfile; 3] = [PerceptionProfile::World, PerceptionProfile::Strong, PerceptionProfile::OpenVocabulary];
-    /// Name on the command line and in tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            PerceptionProfile::World => "world",
-            PerceptionProfile::Strong => "strong",
-            PerceptionProfile::OpenVocabulary => "open-vocabulary",
-        }
-    }
-    /// Parses a name.
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|p| p.name() == s.to_ascii_lowercase())
-    }
-    /// The perception section this profile flies with on `world` (its conditions kept).
-    pub fn spec(self, world: &PerceptionSpec) -> PerceptionSpec {
-        let conditions = world.conditions;
-        match self {
-            PerceptionProfile::World => world.clone(),
-            PerceptionProfile::Strong => PerceptionSpec {
-                conditions,
-                p_detect_max: 0.95,
-                range_half_m: 50.0,
-                class_confusion: 0.02,
-                colour_confusion: 0.02,
-                false_positives_per_frame: 0.002,
-                location_sigma_m: 1.0,
-            },
-            PerceptionProfile::OpenVocabulary => PerceptionSpec {
-                conditions,
-                p_detect_max: 0.85,
-                range_half_m: 30.0,
-                class_confusion: 0.2,
-                colour_confusion: 0.15,
-                false_positives_per_frame: 0.1,
-                location_sigma_m: 2.5,
-            },
-        }
-    }
-}
-
-/// Perception parameters after the conditions' factors are applied.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PerceptionParams {
-    /// Detection probability at zero range, in [0, 1].
-    pub p_detect_max: f64,
-    /// Range at which the detection probability halves, metres.
-    pub range_half_m: f64,
-    /// Probability of a wrong class, in [0, 0.5].
-    pub class_confusion: f64,
-    /// Probability of a wrong colour, in [0, 0.5].
-    pub colour_confusion: f64,
-    /// Expected false detections per frame.
-    pub false_positives_per_frame: f64,
-    /// Position noise, metres.
-    pub location_sigma_m: f64,
-}
-
-impl PerceptionParams {
-    /// Detection probability at range `r_m`: p_max / (1 + (r / r_half)²), so it halves at r_half.
-    pub fn p_detect_at(&self, r_m: f64) -> f64 {
-        let q = r_m / self.range_half_m;
-        (self.p_detect_max / (1.0 + q * q)).clamp(0.0, 1.0)
-    }
-}
-
-impl PerceptionSpec {
-    /// The effective parameters under this scenario's conditions.
-    pub fn effective(&self) -> PerceptionParams {
-        let f = self.conditions.factors();
-        PerceptionParams {
-            p_detect_max: (self.p_detect_max * f.p_detect).clamp(0.0, 1.0),
-            range_half_m: self.range_half_m * f.range,
-            class_confusion: (self.class_confusion * f.class_confusion).clamp(0.0, 0.5),
-            colour_confusion: (self.colour_confusion * f.colour_confusion).clamp(0.0, 0.5),
-            false_positives_per_frame: self.false_positives_per_frame * f.false_positives,
-            location_sigma_m: self.location_sigma_m * f.location_sigma,
         }
     }
 }
