@@ -1,25 +1,33 @@
 //! The probabilistic world model: the Bayesian belief update on the planning grid and the
 //! tracks that turn noisy detections into COP reports.
 //!
-//! Each camera frame:
-//! 1. every cell whose ground the camera sees, and where no detection of interest fell,
-//!    gets the "searched, nothing found" update `b' = b (1 - pd) / (1 - pd b)` with the
-//!    frame's detection probability for that cell;
-//! 2. every detection that *looks like* an entity of interest raises its cell with
-//!    `b' = b pd / (b pd + (1 - b) pfa)`, where `pfa` is the chance that this cell shows
-//!    such a detection without a target (false positives spread over the seen cells plus
-//!    confusion of a distractor into the class and colour of interest);
-//! 3. every detection, whatever class and colour it shows, is associated with a track
-//!    (nearest within `assoc_radius_m`). A track's existence log-odds grows with each hit
-//!    and shrinks each frame its place is in view and missed. Its appearance posterior is
-//!    Bayes over all class x colour combinations given every look (each look is right with
-//!    probability (1 - class_confusion)(1 - colour_confusion), otherwise uniformly one of
-//!    the wrong ones), so a red SUV seen as a "red sedan" once and as an SUV ten times is
-//!    not reported. The track's probability of being a target of interest is
-//!    P(exists) x P(appearance is of interest); at `report_threshold` it becomes a COP
-//!    report once seen in `min_frames` frames (the most probable interest appearance, the
-//!    mean position); a reported
-//!    track whose appearance or position changes re-issues (corrects) its report.
+//! Each camera frame ([`WorldModel::update`]) runs these steps in order, one function each:
+//! 0. *predict* (moving targets only): the belief spreads at `target_speed_mps` over the time
+//!    since the last frame ([`WorldModel::predict`]);
+//! 1. *associate*: every detection, whatever class and colour it shows, joins the nearest
+//!    track within `assoc_radius_m` (widened for moving targets) or starts a new one. A
+//!    track's existence log-odds grows with the first hit of each frame; every look votes for
+//!    its appearance;
+//! 2. *observe cells*: every cell whose ground the camera sees, and where no detection of
+//!    interest fell, gets the "searched, nothing found" update `b' = b (1 - pd) / (1 - pd b)`
+//!    with the frame's detection probability for that cell; every detection that *looks like*
+//!    an entity of interest raises its cell with `b' = b pd / (b pd + (1 - b) pfa)`, where
+//!    `pfa` is the chance that this cell shows such a detection without a target (false
+//!    positives spread over the seen cells plus confusion of a distractor into the class and
+//!    colour of interest);
+//! 3. *decay missed tracks*: a track whose place is in view and that was missed this frame
+//!    loses existence evidence;
+//! 4. *report*: a track's appearance posterior is Bayes over all class x colour combinations
+//!    given every look (each look is right with probability (1 - class_confusion)(1 -
+//!    colour_confusion), otherwise uniformly one of the wrong ones), so a red SUV seen as a
+//!    "red sedan" once and as an SUV ten times is not reported. The track's probability of
+//!    being a target of interest is P(exists) x P(appearance is of interest); at
+//!    `report_threshold` it becomes a COP report once seen in `min_frames` frames (the most
+//!    probable interest appearance, the mean position); a reported track whose appearance or
+//!    position changes re-issues (corrects) its report.
+//!
+//! The steps must keep their order of floating-point operations: missions are compared bit
+//! for bit (`tests/golden.rs` hashes them), and a reordered sum changes them.
 //!
 //! A reported track's cell is set to 0 in the belief: that target is found, and the
 //! planner looks for the rest. Its later detections are explained by it: they join its track
@@ -32,7 +40,7 @@
 use crate::sensing::perception::Detection;
 use crate::world::{Colour, EntityOfInterest, VehicleClass};
 use sarbox_planner::geom::distance;
-use sarbox_planner::{Belief, Cell, Point2};
+use sarbox_planner::{Belief, Cell, Grid, Point2};
 use serde::{Deserialize, Serialize};
 
 /// One COP report as the world model issues it.
@@ -232,64 +240,44 @@ impl WorldModel {
 
     /// Folds one camera frame in; returns the reports (new or corrected) it produced.
     ///
-    /// `seen` lists the cells whose ground was seen with their detection probability. With a
-    /// target speed, the prediction step ([`WorldModel::predict`]) runs first over the time
-    /// since the last frame.
+    /// `seen` lists the cells whose ground was seen with their detection probability. The
+    /// steps of the module doc run in order: predict (moving targets), associate, observe
+    /// cells, decay missed tracks, report.
     pub fn update(&mut self, time_s: f64, seen: &[(Cell, f64)], detections: &[Detection], noise: FrameNoise) -> Vec<ModelReport> {
+        self.predict_since_last_frame(time_s);
+        let frame = Frame::new(time_s, seen, *self.belief.grid(), noise);
+        let assoc = self.associate(&frame, detections);
+        self.observe_cells(&frame, detections, &assoc.explained);
+        self.decay_missed_tracks(&frame, &assoc.touched);
+        self.report(&frame, &assoc.touched)
+    }
+
+    /// Step 0: with a target speed, the prediction step ([`WorldModel::predict`]) over the
+    /// time since the last frame (none before the first frame).
+    fn predict_since_last_frame(&mut self, time_s: f64) {
         if let Some(last) = self.last_frame_s
             && self.cfg.target_speed_mps > 0.0
         {
             self.predict(time_s - last);
         }
         self.last_frame_s = Some(time_s);
-        let grid = *self.belief.grid();
-        let n_seen = seen.len().max(1) as f64;
-        // Track association and existence update: every detection, any appearance.
-        let pfa_any = (noise.false_positives_per_frame / n_seen).clamp(1e-6, 0.5);
+    }
+
+    /// Step 1: every detection, whatever its appearance, joins the nearest track inside the
+    /// association gate or starts a new one; existence log-odds and appearance votes grow.
+    fn associate(&mut self, f: &Frame<'_>, detections: &[Detection]) -> Association {
         let mut touched = vec![false; self.tracks.len()];
-        // A detection that joins a track already reported (or a duplicate of one) shows a target
-        // that is found: it must not raise the belief where it falls, or the found target would
-        // keep a cell next to its own at ~1 and draw the planner back for the rest of the mission.
         let mut explained = vec![false; detections.len()];
         for (di, d) in detections.iter().enumerate() {
-            let near = self
-                .tracks
-                .iter()
-                .enumerate()
-                .map(|(k, t)| (k, distance(&t.position, &d.position_estimate), t.last_seen_s))
-                // A moving target may have driven on since its track was last seen (and its track
-                // lags its detections): allow MOVING_GATE_S.0..=.1 seconds of driving.
-                .filter(|(_, r, seen)| {
-                    let dt = (time_s - seen).clamp(MOVING_GATE_S.0, MOVING_GATE_S.1);
-                    *r <= self.cfg.assoc_radius_m + self.cfg.target_speed_mps * dt
-                })
-                .map(|(k, r, _)| (k, r))
-                .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-            let pd = seen.iter().find(|s| Some(s.0) == grid.cell_of(d.position_estimate)).map(|s| s.1).unwrap_or(0.5).max(0.05);
-            let llr = (pd / pfa_any).ln();
-            match near {
-                Some((k, _)) => {
+            let pd = detection_pd(f.seen, f.grid.cell_of(d.position_estimate));
+            let llr = (pd / f.pfa_any).ln();
+            match self.nearest_track(f.time_s, d.position_estimate) {
+                Some(k) => {
+                    // A detection on a found target is explained by it: it must not raise the
+                    // belief where it falls, or the found target would keep a cell next to its
+                    // own at ~1 and draw the planner back for the rest of the mission.
                     explained[di] = self.tracks[k].is_found();
-                    let t = &mut self.tracks[k];
-                    t.hits += 1;
-                    t.last_seen_s = time_s;
-                    // Static targets: the mean of every detection. Moving ones: weight the
-                    // latest detection at least MOVING_TRACK_GAIN, so the track keeps up.
-                    let w =
-                        if self.cfg.target_speed_mps > 0.0 { (1.0 / t.hits as f64).max(MOVING_TRACK_GAIN) } else { 1.0 / t.hits as f64 };
-                    t.position = Point2::new(
-                        t.position.x + w * (d.position_estimate.x - t.position.x),
-                        t.position.y + w * (d.position_estimate.y - t.position.y),
-                    );
-                    // One hit per frame counts for existence; further looks only vote.
-                    if !touched[k] {
-                        t.log_odds += llr;
-                        t.frames_hit += 1;
-                    }
-                    match t.votes.iter_mut().find(|v| v.0 == (d.class, d.colour)) {
-                        Some(v) => v.1 += 1,
-                        None => t.votes.push(((d.class, d.colour), 1)),
-                    }
+                    self.join_track(k, d, f.time_s, llr, !touched[k]);
                     touched[k] = true;
                 }
                 None => {
@@ -302,53 +290,98 @@ impl WorldModel {
                         votes: vec![((d.class, d.colour), 1)],
                         p_interest: 0.0,
                         reported: None,
-                        last_seen_s: time_s,
+                        last_seen_s: f.time_s,
                         duplicate_of: None,
                     });
                     touched.push(true);
                 }
             }
         }
-        let of_interest: Vec<&Detection> = detections
+        Association { touched, explained }
+    }
+
+    /// The track a detection at `at` joins: the nearest (lowest index on a tie) inside the
+    /// association gate.
+    fn nearest_track(&self, time_s: f64, at: Point2) -> Option<usize> {
+        self.tracks
             .iter()
-            .zip(&explained)
-            .filter(|(d, e)| !**e && self.looks_like_interest(d.class, d.colour))
-            .map(|(d, _)| d)
-            .collect();
-        let hit_cells: Vec<Cell> = of_interest.iter().filter_map(|d| grid.cell_of(d.position_estimate)).collect();
-        // Chance a seen cell shows a look-alike detection without a target in it: false
-        // positives spread over the seen cells, plus a confused distractor (bounded guess:
-        // one distractor per cell, confused into the one class-and-colour of interest).
-        let n_classes = VehicleClass::ALL.len() as f64;
-        let n_colours = Colour::ALL.len() as f64;
-        let confusion = (noise.class_confusion / (n_classes - 1.0)) * (noise.colour_confusion / (n_colours - 1.0))
-            + noise.class_confusion / (n_classes - 1.0) * 0.1
-            + noise.colour_confusion / (n_colours - 1.0) * 0.1;
-        let pfa = (noise.false_positives_per_frame / n_seen / (n_classes * n_colours) + confusion).clamp(1e-6, 0.5);
-        for &(cell, pd) in seen {
-            let k = grid.index(cell);
+            .enumerate()
+            .map(|(k, t)| (k, distance(&t.position, &at), t.last_seen_s))
+            // A moving target may have driven on since its track was last seen (and its track
+            // lags its detections): allow MOVING_GATE_S.0..=.1 seconds of driving.
+            .filter(|(_, r, seen)| {
+                let dt = (time_s - seen).clamp(MOVING_GATE_S.0, MOVING_GATE_S.1);
+                *r <= self.cfg.assoc_radius_m + self.cfg.target_speed_mps * dt
+            })
+            .map(|(k, r, _)| (k, r))
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+            .map(|(k, _)| k)
+    }
+
+    /// Adds detection `d` to track `k`; `first_this_frame` says whether it is the track's first
+    /// hit in this frame (only that one counts for existence, further looks only vote).
+    fn join_track(&mut self, k: usize, d: &Detection, time_s: f64, llr: f64, first_this_frame: bool) {
+        let moving = self.cfg.target_speed_mps > 0.0;
+        let t = &mut self.tracks[k];
+        t.hits += 1;
+        t.last_seen_s = time_s;
+        // Static targets: the mean of every detection. Moving ones: weight the latest
+        // detection at least MOVING_TRACK_GAIN, so the track keeps up.
+        let w = if moving { (1.0 / t.hits as f64).max(MOVING_TRACK_GAIN) } else { 1.0 / t.hits as f64 };
+        t.position = Point2::new(
+            t.position.x + w * (d.position_estimate.x - t.position.x),
+            t.position.y + w * (d.position_estimate.y - t.position.y),
+        );
+        if first_this_frame {
+            t.log_odds += llr;
+            t.frames_hit += 1;
+        }
+        match t.votes.iter_mut().find(|v| v.0 == (d.class, d.colour)) {
+            Some(v) => v.1 += 1,
+            None => t.votes.push(((d.class, d.colour), 1)),
+        }
+    }
+
+    /// Step 2: the belief update of the cells. Every seen cell where no unexplained detection
+    /// of interest fell is searched and found empty; every such detection raises its cell.
+    /// Every seen cell also enters the probability of success.
+    fn observe_cells(&mut self, f: &Frame<'_>, detections: &[Detection], explained: &[bool]) {
+        let of_interest: Vec<&Detection> =
+            detections.iter().zip(explained).filter(|(d, e)| !**e && self.looks_like_interest(d.class, d.colour)).map(|(d, _)| d).collect();
+        let hit_cells: Vec<Cell> = of_interest.iter().filter_map(|d| f.grid.cell_of(d.position_estimate)).collect();
+        for &(cell, pd) in f.seen {
+            let k = f.grid.index(cell);
             self.miss[k] *= 1.0 - pd.clamp(0.0, 1.0);
             if !hit_cells.contains(&cell) {
                 self.belief.observe_empty(cell, pd);
             }
         }
         for d in &of_interest {
-            if let Some(c) = grid.cell_of(d.position_estimate) {
-                let pd = seen.iter().find(|s| s.0 == c).map(|s| s.1).unwrap_or(0.5).max(0.05);
-                self.belief.observe_detection(c, pd, pfa);
+            if let Some(c) = f.grid.cell_of(d.position_estimate) {
+                self.belief.observe_detection(c, detection_pd(f.seen, Some(c)), f.pfa_lookalike);
             }
         }
-        // A track in view and not detected this frame loses evidence.
+    }
+
+    /// Step 3: a track in view and not detected this frame loses evidence.
+    fn decay_missed_tracks(&mut self, f: &Frame<'_>, touched: &[bool]) {
         for (k, t) in self.tracks.iter_mut().enumerate() {
             if touched[k] {
                 continue;
             }
-            if let Some(c) = grid.cell_of(t.position)
-                && let Some(&(_, pd)) = seen.iter().find(|s| s.0 == c)
+            if let Some(c) = f.grid.cell_of(t.position)
+                && let Some(&(_, pd)) = f.seen.iter().find(|s| s.0 == c)
             {
-                t.log_odds += ((1.0 - pd).max(1e-6) / (1.0 - pfa_any)).ln();
+                t.log_odds += ((1.0 - pd).max(1e-6) / (1.0 - f.pfa_any)).ln();
             }
         }
+    }
+
+    /// Step 4: every track hit this frame, or already reported, gets its probability of being
+    /// a target of interest; one that reaches the threshold is reported, a reported one whose
+    /// appearance or position changed re-issues its report, and a new track on a reported
+    /// target is marked its duplicate instead.
+    fn report(&mut self, f: &Frame<'_>, touched: &[bool]) -> Vec<ModelReport> {
         let mut out = Vec::new();
         // Reported tracks (id, current position), for the duplicate test below.
         let mut found: Vec<(usize, Point2)> =
@@ -366,15 +399,7 @@ impl WorldModel {
             if t.duplicate_of.is_some() || (!touched_now && t.reported.is_none()) {
                 continue; // nothing new to decide
             }
-            let post = t.appearance_posterior(noise.class_confusion, noise.colour_confusion);
-            let best = post
-                .iter()
-                .filter(|(a, _)| self.interest.iter().any(|e| e.class == a.0 && e.colour == a.1))
-                .fold(None::<((VehicleClass, Colour), f64)>, |b, x| if b.is_none_or(|b| x.1 > b.1) { Some(*x) } else { b });
-            let p_app: f64 =
-                post.iter().filter(|(a, _)| self.interest.iter().any(|e| e.class == a.0 && e.colour == a.1)).map(|x| x.1).sum();
-            t.p_interest = t.probability() * p_app;
-            let Some(((class, colour), _)) = best else { continue };
+            let Some((class, colour)) = update_interest(t, &self.interest, f.noise) else { continue };
             let issue = match t.reported {
                 None => t.p_interest >= self.cfg.report_threshold && t.frames_hit >= self.cfg.min_frames,
                 Some((c, col, pos)) => c != class || col != colour || distance(&pos, &t.position) > self.cfg.correction_distance_m,
@@ -384,8 +409,8 @@ impl WorldModel {
                     found.push((k, t.position));
                 }
                 t.reported = Some((class, colour, t.position));
-                out.push(ModelReport { track: k, time_s, class, colour, position: t.position, confidence: t.p_interest });
-                if let Some(c) = grid.cell_of(t.position) {
+                out.push(ModelReport { track: k, time_s: f.time_s, class, colour, position: t.position, confidence: t.p_interest });
+                if let Some(c) = f.grid.cell_of(t.position) {
                     self.belief.set(c, 0.0);
                 }
             }
@@ -397,4 +422,62 @@ impl WorldModel {
     pub fn reported_count(&self) -> usize {
         self.tracks.iter().filter(|t| t.reported.is_some()).count()
     }
+}
+
+/// What every step of one frame's update reads: the frame, its grid and its false-alarm rates.
+struct Frame<'a> {
+    time_s: f64,
+    seen: &'a [(Cell, f64)],
+    grid: Grid,
+    noise: FrameNoise,
+    /// Chance a seen cell shows a detection of any appearance without a vehicle in it (false
+    /// positives spread over the seen cells): the existence evidence of a hit or a miss.
+    pfa_any: f64,
+    /// Chance a seen cell shows a look-alike of interest without a target in it: false
+    /// positives of that appearance plus a confused distractor (bounded guess: one distractor
+    /// per cell, confused into the one class-and-colour of interest).
+    pfa_lookalike: f64,
+}
+
+impl<'a> Frame<'a> {
+    fn new(time_s: f64, seen: &'a [(Cell, f64)], grid: Grid, noise: FrameNoise) -> Self {
+        let n_seen = seen.len().max(1) as f64;
+        let pfa_any = (noise.false_positives_per_frame / n_seen).clamp(1e-6, 0.5);
+        let n_classes = VehicleClass::ALL.len() as f64;
+        let n_colours = Colour::ALL.len() as f64;
+        let confusion = (noise.class_confusion / (n_classes - 1.0)) * (noise.colour_confusion / (n_colours - 1.0))
+            + noise.class_confusion / (n_classes - 1.0) * 0.1
+            + noise.colour_confusion / (n_colours - 1.0) * 0.1;
+        let pfa_lookalike = (noise.false_positives_per_frame / n_seen / (n_classes * n_colours) + confusion).clamp(1e-6, 0.5);
+        Self { time_s, seen, grid, noise, pfa_any, pfa_lookalike }
+    }
+}
+
+/// What association tells the later steps.
+struct Association {
+    /// Per track (new ones included): detected in this frame.
+    touched: Vec<bool>,
+    /// Per detection: it joined a found track, so it raises no cell.
+    explained: Vec<bool>,
+}
+
+/// The detection probability a detection in `cell` is weighed with: the frame's value for the
+/// cell if it was seen, else 0.5 (position noise put it outside the seen ground), at least 0.05.
+fn detection_pd(seen: &[(Cell, f64)], cell: Option<Cell>) -> f64 {
+    seen.iter().find(|s| Some(s.0) == cell).map(|s| s.1).unwrap_or(0.5).max(0.05)
+}
+
+/// Sets the track's probability of being a target of interest (existence x the appearance
+/// posterior's mass on the entities of interest); returns its most probable appearance of
+/// interest (None without entities of interest).
+fn update_interest(t: &mut Track, interest: &[EntityOfInterest], noise: FrameNoise) -> Option<(VehicleClass, Colour)> {
+    let post = t.appearance_posterior(noise.class_confusion, noise.colour_confusion);
+    let of_interest = |a: &(VehicleClass, Colour)| interest.iter().any(|e| e.class == a.0 && e.colour == a.1);
+    let best = post
+        .iter()
+        .filter(|(a, _)| of_interest(a))
+        .fold(None::<((VehicleClass, Colour), f64)>, |b, x| if b.is_none_or(|b| x.1 > b.1) { Some(*x) } else { b });
+    let p_app: f64 = post.iter().filter(|(a, _)| of_interest(a)).map(|x| x.1).sum();
+    t.p_interest = t.probability() * p_app;
+    best.map(|(a, _)| a)
 }
