@@ -12,19 +12,48 @@ Python planners: any object with ``plan(observation) -> list of (i, j) cells`` (
 :class:`Observation`) flies a mission with :func:`run_mission` and enters :func:`compare`
 next to the built-in planners. The Gymnasium environments are in :mod:`sarbox.gym`.
 Names follow the Rust ones (``MissionReport``, ``cop``, ``epochs``, ``Compare3dSpec`` fields).
+
+Typed: the package ships ``py.typed`` and stubs of the native module, and :mod:`sarbox.typing`
+names the shapes of the results (:class:`~sarbox.typing.CopMetrics`,
+:class:`~sarbox.typing.RunRecord`, ...) and the end reasons: a 3D mission ends
+``"all_reported"`` or ``"time_limit"``, a 2D episode ``"all_found"`` or ``"epoch_limit"``.
 """
 
 from __future__ import annotations
 
+import importlib
 import json
-from typing import Any, Iterable, Optional, Sequence
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _sarbox
 from ._sarbox import MissionError, Observation, World, WorldError
+from .typing import (
+    ALL_FOUND,
+    ALL_REPORTED,
+    END_REASONS_2D,
+    END_REASONS_3D,
+    EPOCH_LIMIT,
+    TIME_LIMIT,
+    ComparisonTable,
+    CopMetrics,
+    CopReport,
+    EndReason,
+    EndReason2d,
+    EndReason3d,
+    EpochArrays,
+    PairedRow,
+    Planner,
+    PlannerLike,
+    PlanningSummary,
+    RunRecord,
+    WorldLike,
+    end_reason_3d,
+)
 
-__version__ = _sarbox.VERSION
+__version__: str = _sarbox.VERSION
 
 __all__ = [
     "World",
@@ -36,45 +65,66 @@ __all__ = [
     "run_mission",
     "compare",
     "planner_names",
+    "TRAJECTORY_COLUMNS",
+    "EndReason",
+    "EndReason3d",
+    "EndReason2d",
+    "ALL_REPORTED",
+    "TIME_LIMIT",
+    "ALL_FOUND",
+    "EPOCH_LIMIT",
+    "END_REASONS_3D",
+    "END_REASONS_2D",
+    "CopMetrics",
+    "RunRecord",
+    "Planner",
+    "PlannerLike",
+    "WorldLike",
 ]
 
 #: Columns of :attr:`MissionReport.trajectory`.
-TRAJECTORY_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "yaw_rad")
+TRAJECTORY_COLUMNS: Tuple[str, ...] = ("t_s", "x_m", "y_m", "z_m", "yaw_rad")
 
 
-def planner_names() -> list:
+def planner_names() -> List[str]:
     """Names of the built-in planners (``shrinking``, ``mcts``, ``lawnmower``, ``greedy``)."""
     return list(_sarbox.planner_names())
 
 
-def _pandas():
+def _pandas() -> Any:
+    # Imported by name: pandas is optional and untyped here, and only to_pandas() needs it.
     try:
-        import pandas  # noqa: F401
+        return importlib.import_module("pandas")
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("to_pandas() needs pandas: pip install pandas") from e
-    return pandas
 
 
 class MissionReport:
     """One flown mission: what ``sarbox run`` writes to ``report.json``, with numpy arrays.
 
     Attributes: ``cop`` (the COP metrics, the same dict as the run folder's ``cop.json``:
-    completeness, accuracy, latency_mean_s, found, ...), ``trajectory`` (an (n, 5) float64
-    array of t, x, y, z, yaw), ``epochs`` (a dict of numpy arrays, one entry per decision
-    epoch), ``reports``, ``violations``, ``summary`` (``summary.txt``) and ``data`` (the whole
-    report as a dict).
+    completeness, accuracy, latency_mean_s, found, ...; see :class:`~sarbox.typing.CopMetrics`),
+    ``trajectory`` (an (n, 5) float64 array of t, x, y, z, yaw), ``epochs`` (a dict of numpy
+    arrays, one entry per decision epoch; see :class:`~sarbox.typing.EpochArrays`), ``end``
+    (``"all_reported"`` or ``"time_limit"``), ``reports``, ``violations``, ``summary``
+    (``summary.txt``) and ``data`` (the whole report as a dict, as ``report.json`` has it).
     """
 
-    def __init__(self, data: dict, summary: str, fallbacks: Sequence[Optional[str]]):
-        self.data = data
-        self.summary = summary
-        self.cop: dict = data["cop"]
+    def __init__(self, data: Dict[str, Any], summary: str, fallbacks: Sequence[Optional[str]]):
+        #: The whole report as ``report.json`` has it.
+        self.data: Dict[str, Any] = data
+        #: ``summary.txt``: the run's summary and its COP.
+        self.summary: str = summary
+        #: The COP metrics (``cop.json``).
+        self.cop: CopMetrics = data["cop"]
         traj = data["trajectory"]
-        self.trajectory = np.array(
+        #: (n, 5) float64 array of t, x, y, z, yaw (:data:`TRAJECTORY_COLUMNS`).
+        self.trajectory: npt.NDArray[np.float64] = np.array(
             [[s["t_s"], *s["position"], s["yaw_rad"]] for s in traj], dtype=np.float64
         ).reshape(len(traj), 5)
         ep = data["epochs"]
-        self.epochs = {
+        #: One numpy array per field, one entry per decision epoch.
+        self.epochs: EpochArrays = {
             "t_s": np.array([e["t_s"] for e in ep], dtype=np.float64),
             "x_m": np.array([e["position"][0] for e in ep], dtype=np.float64),
             "y_m": np.array([e["position"][1] for e in ep], dtype=np.float64),
@@ -85,29 +135,69 @@ class MissionReport:
             "max_depth": np.array([e["stats"]["max_depth"] for e in ep], dtype=np.int64),
             "planner_time_s": np.array([e["stats"]["time_s"] for e in ep], dtype=np.float64),
             "charge_s": np.array([e.get("charge_s", 0.0) for e in ep], dtype=np.float64),
-            "while_flying": np.array([e.get("while_flying", False) for e in ep], dtype=bool),
+            "while_flying": np.array([e.get("while_flying", False) for e in ep], dtype=np.bool_),
             "fallback": np.array(list(fallbacks), dtype=object),
         }
         #: The cells of each epoch's plan, as lists of (i, j).
-        self.epoch_cells = [[(c["i"], c["j"]) for c in e["cells"]] for e in ep]
+        self.epoch_cells: List[List[Tuple[int, int]]] = [[(c["i"], c["j"]) for c in e["cells"]] for e in ep]
 
-    world = property(lambda self: self.data["world"], doc="World name.")
-    planner = property(lambda self: self.data["planner"], doc="Planner name.")
-    seed = property(lambda self: self.data["seed"], doc="Master seed.")
-    end = property(lambda self: self.data["end"], doc="Why it ended: AllReported or TimeLimit.")
-    duration_s = property(lambda self: self.data["duration_s"], doc="Mission time at the end, seconds.")
-    distance_m = property(lambda self: self.data["distance_m"], doc="Distance flown, metres.")
-    expected_targets = property(lambda self: self.data["expected_targets"], doc="Targets looked for.")
-    reports = property(lambda self: self.data["reports"], doc="COP reports in time order.")
-    violations = property(lambda self: self.data["violations"], doc="Referee violations (empty in a correct run).")
-    planning = property(lambda self: self.data["planning"], doc="The planning-cost clock and its charge.")
+    @property
+    def world(self) -> str:
+        """World name."""
+        return cast(str, self.data["world"])
+
+    @property
+    def planner(self) -> str:
+        """Planner name."""
+        return cast(str, self.data["planner"])
+
+    @property
+    def seed(self) -> int:
+        """Master seed."""
+        return cast(int, self.data["seed"])
+
+    @property
+    def end(self) -> EndReason3d:
+        """Why the mission ended: ``"all_reported"`` (every target it looks for reported) or
+        ``"time_limit"`` (:data:`END_REASONS_3D`). ``data["end"]`` keeps ``report.json``'s tag."""
+        return end_reason_3d(self.data["end"])
+
+    @property
+    def duration_s(self) -> float:
+        """Mission time at the end, seconds."""
+        return cast(float, self.data["duration_s"])
+
+    @property
+    def distance_m(self) -> float:
+        """Distance flown, metres."""
+        return cast(float, self.data["distance_m"])
+
+    @property
+    def expected_targets(self) -> int:
+        """Targets looked for."""
+        return cast(int, self.data["expected_targets"])
+
+    @property
+    def reports(self) -> List[CopReport]:
+        """COP reports in time order (a repeated ``track`` is a correction)."""
+        return cast(List[CopReport], self.data["reports"])
+
+    @property
+    def violations(self) -> List[Dict[str, Any]]:
+        """Referee violations (empty in a correct run): ``t_s``, ``position``, ``kind``."""
+        return cast(List[Dict[str, Any]], self.data["violations"])
+
+    @property
+    def planning(self) -> PlanningSummary:
+        """The planning-cost clock and its charge."""
+        return cast(PlanningSummary, self.data["planning"])
 
     @property
     def fallback_epochs(self) -> int:
         """Epochs in which the planner's plan was not flown (the fallback planned instead)."""
         return int(sum(f is not None for f in self.epochs["fallback"]))
 
-    def to_pandas(self, which: str = "epochs"):
+    def to_pandas(self, which: str = "epochs") -> Any:
         """A pandas DataFrame of ``epochs`` (default), ``trajectory`` or ``reports``."""
         pd = _pandas()
         if which == "epochs":
@@ -127,7 +217,7 @@ class MissionReport:
         )
 
 
-def run_mission(world: Any, planner: Any = None, seed: int = 0, **options: Any) -> MissionReport:
+def run_mission(world: WorldLike, planner: PlannerLike = None, seed: int = 0, **options: Any) -> MissionReport:
     """Flies one mission of ``world`` and returns its :class:`MissionReport`.
 
     ``world``: a :class:`World`, a bundled name or a path. ``planner``: None (the world's own
@@ -145,26 +235,36 @@ def run_mission(world: Any, planner: Any = None, seed: int = 0, **options: Any) 
 class Comparison:
     """The paired 3D comparison, as ``sarbox compare --sim 3d`` writes it.
 
-    ``records``: one dict per run (``records.jsonl``); ``markdown``: the tables
-    (``summary.md``); ``table``: the comparison table (rows of summaries, paired rows);
-    ``paired``: the paired rows (planner - baseline on the same world and seed);
-    ``summary_csv`` / ``paired_csv``: the CSV files.
+    ``records``: one :class:`~sarbox.typing.RunRecord` per run (``records.jsonl``, as the CLI
+    writes it); ``markdown``: the tables (``summary.md``); ``table``: the comparison table
+    (:class:`~sarbox.typing.ComparisonTable`: rows of summaries, paired rows); ``paired``: the
+    paired rows (planner - baseline on the same world and seed); ``summary_csv`` /
+    ``paired_csv``: the CSV files.
     """
 
-    def __init__(self, records: list, markdown: str, table: dict, summary_csv: str, paired_csv: str):
-        self.records = records
-        self.markdown = markdown
-        self.table = table
-        self.paired = table.get("paired", [])
-        self.summary_csv = summary_csv
-        self.paired_csv = paired_csv
+    def __init__(self, records: List[RunRecord], markdown: str, table: ComparisonTable, summary_csv: str, paired_csv: str):
+        #: One record per run, as ``records.jsonl`` has it.
+        self.records: List[RunRecord] = records
+        #: ``summary.md``: the tables.
+        self.markdown: str = markdown
+        for row in table.get("paired", []):
+            # JSON has no tuples: make each (metric name, differences) pair the tuple it is typed as.
+            row["metrics"] = [(name, stats) for name, stats in row["metrics"]]
+        #: The comparison table.
+        self.table: ComparisonTable = table
+        #: The paired rows: each arm minus the baseline on the same worlds and seeds.
+        self.paired: List[PairedRow] = table.get("paired", [])
+        #: ``summary.csv``.
+        self.summary_csv: str = summary_csv
+        #: ``paired.csv``.
+        self.paired_csv: str = paired_csv
 
-    def paired_row(self, arm: str, group: Optional[str] = None) -> Optional[dict]:
+    def paired_row(self, arm: str, group: Optional[str] = None) -> Optional[PairedRow]:
         """The paired row of ``arm`` (vs the baseline) in ``group`` (default: the first group)."""
         group = group if group is not None else self.table["groups"][0]
         return next((r for r in self.paired if r["arm"] == arm and r["group"] == group), None)
 
-    def to_pandas(self):
+    def to_pandas(self) -> Any:
         """The records as a pandas DataFrame (one row per run)."""
         return _pandas().DataFrame(self.records)
 
@@ -174,8 +274,8 @@ class Comparison:
 
 
 def compare(
-    worlds: Iterable[Any],
-    planners: Iterable[Any],
+    worlds: Iterable[WorldLike],
+    planners: Iterable[PlannerLike],
     seeds: int,
     jobs: Optional[int] = None,
     baseline: str = "lawnmower",
@@ -195,5 +295,5 @@ def compare(
     lines, markdown, table, summary_csv, paired_csv = _sarbox.compare_json(
         list(worlds), list(planners), int(seeds), jobs, baseline, int(seed_base), iterations, planning_cost
     )
-    records = [json.loads(line) for line in lines.splitlines() if line]
+    records: List[RunRecord] = [json.loads(line) for line in lines.splitlines() if line]
     return Comparison(records, markdown, json.loads(table), summary_csv, paired_csv)

@@ -104,7 +104,7 @@ def test_episode_is_the_mission_flown_by_the_same_moves(small):
     assert last["cop"] == r.cop
     assert len(steps) - 1 == len(r.epoch_cells)
     assert last["time_s"] == r.duration_s
-    assert last["end"] == {"AllReported": "all_reported", "TimeLimit": "time_limit"}[r.end]
+    assert last["end"] == r.end in sarbox.END_REASONS_3D
 
 
 def test_reward_terminated_and_info():
@@ -124,7 +124,7 @@ def test_reward_terminated_and_info():
 def test_time_limit_truncates_and_bad_actions_raise():
     env = SearchEnv("small", time_limit_s=8)
     steps = rollout(env, 0, first_valid)
-    assert steps[-1][3] and not steps[-1][2] and steps[-1][4]["end"] == "time_limit"
+    assert steps[-1][3] and not steps[-1][2] and steps[-1][4]["end"] == "time_limit" == sarbox.TIME_LIMIT
     with pytest.raises(RuntimeError, match="reset"):
         env.step(0)
     env.reset(seed=0)

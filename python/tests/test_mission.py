@@ -42,7 +42,9 @@ def test_cop_equals_the_cli(small, sarbox_bin, tmp_path):
     r = sarbox.run_mission(small, seed=3)
     assert r.cop == cli_cop
     assert r.cop["found"] == 2 and r.cop["completeness"] == 1.0
-    assert (r.duration_s, r.distance_m, r.end) == (cli_report["duration_s"], cli_report["distance_m"], cli_report["end"])
+    assert (r.duration_s, r.distance_m, r.data["end"]) == (cli_report["duration_s"], cli_report["distance_m"], cli_report["end"])
+    # report.json keeps the Rust tag; MissionReport.end is the documented string.
+    assert (cli_report["end"], r.end) == ("AllReported", sarbox.ALL_REPORTED)
     assert r.data["trajectory"] == cli_report["trajectory"]
     assert len(r.epoch_cells) == len(cli_report["epochs"])
     # summary.txt, but for the planner CPU time (a measurement).
@@ -127,7 +129,7 @@ def test_planner_that_raises_gets_fallback_epochs(small):
     assert r.fallback_epochs == len(r.epoch_cells)
     assert r.epochs["fallback"][0] == "planner `raiser` failed: KeyError: 'cel'"
     # The lawnmower flew instead: the drone moved and the mission ended normally.
-    assert r.distance_m > 10 and r.end in ("TimeLimit", "AllReported")
+    assert r.distance_m > 10 and r.end in sarbox.END_REASONS_3D
 
 
 def test_bad_cells_are_invalid_steps(small):
