@@ -429,6 +429,72 @@ fn a_boxed_in_start_is_refused_by_check_and_run() {
     assert!(!tmp.path().join("r").exists());
 }
 
+/// `check`, `run` and `compare` judge the start with the same code: a flight restriction over
+/// the take-off that opens 25 s in is no wall at t = 0 (all three fly it, with no incursion),
+/// and a start walled in inside its own cell is refused by all three.
+#[test]
+fn check_run_and_compare_agree_on_the_start() {
+    let tmp = tempfile::tempdir().unwrap();
+    let small = std::fs::read_to_string(world("small.ron")).unwrap();
+    let tfr = small.replacen(
+        "    no_fly: [\n",
+        "    no_fly: [\n        (name: \"tfr\", shape: Box(center: (x: 10, y: 10), size: (x: 30, y: 30)), no_earlier_than_s: 25),\n",
+        1,
+    );
+    std::fs::write(tmp.path().join("tfr.ron"), tfr).unwrap();
+    let out = sarbox(tmp.path(), &["check", "tfr.ron"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let so = text(&out.stdout);
+    assert!(so.contains("reachable: 100 of 100 cells") && so.contains("leaves no-fly zone `tfr` (opens at 25 s)"), "{so}");
+    let out = sarbox(tmp.path(), &["run", "tfr.ron", "--no-figures", "--out", "r"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join("r/report.json")).unwrap()).unwrap();
+    assert_eq!(report["violations"].as_array().unwrap().len(), 0);
+    let out = sarbox(
+        tmp.path(),
+        &[
+            "compare",
+            "--sim",
+            "3d",
+            "--worlds",
+            "tfr.ron",
+            "--seeds",
+            "2",
+            "--planners",
+            "shrinking,lawnmower",
+            "--replays",
+            "0",
+            "--no-figures",
+            "--out",
+            "c",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let csv = std::fs::read_to_string(tmp.path().join("c/records.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = head.iter().position(|h| *h == "violations").unwrap();
+    assert!(csv.lines().skip(1).all(|l| l.split(',').nth(col) == Some("0")), "{csv}");
+
+    // Four 50 m walls 7 m apart around a start near its cell's edge.
+    let walled = small.replace("start: (position: (x: 5, y: 5)", "start: (position: (x: 9.5, y: 5)").replacen(
+        "    buildings: [\n",
+        "    buildings: [\n        (center: (x: 9.5, y: 8.5), size: (x: 7.5, y: 0.5), height_m: 50),\n        (center: (x: 9.5, y: 1.5), size: (x: 7.5, y: 0.5), height_m: 50),\n        (center: (x: 6, y: 5), size: (x: 0.5, y: 7.5), height_m: 50),\n        (center: (x: 13, y: 5), size: (x: 0.5, y: 7.5), height_m: 50),\n",
+        1,
+    );
+    std::fs::write(tmp.path().join("walled.ron"), walled).unwrap();
+    for args in [
+        vec!["check", "walled.ron"],
+        vec!["run", "walled.ron", "--out", "w"],
+        vec!["compare", "--sim", "3d", "--worlds", "walled.ron", "--seeds", "1", "--out", "wc"],
+    ] {
+        let out = sarbox(tmp.path(), &args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", text(&out.stderr));
+        let err = text(&out.stderr);
+        assert!(err.contains("`start.position`: the drone cannot leave its start in cell (0, 0): it is walled in"), "{args:?}: {err}");
+    }
+    assert!(!tmp.path().join("w").exists() && !tmp.path().join("wc").exists(), "no output folder for a refused world");
+}
+
 /// Issue 12 (8): machine-readable output for `check` and `soak`, a version in report.json, and
 /// plain progress lines when stderr is not a terminal (as in this test).
 #[test]

@@ -10,9 +10,10 @@
 //! git diff tests/golden/hash.txt
 //! ```
 //!
-//! Hashes are FNV-1a over f64 bits in a fixed order (`Run2d::fingerprint` for 2D,
-//! `MissionReport::fingerprint` for 3D); wall-clock fields (`timing`,
-//! `PlanStats::time_s`, `Run2d::planner_time_s`) are excluded. See docs/determinism.md.
+//! Hashes are FNV-1a over each run's serde form (`Run2d::fingerprint` for 2D,
+//! `MissionReport::fingerprint` for 3D: every field the record serialises, f64s exactly);
+//! wall-clock fields (`timing`, `PlanStats::time_s`, `Run2d::planner_time_s`) are cleared
+//! first. See docs/determinism.md.
 
 use rayon::prelude::*;
 use sarbox_planner::{PlannerConfig, PlannerKind, build_planner};
@@ -86,7 +87,7 @@ fn run_all() -> Vec<(String, u64)> {
 
 fn render(runs: &[(String, u64)]) -> String {
     let mut s = String::from(
-        "# Golden hashes of tests/golden.rs (FNV-1a over metrics and trajectories, timing excluded).\n\
+        "# Golden hashes of tests/golden.rs (FNV-1a over each run's serde form, timing cleared).\n\
          # Regenerate on purpose with: SARBOX_BLESS=1 cargo test --test golden\n",
     );
     for (name, h) in runs {
@@ -157,13 +158,8 @@ fn runs_are_identical_twice_and_on_one_or_two_threads() {
     // Full reports too, not only their hashes (timing zeroed).
     let w = World::from_str(SMALL, "small.ron").unwrap();
     let opts = MissionOptions { seed: 3, ..MissionOptions::default() };
-    let strip = |mut r: sarbox_sim::mission::MissionReport| {
-        r.timing = Default::default();
-        r.epochs.iter_mut().for_each(|e| e.stats.time_s = 0.0);
-        r
-    };
-    let r1 = strip(run_world(&w, Some(PlannerKind::Shrinking), &opts).unwrap());
-    let r2 = strip(two.install(|| run_world(&w, Some(PlannerKind::Shrinking), &opts).unwrap()));
+    let r1 = run_world(&w, Some(PlannerKind::Shrinking), &opts).unwrap().without_timing();
+    let r2 = two.install(|| run_world(&w, Some(PlannerKind::Shrinking), &opts).unwrap()).without_timing();
     assert_eq!(r1, r2);
     let sc = Scenario2d::paper(BeliefKind::OnePeak);
     let mut p1 = build_planner(&PlannerConfig::of(PlannerKind::Shrinking), &sc.grid).unwrap();

@@ -86,3 +86,36 @@ def test_boxed_in_start_is_reported_by_check():
     # run_mission refuses it as `sarbox run` does, rather than hovering for the whole mission.
     with pytest.raises(sarbox.MissionError, match="the drone cannot leave its start"):
         sarbox.run_mission(w, seed=0)
+
+
+def test_the_start_check_is_the_clis():
+    """A zone over the take-off that opens 25 s in is no wall; a start walled in inside its cell is."""
+    tfr = SMALL.replace(
+        "no_fly: [",
+        'no_fly: [\n        (name: "tfr", shape: Box(center: (x: 10, y: 10), size: (x: 30, y: 30)), no_earlier_than_s: 25),',
+    )
+    w = sarbox.World.from_str(tfr, "tfr.ron")
+    summary = w.check()
+    assert "reachable: 100 of 100 cells" in summary and "leaves no-fly zone `tfr` (opens at 25 s)" in summary
+    r = sarbox.run_mission(w, seed=0)
+    assert len(r.data["violations"]) == 0
+    walled = SMALL.replace("start: (position: (x: 5, y: 5)", "start: (position: (x: 9.5, y: 5)").replace(
+        "buildings: [",
+        "buildings: [\n"
+        "        (center: (x: 9.5, y: 8.5), size: (x: 7.5, y: 0.5), height_m: 50),\n"
+        "        (center: (x: 9.5, y: 1.5), size: (x: 7.5, y: 0.5), height_m: 50),\n"
+        "        (center: (x: 6, y: 5), size: (x: 0.5, y: 7.5), height_m: 50),\n"
+        "        (center: (x: 13, y: 5), size: (x: 0.5, y: 7.5), height_m: 50),",
+    )
+    w = sarbox.World.from_str(walled, "walled.ron")
+    with pytest.raises(sarbox.WorldError) as ei:
+        w.check()
+    assert ei.value.field == "start.position"
+    assert "it is walled in" in str(ei.value)
+    for fly in (lambda: sarbox.run_mission(w), lambda: sarbox.compare([w], ["lawnmower"], seeds=1)):
+        with pytest.raises(sarbox.MissionError, match="walled in"):
+            fly()
+    import sarbox.gym
+
+    with pytest.raises(sarbox.MissionError, match="walled in"):
+        sarbox.gym.SearchEnv(w)

@@ -32,6 +32,7 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 pub mod clock;
 pub mod experiments;
+pub mod fingerprint;
 pub mod grid2d;
 mod held;
 pub mod metrics;

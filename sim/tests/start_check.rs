@@ -136,3 +136,28 @@ fn an_incursion_into_a_zone_that_opens_over_a_hovering_drone_is_counted() {
     assert_eq!(first.kind, ViolationKind::NoFly("tfr".into()));
     assert!(first.t_s >= 25.0);
 }
+
+#[test]
+fn the_navigator_refuses_an_escape_still_inside_a_zone_when_it_opens() {
+    use sarbox_sim::physics::navigator::{NavError, Navigator, NavigatorConfig, UnreachableReason};
+    use sarbox_sim::physics::quadrotor::QuadrotorLimits;
+    use sarbox_sim::physics::scene::Scene;
+    // Out of the take-off zone from (5, 5) to (30, 5): about 20 m inside it, 25 m in all.
+    let (from, to) = (sarbox_planner::Point3::new(5.0, 5.0, 10.0), sarbox_planner::Point3::new(30.0, 5.0, 10.0));
+    for (opens_s, ok) in [(25.0, true), (2.0, false)] {
+        let w = tfr(opens_s);
+        let scene = Scene::build(&w).unwrap();
+        let mut nav = Navigator::new(QuadrotorLimits::from(&w.quadrotor), NavigatorConfig::default()).unwrap();
+        match nav.plan(&scene, from, to, 0.0) {
+            Ok(path) => {
+                assert!(ok, "opens at {opens_s} s: the drone cannot be out in time, yet a path came back");
+                assert!(path.est_duration_s < opens_s);
+            }
+            Err(NavError::Unreachable { reason, .. }) => {
+                assert!(!ok, "opens at {opens_s} s: {reason:?}");
+                assert_eq!(reason, UnreachableReason::ZoneOpensOnTheWay);
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+}

@@ -1,6 +1,5 @@
 //! The record of one 2D run, [`Run2d`], and what can go wrong in it.
 
-use sarbox_planner::hash::Fnv;
 use sarbox_planner::{Belief, Cell};
 use serde::{Deserialize, Serialize};
 
@@ -95,38 +94,9 @@ impl Run2d {
     pub fn without_timing(&self) -> Run2d {
         Run2d { planner_time_s: 0.0, ..self.clone() }
     }
-    /// A 64-bit FNV-1a hash of everything deterministic in the run (not the planner time).
+    /// A 64-bit fingerprint of everything deterministic in the run: FNV-1a of the serde form of
+    /// [`without_timing`](Self::without_timing) (see [`crate::fingerprint`]).
     pub fn fingerprint(&self) -> u64 {
-        let mut h = Fnv::new();
-        h.u64(self.seed);
-        h.u64(self.epoch_limit as u64);
-        h.u64(self.epochs as u64);
-        h.u64(self.steps as u64);
-        h.u64(self.distance_m.to_bits());
-        h.u64(self.iterations);
-        for c in &self.targets {
-            h.cell(*c);
-        }
-        for f in &self.found_at_epoch {
-            h.u64(f.map_or(u64::MAX, |e| e as u64));
-        }
-        h.u64(self.found_all as u64);
-        h.bytes(format!("{:?}", self.end).as_bytes());
-        for c in &self.trajectory {
-            h.cell(*c);
-        }
-        for l in &self.plan_lengths {
-            h.u64(*l as u64);
-        }
-        for v in &self.violations {
-            h.bytes(format!("{v:?}").as_bytes());
-        }
-        for c in &self.unreachable {
-            h.cell(*c);
-        }
-        for p in self.final_belief.values() {
-            h.u64(p.to_bits());
-        }
-        h.finish()
+        crate::fingerprint::fingerprint(&self.without_timing())
     }
 }

@@ -8,7 +8,6 @@ use crate::metrics::cop::CopMetrics;
 use crate::sensing::perception::Detection;
 use crate::worldmodel::ModelReport;
 use sarbox_planner::Cell;
-use sarbox_planner::hash::Fnv;
 use serde::{Deserialize, Serialize};
 
 /// Disagreements kept in a report (all are counted).
@@ -116,90 +115,22 @@ impl MissionReport {
         self.epochs.iter().map(|e| e.stats.time_s).sum()
     }
 
-    /// A 64-bit FNV-1a hash of everything deterministic in a mission report.
-    ///
-    /// Fixed order: world, planner, seed, end, duration, distance, expected targets, trajectory
-    /// (t, x, y, z, yaw as f64 bits), epochs (t, position, cells, waypoints, iterations, tree
-    /// nodes, depth, no-fly cells, fallback; the clock's charge and plan-while-flying flag when
-    /// either is set), detections, reports, belief snapshots, success
-    /// curve, unreachable cells, violations, COP metrics (their `Debug` text, which prints every
-    /// f64 exactly). Excluded: `timing` and `PlanStats::time_s` (wall-clock measurements).
+    /// The report with its wall-clock measurements (`timing`, each epoch's `stats.time_s`) and
+    /// the version that wrote it cleared: what must be equal for equal inputs.
+    pub fn without_timing(&self) -> MissionReport {
+        let mut r = self.clone();
+        r.timing = TimingSplit::default();
+        r.sarbox_version.clear();
+        for e in &mut r.epochs {
+            e.stats.time_s = 0.0;
+        }
+        r
+    }
+
+    /// A 64-bit fingerprint of everything deterministic in the report: FNV-1a of the serde form
+    /// of [`without_timing`](Self::without_timing) (see [`crate::fingerprint`]).
     pub fn fingerprint(&self) -> u64 {
-        let r = self;
-        let mut h = Fnv::new();
-        h.str(&r.world);
-        h.str(&r.planner);
-        h.u64(r.seed);
-        h.str(&format!("{:?}", r.end));
-        h.f64(r.duration_s);
-        h.f64(r.distance_m);
-        h.u64(r.expected_targets as u64);
-        h.u64(r.trajectory.len() as u64);
-        for s in &r.trajectory {
-            h.f64(s.t_s);
-            h.point(s.position);
-            h.f64(s.yaw_rad);
-        }
-        h.u64(r.epochs.len() as u64);
-        for e in &r.epochs {
-            h.f64(e.t_s);
-            h.point(e.position);
-            h.u64(e.cells.len() as u64);
-            for c in &e.cells {
-                h.cell(*c);
-            }
-            for w in &e.waypoints {
-                h.point(*w);
-            }
-            h.u64(e.stats.iterations as u64);
-            h.u64(e.stats.tree_nodes as u64);
-            h.u64(e.stats.max_depth as u64);
-            h.u64(e.stats.no_fly_cells as u64);
-            h.str(&e.fallback.as_ref().map_or_else(|| "-".to_string(), |f| f.to_string()));
-            // Only when the clock charged something, so free-clock fingerprints stay as they were.
-            if e.charge_s != 0.0 || e.while_flying {
-                h.f64(e.charge_s);
-                h.u64(u64::from(e.while_flying));
-            }
-        }
-        h.u64(r.detections.len() as u64);
-        for d in &r.detections {
-            h.str(&format!("{:?}{:?}{:?}", d.class, d.colour, d.true_vehicle));
-            h.f64(d.position_estimate.x);
-            h.f64(d.position_estimate.y);
-            h.f64(d.range_m);
-            h.f64(d.time_s);
-        }
-        h.u64(r.reports.len() as u64);
-        for m in &r.reports {
-            h.u64(m.track as u64);
-            h.f64(m.time_s);
-            h.str(&format!("{:?}{:?}", m.class, m.colour));
-            h.f64(m.position.x);
-            h.f64(m.position.y);
-            h.f64(m.confidence);
-        }
-        for (t, b) in &r.belief_snapshots {
-            h.f64(*t);
-            for x in b {
-                h.f64(*x);
-            }
-        }
-        for (t, p) in &r.success_curve {
-            h.f64(*t);
-            h.f64(*p);
-        }
-        for (t, c) in &r.unreachable {
-            h.f64(*t);
-            h.cell(*c);
-        }
-        for v in &r.violations {
-            h.f64(v.t_s);
-            h.point(v.position);
-            h.str(&format!("{:?}", v.kind));
-        }
-        h.str(&format!("{:?}", r.cop));
-        h.finish()
+        crate::fingerprint::fingerprint(&self.without_timing())
     }
 }
 

@@ -3,15 +3,17 @@
 //! One function, [`MissionSetup::check_start`], judges every front end's start (`sarbox check`,
 //! `run`, `compare`, `frontier`, Python), so they cannot disagree. It asks three questions:
 //!
-//! 1. **A first leg.** The mission's first move is a leg to a neighbouring cell's valid position
-//!    (the planner's height adjustment at t = 0), or, when the navigator reaches none of them,
-//!    the mission's own fallback: a step aside to the nearest spot clear of every no-fly volume
-//!    about to open ([`super::decide::refuge`]). The same navigator and the same fallback decide
-//!    here, so a start the mission can leave passes and one it cannot is refused.
-//! 2. **Zones over the take-off that open later.** A volume inactive at t = 0 is no wall then,
+//! 1. **Zones over the take-off that open later.** A volume inactive at t = 0 is no wall then,
 //!    but the drone must be out of it before it opens. The check finds the shortest way out on
 //!    the navigator's rasters and refuses the start when even that takes longer than the zone
 //!    stays closed (at the quadrotor's top speed, plus the time to reach it).
+//! 2. **A first leg.** The mission's first move is a leg to a neighbouring cell's valid position
+//!    (the planner's height adjustment at t = 0), or, when the navigator reaches none of them,
+//!    the mission's own fallback: a step aside to the nearest spot clear of every no-fly volume
+//!    about to open ([`super::decide::refuge`]). The same navigator and the same fallback decide
+//!    here, so a start the mission can leave passes and one it cannot is refused. (Out of a
+//!    zone about to open, the navigator accepts only a way out it can fly before the zone
+//!    opens, so a first leg it refuses there is reported as that zone's.)
 //! 3. **Reachability.** A flood fill from the start over the navigator's inflated rasters at
 //!    every height the height adjustment may use (`h_init`, `h_init + dh`, ... up to `h_max`),
 //!    8-connected within a height, vertical moves where a pixel is free at both heights. Walls
@@ -155,10 +157,16 @@ impl MissionSetup {
         let Some(here) = grid.cell_of(self.start.xy()) else { return Err(BoxedIn { cell: None, reason: BoxedInReason::OutsideMap }) };
         let boxed = |reason| BoxedIn { cell: Some(here), reason };
         let mut nav = Navigator::new(self.limits, self.navigator).map_err(|_| boxed(BoxedInReason::NavigatorBlocked { tried: 0 }))?;
-        self.first_leg(here, &mut nav).map_err(boxed)?;
         let layers = Layers::build(self, &mut nav);
-        let reach = layers.flood(self.start);
         let zone_exits = self.zone_exits(&layers).map_err(boxed)?;
+        if let Err(why) = self.first_leg(here, &mut nav) {
+            // Over the take-off of a zone about to open, the first leg is its way out.
+            return Err(boxed(match zone_exits.first() {
+                Some(z) => BoxedInReason::CannotLeaveZone { zone: z.zone.clone(), opens_at_s: z.opens_at_s, exit_s: Some(z.exit_s) },
+                None => why,
+            }));
+        }
+        let reach = layers.flood(self.start);
         let (reachable_cells, reachable_share, beyond) = layers.coverage(&reach, here);
         let total_cells = grid.len();
         if !beyond && (0..grid.n).any(|i| (0..grid.n).any(|j| Cell::new(i, j).chebyshev(here) >= 2)) {

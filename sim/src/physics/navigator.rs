@@ -19,7 +19,10 @@
 //! Timed no-fly volumes, conservative choice: the path avoids every volume active at
 //! *any* time in `[t, t + T]`, where `T` bounds the flight time. `T` starts from the
 //! straight-line estimate and grows (x`horizon_slack`) until the found path's own
-//! rest-to-rest flight time (plus `horizon_slack`) fits inside it.
+//! rest-to-rest flight time (plus `horizon_slack`) fits inside it. The one exception is the
+//! escape from a volume about to open over the drone (free now, not over the horizon): that
+//! path avoids what is active now, and is refused unless the drone is past every point of the
+//! volume before it opens (bounded flight times along the path).
 //!
 //! Rasters are cached per (height, active set) for the scene; the cache is dropped when a
 //! different scene is passed. No path gives [`NavError::Unreachable`] with the reason.
@@ -37,6 +40,9 @@ use thiserror::Error;
 /// Seconds after arrival during which a waypoint must stay outside every no-fly volume.
 pub const GOAL_LINGER_S: f64 = 30.0;
 
+/// Spacing of the points an escape path is checked at against volumes opening on the way, metres.
+const ESCAPE_SAMPLE_M: f64 = 0.5;
+
 /// Why no path exists.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum UnreachableReason {
@@ -48,6 +54,9 @@ pub enum UnreachableReason {
     VerticalBlocked,
     /// No horizontal path at either candidate height.
     NoPath,
+    /// The way out of a no-fly volume about to open over the drone would still be inside it
+    /// when it opens.
+    ZoneOpensOnTheWay,
 }
 
 /// Errors of the navigator.
@@ -210,6 +219,9 @@ impl Navigator {
         let now = scene.active_at(t_s);
         if scene.is_free_with(from, &now, 0.0) && !scene.is_free_with(from, &scene.active_during(t_s, t_s + horizon), 0.0) {
             let points = self.plan_in(scene, from, to, &now).map_err(unreachable)?;
+            if !self.out_before_opening(scene, &points, t_s) {
+                return Err(unreachable(UnreachableReason::ZoneOpensOnTheWay));
+            }
             let (length_m, est) = self.path_time(&points);
             return Ok(NavPath { points, length_m, est_duration_s: est, avoid_window_s: (t_s, t_s) });
         }
@@ -403,6 +415,38 @@ impl Navigator {
     }
 
     /// Length and rest-to-rest flight time of a polyline.
+    /// True when a path flown from `t_s` keeps the drone's centre out of every no-fly volume
+    /// while the volume is active. An escape is planned against the volumes active now, so a
+    /// volume opening on the way must find the drone already past. When the drone is at a point
+    /// is bounded below by the distance at top speed and above by stopping at every path point
+    /// (each stretch flown rest to rest), stretched by the horizon slack; the volume must be
+    /// closed over that whole span at that point.
+    fn out_before_opening(&self, scene: &Scene, pts: &[Point3], t_s: f64) -> bool {
+        let slack = self.config.horizon_slack;
+        let v_max = self.limits.max_speed_mps.max(self.limits.max_climb_mps);
+        let (mut before_s, mut flown_m) = (0.0, 0.0);
+        for w in pts.windows(2) {
+            let d = distance(&w[0], &w[1]);
+            if d <= 0.0 {
+                continue;
+            }
+            let dir = (w[1] - w[0]) / d;
+            let n = (d / ESCAPE_SAMPLE_M).ceil().max(1.0) as usize;
+            for k in 0..=n {
+                let x = d * k as f64 / n as f64;
+                let p = w[0] + dir * x;
+                let earliest = t_s + (flown_m + x) / v_max;
+                let latest = t_s + slack * (before_s + if x > 0.0 { self.limits.segment_time_s(x, dir) } else { 0.0 });
+                if scene.no_fly().iter().any(|v| v.active_during(earliest, latest) && v.prism.distance(p) <= 0.0) {
+                    return false;
+                }
+            }
+            flown_m += d;
+            before_s += self.limits.segment_time_s(d, dir);
+        }
+        true
+    }
+
     fn path_time(&self, pts: &[Point3]) -> (f64, f64) {
         let mut len = 0.0;
         let mut t = 0.0;
