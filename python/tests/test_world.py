@@ -115,7 +115,7 @@ def test_the_start_check_is_the_clis():
     for fly in (lambda: sarbox.run_mission(w), lambda: sarbox.compare([w], ["lawnmower"], seeds=1)):
         with pytest.raises(sarbox.MissionError, match="walled in"):
             fly()
-    import sarbox.gym
+    from sarbox.gym import SearchEnv
 
     with pytest.raises(sarbox.MissionError, match="walled in"):
-        sarbox.gym.SearchEnv(w)
+        SearchEnv(w)
