@@ -70,6 +70,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let hopper =
         UserPlanner::new("belief_hopper", move |_setup| Ok(Box::new(BeliefHopper { heights: heights.clone() }) as Box<dyn Planner + Send>));
     let records = run_with(&spec, &[hopper], &|_| {}, &NoStore)?;
-    print!("{}", spec.table(&records).to_markdown("Planner"));
+    print!("{}", sarbox::report::comparison_markdown(&spec.table(&records), "Planner"));
     Ok(())
 }

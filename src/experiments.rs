@@ -16,6 +16,7 @@
 //! joins the records (a job present twice must match) and rebuilds the tables, exactly as
 //! one unsharded run would.
 
+use crate::report;
 use crate::runfolder::{RunFolderError, RunFolderWriter};
 use sarbox_planner::PlannerKind;
 use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride};
@@ -155,8 +156,8 @@ impl SpecFile3d {
         let mut s = Compare3dSpec::new(load_worlds(&self.worlds)?, self.seeds);
         s.planners = self.planners.clone();
         s.baseline = self.baseline;
-        s.seed_base = self.seed_base;
-        s.shard = self.shard;
+        s.seeds.base = self.seed_base;
+        s.seeds.shard = self.shard;
         s.overrides = self.overrides.clone();
         s.coverage = self.coverage;
         if !self.perceptions.is_empty() {
@@ -168,6 +169,23 @@ impl SpecFile3d {
 
 fn ron_err(path: &Path, e: &ron::error::SpannedError) -> FolderError {
     FolderError::Parse { path: format!("{}:{}:{}", path.display(), e.span.start.line, e.span.start.col), message: e.code.to_string() }
+}
+
+/// [`ron_err`] of a spec or `experiment.ron`, with a hint when `text` has the flat seed fields
+/// of earlier versions (`seeds: 3, seed_base: 0, shard: None`), which are one part now.
+fn spec_err(path: &Path, text: &str, e: &ron::error::SpannedError) -> FolderError {
+    let flat = text.contains("seed_base:")
+        || text.match_indices("seeds:").any(|(i, m)| text[i + m.len()..].trim_start().starts_with(|c: char| c.is_ascii_digit()));
+    match ron_err(path, e) {
+        FolderError::Parse { path, message } if flat => FolderError::Parse {
+            path,
+            message: format!(
+                "{message}; this looks like a spec of an earlier sarbox: the seeds, seed base and shard are one part now, \
+                 `seeds: (count: 3, base: 0, shard: None)` (write it so, or run the experiment again)"
+            ),
+        },
+        other => other,
+    }
 }
 
 fn read(path: &Path) -> Result<String, FolderError> {
@@ -182,14 +200,18 @@ pub fn read_spec<T: DeserializeOwned>(path: &Path, pick: fn(ExperimentSpec) -> O
         Ok(s) => return Ok(s),
         Err(e) => e,
     };
-    if let Ok(m) = ron_options().from_str::<Manifest>(&text) {
-        let kind = m.spec.kind();
-        return pick(m.spec).ok_or_else(|| FolderError::Parse {
-            path: path.display().to_string(),
-            message: format!("this experiment folder holds a {kind} experiment"),
-        });
+    match ron_options().from_str::<Manifest>(&text) {
+        Ok(m) => {
+            let kind = m.spec.kind();
+            pick(m.spec).ok_or_else(|| FolderError::Parse {
+                path: path.display().to_string(),
+                message: format!("this experiment folder holds a {kind} experiment"),
+            })
+        }
+        // An experiment.ron that does not parse: its own error says what is wrong.
+        Err(e) if text.contains("sarbox_version:") => Err(spec_err(path, &text, &e)),
+        Err(_) => Err(spec_err(path, &text, &first)),
     }
-    Err(ron_err(path, &first))
 }
 
 /// Reads a 3D spec file: a [`SpecFile3d`] (worlds by name), a full [`Compare3dSpec`], or the
@@ -202,7 +224,11 @@ pub fn read_spec_3d(path: &Path) -> Result<Compare3dSpec, FolderError> {
             ExperimentSpec::Compare3d(c) => Some(c),
             _ => None,
         })
-        .map_err(|other| if matches!(other, FolderError::Parse { .. }) { ron_err(path, &e) } else { other }),
+        .map_err(|other| match other {
+            // A hand-written spec (worlds by name) keeps its own error, unless it is an experiment.ron.
+            FolderError::Parse { .. } if !text.contains("sarbox_version:") => ron_err(path, &e),
+            other => other,
+        }),
     }
 }
 
@@ -261,13 +287,13 @@ pub fn write_folder(dir: &Path, outcome: &Outcome, opts: WriteOptions) -> Result
         Outcome::Frontier(r) => jsonl(&r.records)?,
     };
     w.write("records.jsonl", records.as_bytes())?;
-    w.write("records.csv", outcome.records_csv().as_bytes())?;
-    w.write("summary.md", outcome.markdown().as_bytes())?;
+    w.write("records.csv", report::records_csv(outcome).as_bytes())?;
+    w.write("summary.md", report::summary_markdown(outcome).as_bytes())?;
     let table = outcome.table();
-    w.write("summary.csv", table.summary_csv().as_bytes())?;
-    w.write("paired.csv", table.paired_csv().as_bytes())?;
+    w.write("summary.csv", report::summary_csv(&table).as_bytes())?;
+    w.write("paired.csv", report::paired_csv(&table).as_bytes())?;
     if let (Outcome::Compare3d(r), true) = (outcome, opts.curves_csv) {
-        w.write("curves.csv", sarbox_sim::experiments::mission3d::curves_csv(&r.records).as_bytes())?;
+        w.write("curves.csv", report::curves_csv(&r.records).as_bytes())?;
     }
     let mut figs = Vec::new();
     if !opts.no_figures && !outcome.is_empty() {
@@ -300,7 +326,8 @@ pub fn load_folder(dir: &Path) -> Result<Outcome, FolderError> {
         });
     }
     let mp = dir.join("experiment.ron");
-    let manifest: Manifest = ron_options().from_str(&read(&mp)?).map_err(|e| ron_err(&mp, &e))?;
+    let manifest_text = read(&mp)?;
+    let manifest: Manifest = ron_options().from_str(&manifest_text).map_err(|e| spec_err(&mp, &manifest_text, &e))?;
     let rp = dir.join("records.jsonl");
     let text = read(&rp)?;
     fn results<S, R: Record>(m: &Manifest, spec: S, records: Vec<R>) -> Results<S, R> {

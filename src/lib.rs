@@ -9,6 +9,8 @@
 //!   planner comparison), headless, with the font kept in `assets/fonts/`;
 //! - [`export`]: the flown or planned path as a QGroundControl `.plan` mission and as GeoJSON;
 //! - [`experiments`]: experiment folders (2D sweep, 2D and 3D comparisons): write, read, merge shards;
+//! - [`report`]: the Markdown tables, CSV files and sentences of an experiment folder, from the
+//!   numbers the sim crate computes;
 //! - [`replay`]: the self-contained `replay.html` page of a run (and a 3D comparison's replays).
 
 #![warn(missing_docs)]
@@ -18,6 +20,7 @@ pub mod experiments;
 pub mod export;
 pub mod plot;
 pub mod replay;
+pub mod report;
 pub mod runfolder;
 
 pub use sarbox_sim::VERSION;

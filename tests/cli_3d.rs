@@ -125,7 +125,7 @@ fn two_3d_shards_merge_into_the_unsharded_run() {
     assert_eq!(a.without_timing(), b.without_timing(), "records (curves included) merge into the unsharded ones");
     // The merged folder's tables are those of its records (planner CPU times are measurements).
     let md = std::fs::read_to_string(tmp.path().join("merged/summary.md")).unwrap();
-    assert_eq!(md, b.markdown());
+    assert_eq!(md, sarbox::report::summary_markdown(&b));
     assert_eq!(a.without_timing().table(), b.without_timing().table());
     for f in ["cop.png", "success.png", "records.csv", "summary.csv", "paired.csv"] {
         assert!(tmp.path().join("merged").join(f).is_file(), "{f}");
@@ -196,7 +196,7 @@ fn spec_file_with_world_names() {
     let out = sarbox(tmp.path(), &["compare", "--sim", "3d", "--spec", "s.ron", "--seeds", "2", "--no-figures", "--out", "sp"]);
     ok(&out);
     let r = result_json(&tmp.path().join("sp"));
-    assert_eq!(r.spec.seeds, 2);
+    assert_eq!(r.spec.seeds.count, 2);
     assert_eq!(r.records.len(), 4);
     assert_eq!(r.spec.overrides.len(), 1);
     std::fs::write(tmp.path().join("bad.ron"), "(worlds: [\"small\"], seedz: 1)\n").unwrap();

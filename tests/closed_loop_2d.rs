@@ -14,6 +14,7 @@
 //! `PlannerConfig::of(kind)`'s default. One target, epoch limit 100 (runs that hit it count 100).
 
 use sarbox_planner::PlannerKind;
+use sarbox_sim::experiments::Seeds;
 use sarbox_sim::experiments::grid2d::{Compare2dSpec, Run2dRecord, run};
 use sarbox_sim::experiments::table::Comparison;
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d, World2d};
@@ -26,8 +27,7 @@ fn table() -> (Comparison, Vec<Run2dRecord>) {
         scenario: Scenario2d::paper(BeliefKind::OnePeak),
         beliefs: vec![BeliefKind::OnePeak, BeliefKind::ThreePeaks],
         planners: PlannerKind::ALL.to_vec(),
-        seeds: SEEDS,
-        seed_base: 2024,
+        seeds: Seeds { count: SEEDS, base: 2024, shard: None },
         baseline: PlannerKind::Shrinking,
         ..Compare2dSpec::default()
     };
@@ -41,7 +41,7 @@ fn table() -> (Comparison, Vec<Run2dRecord>) {
 #[test]
 fn shrinking_needs_fewer_epochs_and_no_planner_enters_a_no_fly_cell() {
     let (t, records) = table();
-    println!("{}", t.to_markdown("Planner"));
+    println!("{}", sarbox::report::comparison_markdown(&t, "Planner"));
 
     // Safety: every step of every planner entered an adjacent, legal cell.
     assert_eq!(records.len(), 2 * 4 * SEEDS as usize);

@@ -52,7 +52,7 @@ fn spec() -> Compare3dSpec {
     let mut spec = Compare3dSpec::new(worlds, SEEDS);
     spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
     spec.baseline = PlannerKind::Lawnmower;
-    spec.seed_base = 0;
+    spec.seeds.base = 0;
     // The paper's per-belief tuning of alpha (discount 0.995 is already every world's value).
     for (label, w) in &spec.worlds {
         let alpha = if matches!(w.belief, BeliefSpec::Uniform) { 0.0 } else { 10.0 };
@@ -80,7 +80,7 @@ fn result() -> &'static Results<Compare3dSpec, Run3dRecord> {
 fn shrinking_is_as_complete_and_reports_sooner_than_lawnmower() {
     let res = result();
     let table = res.spec.table(&res.records);
-    println!("{}", table.to_markdown("Planner"));
+    println!("{}", sarbox::report::comparison_markdown(&table, "Planner"));
     assert_eq!(res.records.len(), WORLDS.len() * 2 * SEEDS as usize);
     for w in WORLDS {
         let p = table.paired_row(w, "shrinking").expect("paired row");
@@ -164,7 +164,7 @@ fn with_moving_targets_shrinking_is_more_complete_and_sooner_than_lawnmower() {
     spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
     let records = run(&spec, &|_| {}).expect("valid spec");
     let table = spec.table(&records);
-    println!("{}", table.to_markdown("Planner"));
+    println!("{}", sarbox::report::comparison_markdown(&table, "Planner"));
     assert!(records.iter().all(|r| r.violations == 0), "the referee saw a violation");
     let p = table.paired_row("moving", "shrinking").expect("paired row");
     let d = |m: &str| p.metrics.iter().find(|(n, _)| n == m).map(|(_, d)| *d).expect("metric");
@@ -211,7 +211,7 @@ fn on_two_distant_peaks_shrinking_finds_both_targets_in_most_seeds() {
 fn on_a_1_km_map_shrinking_is_at_least_level_with_lawnmower() {
     let (spec, records) = fly("large", &[PlannerKind::Shrinking, PlannerKind::Lawnmower], 12, None);
     let table = spec.table(&records);
-    println!("{}", table.to_markdown("Planner"));
+    println!("{}", sarbox::report::comparison_markdown(&table, "Planner"));
     let p = table.paired_row("large", "shrinking").expect("paired row");
     let d = |m: &str| p.metrics.iter().find(|(n, _)| n == m).map(|(_, d)| *d).expect("metric");
     let c = d("completeness");

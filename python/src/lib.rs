@@ -432,7 +432,7 @@ fn compare_json(
         }
     }
     spec.baseline = planner_kind(baseline)?;
-    spec.seed_base = seed_base;
+    spec.seeds.base = seed_base;
     if let Some(n) = iterations {
         spec.overrides.push(PlannerOverride { iterations: Some(n), ..PlannerOverride::default() });
     }
@@ -451,7 +451,13 @@ fn compare_json(
     }
     let table = spec.table(&records);
     let outcome = sarbox_sim::experiments::Outcome::Compare3d(sarbox_sim::experiments::Results::new(spec.clone(), records));
-    Ok((lines, outcome.markdown(), serde_json::to_string(&table).map_err(ser)?, table.summary_csv(), table.paired_csv()))
+    Ok((
+        lines,
+        sarbox::report::summary_markdown(&outcome),
+        serde_json::to_string(&table).map_err(ser)?,
+        sarbox::report::summary_csv(&table),
+        sarbox::report::paired_csv(&table),
+    ))
 }
 
 /// Names of the built-in planners.

@@ -1,11 +1,12 @@
 //! The 2D experiments on the engine: job lists and sharding, identical output on 1 and 2
-//! threads, shards that merge into the unsharded records, the tables and their formatting.
+//! threads, shards that merge into the unsharded records, and the tables (their Markdown and
+//! CSV are tested with the report layer, `tests/report.rs`).
 
 use sarbox_planner::{PlannerKind, build_planner};
 use sarbox_sim::experiments::grid2d::{
-    Compare2dSpec, Grid2dSpec, PlannerFactory, Run2dRecord, SweepSpec, Tuned, records_csv, run, run_with, shared_factory,
+    Compare2dSpec, Grid2dSpec, PlannerFactory, Run2dRecord, SweepSpec, Tuned, run, run_with, shared_factory,
 };
-use sarbox_sim::experiments::{ExperimentError, Record, Results, Shard, engine};
+use sarbox_sim::experiments::{ExperimentError, Record, Results, Seeds, Shard, Spec as _, engine};
 use sarbox_sim::grid2d::{BeliefKind, Scenario2d};
 
 fn pool(n: usize) -> rayon::ThreadPool {
@@ -14,14 +15,15 @@ fn pool(n: usize) -> rayon::ThreadPool {
 
 /// A small sweep: 2 x 2 cells, three beliefs, 3 seeds, 150 iterations, 30-epoch limit.
 fn small_sweep() -> SweepSpec {
-    let mut s = SweepSpec { discounts: vec![0.9, 0.995], alphas: vec![0.0, 10.0], seeds: 3, seed_base: 100, ..SweepSpec::default() };
+    let seeds = Seeds { count: 3, base: 100, shard: None };
+    let mut s = SweepSpec { discounts: vec![0.9, 0.995], alphas: vec![0.0, 10.0], seeds, ..SweepSpec::default() };
     s.base.pomcp.iterations = 150;
     s.scenario.epoch_limit = 30;
     s
 }
 
 fn small_compare() -> Compare2dSpec {
-    let mut s = Compare2dSpec { seeds: 4, seed_base: 40, ..Compare2dSpec::default() };
+    let mut s = Compare2dSpec { seeds: Seeds { count: 4, base: 40, shard: None }, ..Compare2dSpec::default() };
     s.base.pomcp.iterations = 150;
     s.scenario.epoch_limit = 30;
     s
@@ -71,9 +73,11 @@ fn bad_specs_are_errors_naming_the_field_not_panics() {
         other => panic!("unexpected {other}"),
     };
     let sweep = |s: &SweepSpec| run(s, &|_| {}).unwrap_err();
-    let s = SweepSpec { shard: Some(Shard { index: 2, count: 2 }), ..small_sweep() };
+    let mut s = small_sweep();
+    s.seeds.shard = Some(Shard { index: 2, count: 2 });
     assert_eq!(field(sweep(&s)), "shard");
-    let s = SweepSpec { seeds: 0, ..small_sweep() };
+    let mut s = small_sweep();
+    s.seeds.count = 0;
     assert_eq!(field(sweep(&s)), "seeds");
     let s = SweepSpec { discounts: vec![1.5], ..small_sweep() };
     assert_eq!(field(sweep(&s)), "discount");
@@ -98,7 +102,7 @@ fn sweep_is_identical_on_one_and_two_threads_and_shards_merge() {
     assert_eq!(strip(&one), strip(&two));
     assert_eq!(one.len(), 2 * 2 * 3 * 3);
     let table = spec.table(&one);
-    assert_eq!(table.to_markdown(), spec.table(&two).to_markdown().replace("\r", ""));
+    assert_eq!(spec.table(&strip(&one)), spec.table(&strip(&two)));
     for r in table.table.rows.iter().filter(|r| r.group != "(all)") {
         let e = table.table.summary(r, "epochs").unwrap();
         assert_eq!(e.n, 3);
@@ -109,7 +113,7 @@ fn sweep_is_identical_on_one_and_two_threads_and_shards_merge() {
     // Shards run separately, then merged, give the same records.
     let parts: Vec<Results<SweepSpec, Run2dRecord>> = (0..3)
         .map(|k| {
-            let sh = SweepSpec { shard: Some(Shard::new(k, 3).unwrap()), ..spec.clone() };
+            let sh = spec.with_shard(Some(Shard::new(k, 3).unwrap()));
             let rs = pool(2).install(|| records(&sh));
             assert!(rs.iter().all(|r| r.job % 3 == k));
             Results::new(sh, rs)
@@ -120,11 +124,8 @@ fn sweep_is_identical_on_one_and_two_threads_and_shards_merge() {
     assert_eq!(merged.spec, spec);
     assert_eq!(strip(&merged.records), strip(&one));
 
-    // The paper-style Markdown table: DF, RA, Mean/SE per belief, best in bold.
-    let md = table.to_markdown();
-    assert!(md.contains("| DF | RA | Uniform Belief Mean | SE | One Peak Mean | SE | Three Peaks Mean | SE |"), "{md}");
-    assert_eq!(md.matches("**").count(), 3 * 2 * 2, "{md}");
-    assert_eq!(records_csv(&one).lines().count(), 1 + 36);
+    // The numbers of the paper-style table: a best cell per belief, the lowest mean epochs.
+    assert_eq!(table.cells.len(), 4);
     let best = table.best(BeliefKind::OnePeak).unwrap();
     let best_mean = table.epochs(best.0, best.1, BeliefKind::OnePeak).unwrap().mean;
     assert!(spec.cells().iter().all(|(d, a)| table.epochs(*d, *a, BeliefKind::OnePeak).unwrap().mean >= best_mean));
@@ -156,19 +157,12 @@ fn compare_is_identical_on_one_and_two_threads_with_paired_differences() {
 
     let parts: Vec<_> = (0..2)
         .map(|k| {
-            let sh = Compare2dSpec { shard: Some(Shard::new(k, 2).unwrap()), ..spec.clone() };
+            let sh = spec.with_shard(Some(Shard::new(k, 2).unwrap()));
             Results::new(sh.clone(), records(&sh))
         })
         .collect();
     assert_eq!(strip(&engine::merge(parts).unwrap().records), strip(&one));
-
-    let md = t.to_markdown("Planner");
-    assert!(md.contains("### One Peak") && md.contains("### All groups pooled"), "{md}");
-    assert!(md.contains("| Shrinking POMCP |") && md.contains("| Greedy |"), "{md}");
-    assert!(md.contains("Paired on the same seeds (Planner − Lawnmower)"), "{md}");
-    assert!(md.contains("Wilson"), "the table says how its intervals were made: {md}");
-    assert_eq!(t.summary_csv().lines().count(), 1 + 16);
-    assert_eq!(t.paired_csv().lines().count(), 1 + 12);
+    assert_eq!(t.groups.last().map(String::as_str), Some(sarbox_sim::experiments::table::ALL_GROUPS));
 }
 
 #[test]
@@ -221,7 +215,7 @@ fn the_shared_distance_cache_changes_nothing_but_speed() {
 fn capped_runs_keep_epoch_and_step_intervals_within_what_a_run_can_fly() {
     let mut spec = small_compare();
     spec.scenario.epoch_limit = 8; // most runs hit the cap
-    spec.seeds = 6;
+    spec.seeds.count = 6;
     let recs = records(&spec);
     for r in &recs {
         // One action per epoch, but Shrinking's sequences of up to max_level.

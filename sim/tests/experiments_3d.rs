@@ -1,9 +1,10 @@
 //! The 3D comparison on the engine: job order, determinism across thread counts, shard +
 //! merge, the paired statistics on a constructed case, serde round trip, and errors on bad specs.
+//! (Their Markdown and CSV are tested with the report layer, `tests/report.rs`.)
 
 use sarbox_planner::PlannerKind;
 use sarbox_sim::experiments::mission3d::{
-    ArmPlanner, Compare3dSpec, PlannerOverride, Run3dRecord, RunCurves, curves_csv, mean_success_curve, records_csv, run as run3d,
+    ArmPlanner, Compare3dSpec, PlannerOverride, Run3dRecord, RunCurves, mean_success_curve, run as run3d,
 };
 use sarbox_sim::experiments::table::ALL_GROUPS;
 use sarbox_sim::experiments::{ExperimentError, MergeError, Results, Shard, engine};
@@ -19,7 +20,7 @@ fn small() -> World {
 fn tiny() -> Compare3dSpec {
     let mut spec = Compare3dSpec::new(vec![("small".into(), small())], 2);
     spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
-    spec.seed_base = 7;
+    spec.seeds.base = 7;
     spec.keep_curves = true;
     spec.overrides = vec![PlannerOverride { iterations: Some(200), ..Default::default() }];
     spec
@@ -115,23 +116,9 @@ fn results_are_identical_on_one_and_two_threads_and_in_job_order() {
     let curve = mean_success_curve(&lm, 120.0);
     assert_eq!(curve.len(), 121);
     assert!(curve.windows(2).all(|w| w[1].0 - w[0].0 == 1.0));
-    // Text outputs are well formed.
-    let md = t.to_markdown("Planner");
-    assert!(
-        md.contains("### small") && md.contains("| Shrinking POMCP |") && md.contains("Paired on the same seeds (Planner − Lawnmower)"),
-        "{md}"
-    );
-    let csv = records_csv(&a);
-    let header_cols = csv.lines().next().unwrap().split(',').count();
-    assert_eq!(csv.lines().count(), 5);
-    assert!(csv.lines().all(|l| l.split(',').count() == header_cols), "{csv}");
-    let sc = t.summary_csv();
-    let hc = sc.lines().next().unwrap().split(',').count();
-    assert!(sc.lines().all(|l| l.split(',').count() == hc), "{sc}");
-    let pc = t.paired_csv();
-    let hp = pc.lines().next().unwrap().split(',').count();
-    assert!(pc.lines().all(|l| l.split(',').count() == hp), "{pc}");
-    assert_eq!(curves_csv(&a).lines().skip(1).filter(|l| l.starts_with("small,lawnmower,7,")).count(), 121);
+    // A kept curve covers every second of the mission.
+    let lm7 = a.iter().find(|r| r.planner == Some(PlannerKind::Lawnmower) && r.seed == 7).unwrap();
+    assert_eq!(lm7.curves.as_ref().unwrap().last_second(), 120);
 }
 
 #[test]
@@ -142,7 +129,7 @@ fn shards_merged_equal_the_unsharded_result() {
     let shards: Vec<Results<Compare3dSpec, Run3dRecord>> = (0..3)
         .map(|k| {
             let mut s = spec.clone();
-            s.shard = Some(Shard::new(k, 3).unwrap());
+            s.seeds.shard = Some(Shard::new(k, 3).unwrap());
             results(&s)
         })
         .collect();
@@ -161,7 +148,7 @@ fn merge_refuses_different_specs_versions_and_nothing() {
     let spec = tiny();
     let a: Results<Compare3dSpec, Run3dRecord> = Results::new(spec.clone(), vec![]);
     let mut other = spec.clone();
-    other.seeds = 3;
+    other.seeds.count = 3;
     let b = Results::new(other, vec![]);
     assert_eq!(engine::merge(vec![a.clone(), b]), Err(MergeError::DifferentSpec { index: 1 }));
     let mut c = a.clone();
@@ -193,11 +180,11 @@ fn bad_specs_are_errors_naming_the_field_not_panics() {
     s.planners.push(PlannerKind::Shrinking);
     assert_eq!(field_of(&s), "planners");
     let mut s = tiny();
-    s.seeds = 0;
+    s.seeds.count = 0;
     assert_eq!(field_of(&s), "seeds");
     for (index, count) in [(0, 0), (3, 3)] {
         let mut s = tiny();
-        s.shard = Some(Shard { index, count });
+        s.seeds.shard = Some(Shard { index, count });
         assert_eq!(field_of(&s), "shard");
     }
     let mut s = tiny();
@@ -323,8 +310,7 @@ fn paired_rows_on_a_constructed_case() {
     assert_eq!(t.row("b", l.name()).unwrap().runs, 2);
     let sa: Vec<&Run3dRecord> = res.records.iter().filter(|r| r.world == "a" && r.planner == Some(s)).collect();
     assert_eq!(mean_success_curve(&sa, 300.0)[5], (5.0, 0.5), "a curve keeps its last value");
-    let md = t.to_markdown("Planner");
-    assert!(md.contains("### All groups pooled") && md.contains("(2 of 3 runs)"), "{md}");
+    assert_eq!(t.groups.last().map(String::as_str), Some(ALL_GROUPS));
 }
 
 #[test]
@@ -345,7 +331,7 @@ fn result_round_trips_through_ron_and_keeps_spec_and_version() {
 fn progress_sees_every_run_and_does_not_change_the_result() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let mut spec = tiny();
-    spec.shard = Some(Shard::new(1, 2).unwrap());
+    spec.seeds.shard = Some(Shard::new(1, 2).unwrap());
     let calls = AtomicUsize::new(0);
     let with = run3d(&spec, &|d| {
         assert_eq!(d.total, 2);
@@ -377,12 +363,20 @@ fn perception_models_multiply_the_arms_and_change_what_is_seen() {
     assert_ne!(fp("shrinking · strong"), fp("shrinking · open-vocabulary"));
     let t = spec.table(&rs);
     assert_eq!(t.baseline.as_deref(), Some("lawnmower · strong"));
-    let md = spec.perception_markdown(&rs);
-    assert!(md.contains("### Planner × perception") && md.contains("| Δ planner (Shrinking POMCP − Lawnmower) |"), "{md}");
-    assert!(md.contains("The paper's comparison, Shrinking POMCP · strong − Lawnmower · open-vocabulary"), "{md}");
+    let d = spec.perception_decomposition(&rs).expect("two perception models and the baseline flown");
+    assert_eq!(d.perceptions, [PerceptionProfile::Strong, PerceptionProfile::OpenVocabulary]);
+    assert_eq!(d.metrics.iter().map(|m| m.name).collect::<Vec<_>>(), ["accuracy", "completeness", "latency_mean_s"]);
+    for m in &d.metrics {
+        assert_eq!(m.planners.iter().map(|p| p.planner).collect::<Vec<_>>(), spec.planners);
+        assert!(m.planners.iter().all(|p| p.under.iter().all(|u| u.runs == 2)), "two seeds per arm");
+        let e = &m.effects[0];
+        assert_eq!(e.planner, PlannerKind::Shrinking);
+        assert_eq!(e.paper_arms, ("shrinking · strong".to_string(), "lawnmower · open-vocabulary".to_string()));
+        assert_eq!(e.paper.n, 2, "pairs = same world and seed");
+    }
     // One perception model: labels and jobs as before (so old specs and results keep their meaning).
     assert_eq!(tiny().arm_labels(), ["shrinking", "lawnmower"]);
-    assert!(tiny().perception_markdown(&rs).is_empty());
+    assert!(tiny().perception_decomposition(&rs).is_none());
     let mut twice = tiny();
     twice.perceptions = vec![PerceptionProfile::Strong, PerceptionProfile::Strong];
     assert!(twice.validate().unwrap_err().to_string().contains("listed twice"));

@@ -1,6 +1,7 @@
 //! Statistics helpers against known values.
 
-use sarbox_sim::experiments::table::{fmt_paired, fmt_proportion, fmt_summary};
+//! (How these numbers are printed is tested with the report layer, `src/report/cells.rs`.)
+
 use sarbox_sim::metrics::stats::{
     Bounds, BoxStats, IntervalMethod, Proportion, Summary, ci95, mean, median, paired, paired_bounded, quantile, sample_sd, std_error, t95,
 };
@@ -128,23 +129,20 @@ fn paired_counts_ties_losses_and_skips() {
 
 #[test]
 fn fewer_than_two_values_or_no_spread_give_no_interval_and_say_so() {
-    // n = 1: a mean, and "n/a" for its spread, never "± 0.0 [48.0, 48.0]".
+    // n = 1: a mean, and no spread, never "± 0.0 [48.0, 48.0]".
     let one = Summary::of(&[48.0]).unwrap();
     assert_eq!((one.se, one.ci95), (None, None));
-    assert_eq!(fmt_summary(Some(&one), 1, 1), "48.0 ± n/a");
+    assert!(!one.all_equal(), "one value is not a sample without spread");
     // Thirty equal values: a mean without an interval (zero width would claim certainty).
     let same = Summary::of(&[48.0; 30]).unwrap();
     assert_eq!((same.sd, same.ci95), (Some(0.0), None));
     assert!(same.all_equal());
-    assert_eq!(fmt_summary(Some(&same), 1, 30), "48.0 (all equal)");
-    // A tiny but real spread is shown with enough decimals to be seen, never as [206, 206].
+    // A tiny but real spread keeps its interval.
     let narrow = Summary::of(&[205.75, 206.25, 206.0, 205.9]).unwrap();
-    let text = fmt_summary(Some(&narrow), 0, 4);
-    assert!(text.starts_with("206.0 ± 0.1 [205.") && !text.contains("[206, 206]"), "{text}");
-    // Undefined for every run, and defined for only some of them.
-    assert_eq!(fmt_summary(None, 1, 5), "–");
+    assert!(narrow.ci95.is_some() && !narrow.all_equal());
+    // Defined for only some of the runs: the rest are counted as skipped.
     let some = Summary::of_options(&[Some(1.0), None, Some(0.5)], Bounds::Unit).unwrap();
-    assert!(fmt_summary(Some(&some), 2, 3).ends_with("(2 of 3 runs)"), "{}", fmt_summary(Some(&some), 2, 3));
+    assert_eq!((some.n, some.skipped), (2, 1));
 }
 
 #[test]
@@ -157,7 +155,6 @@ fn bounded_means_keep_their_interval_inside_zero_one() {
     let ci = s.ci95.unwrap();
     assert_eq!((ci.hi, ci.method), (1.0, IntervalMethod::ClippedStudentT));
     assert!(close(ci.lo, raw.0, 1e-12), "only the impossible side is clipped");
-    assert!(fmt_summary(Some(&s), 2, 5).contains('†'), "clipped intervals are marked");
     // Near 0 likewise.
     let s = Summary::of_bounded(&[0.0, 0.0, 0.0, 0.3], Bounds::Unit).unwrap();
     assert_eq!(s.ci95.unwrap().lo, 0.0);
@@ -206,8 +203,7 @@ fn proportions_get_wilson_intervals_inside_zero_one() {
     }
     // One run: the share, no interval.
     assert_eq!(Proportion::new(1, 1).ci95, None);
-    assert_eq!(fmt_proportion(&Proportion::new(1, 1)), "100% (n = 1)");
-    assert_eq!(fmt_proportion(&Proportion::new(0, 0)), "–");
+    assert_eq!(Proportion::new(0, 0).share, None);
     assert_eq!(Proportion::of([true, false, true, true]).k, 3);
 }
 
@@ -219,14 +215,14 @@ fn zero_variance_differences_are_never_marked_significant() {
     let d = paired(&a, &b);
     assert_eq!((d.mean_diff, d.sd_diff, d.ci95), (Some(1.0), Some(0.0), None));
     assert!(!d.excludes_zero() && !d.a_greater());
-    assert_eq!(fmt_paired(&d, 1), "+1.0 (all pairs equal) (4/0/0)");
+    assert_eq!((d.wins, d.losses, d.ties), (4, 0, 0));
     // All pairs tied.
     let t = paired(&b, &b);
     assert!(!t.excludes_zero());
-    assert!(!fmt_paired(&t, 1).contains('*'));
-    // A real difference is starred.
+    assert_eq!(t.ties, 4);
+    // A real difference is significant.
     let s = paired(&[12.0, 21.0, 33.0, 41.5], &b);
-    assert!(s.excludes_zero() && fmt_paired(&s, 1).contains(" *"), "{}", fmt_paired(&s, 1));
+    assert!(s.excludes_zero());
 }
 
 #[test]

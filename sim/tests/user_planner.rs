@@ -82,7 +82,7 @@ fn spec_with_users(users: &[&str]) -> Compare3dSpec {
     let mut spec = Compare3dSpec::new(vec![("small".into(), small())], 3);
     spec.planners = vec![PlannerKind::Shrinking, PlannerKind::Lawnmower];
     spec.overrides = vec![PlannerOverride { iterations: Some(200), ..Default::default() }];
-    spec.seed_base = 11;
+    spec.seeds.base = 11;
     spec.user_planners = users.iter().map(|s| s.to_string()).collect();
     spec
 }
@@ -109,7 +109,7 @@ fn a_user_planner_enters_the_paired_comparison_next_to_the_built_in_ones() {
     let table = spec.table(&recs);
     let p = table.paired_row("small", "my_lawnmower").expect("a paired row for the user planner");
     assert_eq!(p.pairs, 3);
-    assert!(table.to_markdown("Planner").contains("my_lawnmower"));
+    assert!(table.rows.iter().any(|r| r.arm == "my_lawnmower"));
     // Records keep the user planner's name through JSON (journals, merge).
     let back: Run3dRecord = serde_json::from_str(&serde_json::to_string(mine[0]).unwrap()).unwrap();
     assert_eq!(&back, mine[0]);

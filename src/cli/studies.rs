@@ -9,7 +9,7 @@ use sarbox::runfolder::{self, RunFolderWriter};
 use sarbox_sim::experiments::frontier::FrontierSpec;
 use sarbox_sim::experiments::grid2d::{Compare2dSpec, SweepSpec};
 use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride};
-use sarbox_sim::experiments::{ExperimentError, ExperimentSpec, JobDone, Outcome};
+use sarbox_sim::experiments::{ExperimentError, ExperimentSpec, JobDone, Outcome, Seeds};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -38,23 +38,28 @@ fn spec_fail(e: experiments::FolderError) -> Fail {
     }
 }
 
+/// `--seeds`, `--seed-base` and `--shard`, which every experiment takes, over a spec's seeds.
+fn apply_seed_flags(seeds: &mut Seeds, count: Option<u32>, base: Option<u64>, shard: Option<Shard>) {
+    if let Some(n) = count {
+        seeds.count = n;
+    }
+    if let Some(b) = base {
+        seeds.base = b;
+    }
+    if shard.is_some() {
+        seeds.shard = shard;
+    }
+}
+
 /// The flags both 2D specs (sweep and comparison) take: seeds, seed base, iterations, beliefs, shard.
 macro_rules! apply_2d_flags {
     ($spec:ident, $c:ident) => {
-        if let Some(s) = $c.seeds {
-            $spec.seeds = s;
-        }
-        if let Some(s) = $c.seed_base {
-            $spec.seed_base = s;
-        }
+        apply_seed_flags(&mut $spec.seeds, $c.seeds, $c.seed_base, $c.shard);
         if let Some(n) = $c.iterations {
             $spec.base.pomcp.iterations = n;
         }
         if !$c.beliefs.is_empty() {
             $spec.beliefs = $c.beliefs.clone();
-        }
-        if $c.shard.is_some() {
-            $spec.shard = $c.shard;
         }
     };
 }
@@ -148,12 +153,7 @@ fn compare3d(a: &CompareArgs, opts: WriteOptions) -> Res {
     if let Some(b) = a.baseline {
         spec.baseline = b;
     }
-    if let Some(s) = c.seeds {
-        spec.seeds = s;
-    }
-    if let Some(s) = c.seed_base {
-        spec.seed_base = s;
-    }
+    apply_seed_flags(&mut spec.seeds, c.seeds, c.seed_base, c.shard);
     if let Some(n) = c.iterations {
         if a.clock.planning_budget.is_some() {
             return Err(Fail::Input(anyhow!("--iterations and --planning-budget both set the search budget; give one")));
@@ -165,9 +165,6 @@ fn compare3d(a: &CompareArgs, opts: WriteOptions) -> Res {
     }
     if !a.perceptions.is_empty() {
         spec.perceptions = a.perceptions.clone();
-    }
-    if c.shard.is_some() {
-        spec.shard = c.shard;
     }
     // The success-over-time figure needs every run's curves.
     spec.keep_curves = true;
@@ -265,7 +262,7 @@ fn finish(out: &Path, outcome: &Outcome, opts: WriteOptions) -> Res {
     if violations > 0 {
         eprintln!("warning: {violations} invariant violation(s) recorded (see records.csv `violations`)");
     }
-    print!("{}", outcome.markdown());
+    print!("{}", sarbox::report::summary_markdown(outcome));
     println!();
     println!("results folder: {}", dir.display());
     for f in figs {
@@ -301,15 +298,7 @@ pub(super) fn frontier(a: FrontierArgs) -> Res {
     if let Some(s) = a.per_call {
         spec.per_call_s = s;
     }
-    if let Some(s) = a.seeds {
-        spec.seeds = s;
-    }
-    if let Some(s) = a.seed_base {
-        spec.seed_base = s;
-    }
-    if a.shard.is_some() {
-        spec.shard = a.shard;
-    }
+    apply_seed_flags(&mut spec.seeds, a.seeds, a.seed_base, a.shard);
     run_spec(
         ExperimentSpec::Frontier(spec),
         a.jobs,

@@ -345,7 +345,7 @@ where
 {
     root.fill(&WHITE)?;
     let root =
-        root.titled(&format!("Mean probability of success over time ({} seeds per planner and world)", result.spec.seeds), font(20))?;
+        root.titled(&format!("Mean probability of success over time ({} seeds per planner and world)", result.spec.seeds.count), font(20))?;
     let n = result.spec.worlds.len().max(1);
     let rows = n.div_ceil(cols);
     // The legend gets its own strip above the panels, so it can never cover a curve.
@@ -438,7 +438,7 @@ pub fn compare3d_figures(dir: &Path, result: &Results<Compare3dSpec, Run3dRecord
     };
     let title = format!(
         "3D closed-loop comparison: COP metrics per planner ({} seeds; latency counts a never-reported target at the time limit)",
-        result.spec.seeds
+        result.spec.seeds.count
     );
     let mut out = box_figure(&dir.join("cop"), &title, &cop_panels(result, &[pooled]))?;
     if worlds.len() > 1 {

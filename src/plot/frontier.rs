@@ -200,7 +200,7 @@ where
         &format!(
             "Latency frontier: {} world(s), {} seeds per world, arm and cost; the drone hovers while it plans (modelled clock)",
             spec.worlds.len(),
-            spec.seeds
+            spec.seeds.count
         ),
         font(20),
     )?;

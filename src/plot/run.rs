@@ -101,13 +101,7 @@ where
     let l = world.map.size_m;
     let mut chart = ChartBuilder::on(&map_area)
         .caption(
-            format!(
-                "{} — {} (seed {}), {:.0} s",
-                world.name,
-                sarbox_sim::experiments::table::arm_display(&report.planner),
-                report.seed,
-                report.duration_s
-            ),
+            format!("{} — {} (seed {}), {:.0} s", world.name, crate::report::arm_display(&report.planner), report.seed, report.duration_s),
             font(22),
         )
         .margin(12)

@@ -15,8 +15,9 @@
 //! - `SARBOX_OUT`: a directory to write `summary.md`, `records.csv`, `summary.csv`, `paired.csv` into;
 //! - diagnosis: `SARBOX_WORLD` (default nofly_window), `SARBOX_PLANNER` (default shrinking).
 
+use sarbox::report;
 use sarbox_planner::PlannerKind;
-use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride, records_csv, run};
+use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride, run};
 use sarbox_sim::world::{BeliefSpec, World};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -47,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|n| Ok((n.clone(), World::load(worlds_dir().join(format!("{n}.ron")))?)))
         .collect::<Result<Vec<_>, Box<dyn std::error::Error>>>()?;
     let mut spec = Compare3dSpec::new(worlds, env_or("SARBOX_SEEDS", "20").parse()?);
-    spec.seed_base = env_or("SARBOX_SEED_BASE", "0").parse()?;
+    spec.seeds.base = env_or("SARBOX_SEED_BASE", "0").parse()?;
     if let Ok(p) = std::env::var("SARBOX_PLANNERS") {
         spec.planners =
             p.split(',').map(|x| PlannerKind::from_name(x.trim()).ok_or(format!("unknown planner {x}"))).collect::<Result<_, _>>()?;
@@ -67,7 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let records = run(&spec, &|_| {})?;
     let wall = t0.elapsed().as_secs_f64();
     let table = spec.table(&records);
-    let md = table.to_markdown("Planner");
+    let md = report::comparison_markdown(&table, "Planner");
     println!("{md}");
     println!(
         "wall time {wall:.1} s for {} runs on {} rayon threads (SARBOX_TUNED={})",
@@ -79,9 +80,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let dir = PathBuf::from(dir);
         std::fs::create_dir_all(&dir)?;
         std::fs::write(dir.join("summary.md"), format!("{md}\nwall time {wall:.1} s, {} threads\n", rayon::current_num_threads()))?;
-        std::fs::write(dir.join("records.csv"), records_csv(&records))?;
-        std::fs::write(dir.join("summary.csv"), table.summary_csv())?;
-        std::fs::write(dir.join("paired.csv"), table.paired_csv())?;
+        std::fs::write(dir.join("records.csv"), report::csv::records_3d_csv(&records))?;
+        std::fs::write(dir.join("summary.csv"), report::summary_csv(&table))?;
+        std::fs::write(dir.join("paired.csv"), report::paired_csv(&table))?;
     }
     Ok(())
 }

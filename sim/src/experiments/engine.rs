@@ -8,6 +8,7 @@
 //! different content.
 
 use super::ExperimentError;
+use super::seeds::Seeds;
 use crate::VERSION;
 use rayon::prelude::*;
 use serde::de::DeserializeOwned;
@@ -44,15 +45,6 @@ impl Shard {
     pub fn contains(&self, job: usize) -> bool {
         self.count > 0 && job % self.count == self.index
     }
-}
-
-/// Checks what every spec has: at least one seed, and a valid shard (one read from a file
-/// may say anything).
-pub fn check_seeds_and_shard(seeds: u32, shard: Option<Shard>) -> Result<(), ExperimentError> {
-    if seeds == 0 {
-        return Err(ExperimentError::spec("seeds", "must be at least 1"));
-    }
-    shard.map_or(Ok(()), |s| Shard::new(s.index, s.count).map(|_| ()))
 }
 
 /// The outcome of one job: small, serialisable, and enough to rebuild every table.
@@ -149,12 +141,22 @@ pub fn run_stored<E: Experiment>(
         .collect()
 }
 
-/// What a spec must offer to be sharded and merged.
+/// What a spec must offer to be sharded and merged: its [`Seeds`], which hold the shard.
 pub trait Spec: Clone + PartialEq + Serialize + DeserializeOwned {
+    /// The seeds, seed base and shard.
+    fn seeds(&self) -> &Seeds;
+    /// The same, to change.
+    fn seeds_mut(&mut self) -> &mut Seeds;
     /// The shard this spec runs (None = every job).
-    fn shard(&self) -> Option<Shard>;
+    fn shard(&self) -> Option<Shard> {
+        self.seeds().shard
+    }
     /// The same spec with another shard.
-    fn with_shard(&self, shard: Option<Shard>) -> Self;
+    fn with_shard(&self, shard: Option<Shard>) -> Self {
+        let mut s = self.clone();
+        s.seeds_mut().shard = shard;
+        s
+    }
 }
 
 /// What an experiment folder holds: the exact spec, the sarbox version and every record.

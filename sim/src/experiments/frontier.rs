@@ -13,9 +13,10 @@
 //! Jobs: world, then arm, then cost point (searching arms only), then seed. Pairs match the
 //! same world and seed; rows pool the worlds at each cost point.
 
-use super::engine::{self, Experiment, Record, Shard, Spec, check_seeds_and_shard};
+use super::engine::{self, Experiment, Record, Spec};
 use super::mission3d::Run3dRecord;
-use super::table::{Better, Comparable, Comparison, MetricDef, fmt_paired, fmt_summary};
+use super::seeds::{Seeds, validate_worlds};
+use super::table::{Better, Comparable, Comparison, MetricDef};
 use super::{ExperimentError, JobDone};
 use crate::clock::{PlanningClock, PlanningCost};
 use crate::metrics::stats::{Bounds, Paired, Summary, paired_bounded};
@@ -25,7 +26,6 @@ use crate::world::World;
 use sarbox_planner::PlannerKind;
 use sarbox_planner::hash::Fnv;
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 
 /// One arm of the frontier: a planner, planning on the spot or while flying.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -95,14 +95,8 @@ pub struct FrontierSpec {
     pub reference_iterations: u32,
     /// Seconds every call costs whatever the planner (0: only search iterations cost).
     pub per_call_s: f64,
-    /// Seeds per (world, arm, cost point).
-    pub seeds: u32,
-    /// Seed of seed number 0; seed number s uses `seed_base + s` (wrapping).
-    #[serde(default)]
-    pub seed_base: u64,
-    /// Run only this shard of the job list.
-    #[serde(default)]
-    pub shard: Option<Shard>,
+    /// Seeds per (world, arm, cost point), their base and the shard this spec runs.
+    pub seeds: Seeds,
     /// Camera ground-coverage sampling of every mission.
     #[serde(default)]
     pub coverage: CoverageSampling,
@@ -133,9 +127,7 @@ impl FrontierSpec {
             costs_s: DEFAULT_COSTS_S.to_vec(),
             reference_iterations: 3000,
             per_call_s: 0.0,
-            seeds,
-            seed_base: 0,
-            shard: None,
+            seeds: Seeds::new(seeds),
             coverage: CoverageSampling::default(),
         }
     }
@@ -147,8 +139,8 @@ impl FrontierSpec {
             for (arm, a) in self.arms.iter().enumerate() {
                 let costs: Vec<Option<usize>> = if a.searches() { (0..self.costs_s.len()).map(Some).collect() } else { vec![None] };
                 for cost in costs {
-                    for s in 0..self.seeds {
-                        out.push(FrontierJob { world, arm, cost, seed_index: s, seed: self.seed_base.wrapping_add(u64::from(s)) });
+                    for (seed_index, seed) in self.seeds.iter() {
+                        out.push(FrontierJob { world, arm, cost, seed_index, seed });
                     }
                 }
             }
@@ -171,9 +163,8 @@ impl FrontierSpec {
         fn err(field: impl Into<String>, why: impl Into<String>) -> ExperimentError {
             ExperimentError::spec(field, why)
         }
-        if self.worlds.is_empty() {
-            return Err(err("worlds", "needs at least one world"));
-        }
+        self.seeds.validate()?;
+        validate_worlds(&self.worlds)?;
         if self.arms.is_empty() {
             return Err(err("arms", "needs at least one arm"));
         }
@@ -199,15 +190,7 @@ impl FrontierSpec {
         if !(self.per_call_s.is_finite() && self.per_call_s >= 0.0) {
             return Err(err("per_call_s", format!("is {}; must be finite and >= 0 s", self.per_call_s)));
         }
-        check_seeds_and_shard(self.seeds, self.shard)?;
-        for (i, (label, w)) in self.worlds.iter().enumerate() {
-            if label.is_empty() {
-                return Err(err(format!("worlds[{i}]"), "the label is empty"));
-            }
-            if self.worlds[..i].iter().any(|(l, _)| l == label) {
-                return Err(err(format!("worlds[{i}]"), format!("label {label:?} is used twice; labels must be unique")));
-            }
-            w.validate().map_err(|e| err(format!("worlds[{i}] ({label})"), e.to_string()))?;
+        for (label, w) in self.worlds.iter() {
             for a in &self.arms {
                 let mut cfg = w.planner_config();
                 cfg.kind = a.planner;
@@ -290,66 +273,6 @@ impl FrontierSpec {
                 Summary::of_options(&v, m.bounds).map(|s| (self.costs_s[k], s))
             })
             .collect()
-    }
-
-    /// The Markdown report: per metric a table of every arm's mean [95% CI] at each cost point
-    /// with the paired differences Shrinking − MCTS (on the spot and while flying), then where
-    /// the differences change sign.
-    pub fn markdown(&self, version: &str, records: &[FrontierRecord]) -> String {
-        let mut s = String::new();
-        let worlds: Vec<&str> = self.worlds.iter().map(|w| w.0.as_str()).collect();
-        let _ = writeln!(
-            s,
-            "Latency frontier (sarbox {version}; worlds {}; {} seed(s) per world, arm and cost point, seed {}..). \
-             Cost = mission seconds one {}-iteration search costs (modelled clock: per iteration cost/{}, per call {} s); \
-             the drone hovers, camera on, while it plans. Lawnmower and Greedy do no search. \
-             Pairs: same world and seed. Latency counts a never-reported target at the time limit.\n",
-            worlds.join(", "),
-            self.seeds,
-            self.seed_base,
-            self.reference_iterations,
-            self.reference_iterations,
-            self.per_call_s
-        );
-        let arms: Vec<String> = self.arms.iter().map(FrontierArm::label).collect();
-        let pairs = self.headline_pairs();
-        for name in ["latency_mean_s", "completeness"] {
-            let m = FRONTIER_METRICS.iter().find(|m| m.name == name).expect("known metric");
-            let _ = writeln!(s, "### {} against planning cost (worlds pooled)\n", m.label);
-            let _ = write!(s, "| Cost per search (s) |");
-            for a in &arms {
-                let _ = write!(s, " {a} |");
-            }
-            for (a, b) in &pairs {
-                let _ = write!(s, " Δ {a} − {b} |");
-            }
-            s.push_str("\n|---:|");
-            s.push_str(&"---:|".repeat(arms.len() + pairs.len()));
-            s.push('\n');
-            let curves: Vec<Vec<(f64, Summary)>> = arms.iter().map(|a| self.arm_curve(records, a, name)).collect();
-            let diffs: Vec<Vec<(f64, Paired)>> = pairs.iter().map(|(a, b)| self.paired_curve(records, a, b, name)).collect();
-            for (k, c) in self.costs_s.iter().enumerate() {
-                let _ = write!(s, "| {c} |");
-                for curve in &curves {
-                    let cell =
-                        curve.iter().find(|(x, _)| x == c).map_or("–".to_string(), |(_, sm)| fmt_summary(Some(sm), m.precision, sm.n));
-                    let _ = write!(s, " {cell} |");
-                }
-                for d in &diffs {
-                    let cell = d.iter().find(|(x, _)| x == c).map_or("–".to_string(), |(_, p)| fmt_paired(p, m.precision));
-                    let _ = write!(s, " {cell} |");
-                }
-                let _ = k;
-                s.push('\n');
-            }
-            s.push('\n');
-            for ((a, b), d) in pairs.iter().zip(&diffs) {
-                let _ = writeln!(s, "- {a} − {b}: {}", describe_break_even(&break_even(d, m.better), m.better, m.label));
-            }
-            s.push('\n');
-        }
-        s.push_str("Δ = mean paired difference [95% CI] (higher / lower / equal pairs); * = the CI excludes 0.\n");
-        s
     }
 
     /// The paired differences the report leads with: Shrinking against MCTS, on the spot and
@@ -439,40 +362,12 @@ pub fn break_even(curve: &[(f64, Paired)], better: Better) -> BreakEven {
     BreakEven::At { cost_s, between: (c0, c1), significant_from: significant_from.map(|p| p.0) }
 }
 
-fn describe_break_even(b: &BreakEven, better: Better, label: &str) -> String {
-    let side = match better {
-        Better::Lower => "lower",
-        _ => "higher",
-    };
-    match b {
-        BreakEven::AlwaysBetter => format!("the first arm has the {side} mean {label} at every cost point"),
-        BreakEven::NeverBetter => format!("the first arm never has the {side} mean {label} in the swept range"),
-        BreakEven::Until { cost_s, between } => format!(
-            "the first arm has the {side} mean {label} only below ≈ {cost_s:.2} s per search (the sign changes between {} and {} s)",
-            between.0, between.1
-        ),
-        BreakEven::Mixed => format!("the sign of the mean {label} difference changes more than once: no single break-even"),
-        BreakEven::At { cost_s, between, significant_from } => format!(
-            "break-even at ≈ {cost_s:.2} s per search (the mean difference changes sign between {} and {} s; linear interpolation); {}",
-            between.0,
-            between.1,
-            match significant_from {
-                Some(c) => format!(
-                    "the first arm is significantly {} (CI excludes 0) from {c} s",
-                    if side == "lower" { "lower" } else { "higher" }
-                ),
-                None => "the difference is significant at no cost point".to_string(),
-            }
-        ),
-    }
-}
-
 impl Spec for FrontierSpec {
-    fn shard(&self) -> Option<Shard> {
-        self.shard
+    fn seeds(&self) -> &Seeds {
+        &self.seeds
     }
-    fn with_shard(&self, shard: Option<Shard>) -> Self {
-        Self { shard, ..self.clone() }
+    fn seeds_mut(&mut self) -> &mut Seeds {
+        &mut self.seeds
     }
 }
 
@@ -527,7 +422,7 @@ pub fn run_stored(
     progress: &(dyn Fn(&JobDone) + Sync),
     store: &dyn engine::JobStore,
 ) -> Result<Vec<FrontierRecord>, ExperimentError> {
-    engine::run_stored(&spec.prepare()?, spec.shard, progress, store)
+    engine::run_stored(&spec.prepare()?, spec.seeds.shard, progress, store)
 }
 
 /// One frontier run: the 3D record with its arm and cost point.
@@ -603,19 +498,6 @@ pub const FRONTIER_METRICS: [MetricDef<FrontierRow>; 6] = [
     MetricDef::new("epochs", "Epochs", Bounds::NonNegative, Better::Neither, 1, true, false, |r| Some(r.record.run.epochs as f64)),
     MetricDef::new("distance_m", "Distance (m)", Bounds::NonNegative, Better::Neither, 0, false, false, |r| Some(r.record.run.distance_m)),
 ];
-
-/// Every run as CSV (header included): the 3D record's columns with arm and cost point first.
-pub fn records_csv(records: &[FrontierRecord]) -> String {
-    use super::table::opt;
-    let runs: Vec<Run3dRecord> = records.iter().map(|r| r.run.clone()).collect();
-    let inner = super::mission3d::records_csv(&runs);
-    let mut lines = inner.lines();
-    let mut s = format!("arm,cost_s,{}\n", lines.next().unwrap_or_default());
-    for (r, line) in records.iter().zip(lines) {
-        let _ = writeln!(s, "{},{},{line}", r.arm, opt(r.cost_s, 6));
-    }
-    s
-}
 
 #[cfg(test)]
 mod tests {

@@ -2,7 +2,7 @@
 //! comparison ([`Compare2dSpec`]) share — records, metrics, the runner — and the comparison.
 //!
 //! Jobs: the sweep runs discount, then alpha, then belief, then seed; the comparison belief,
-//! then planner, then seed. Job seed = `seed_base + s`
+//! then planner, then seed. Job seed = `seeds.base + s`
 //! for seed number `s`, independent of planner and hyperparameters; a run's target placement
 //! depends on the seed only (see [`crate::seed`]), so every planner and every cell faces the
 //! same hidden targets on seed `s`, which the paired differences use.
@@ -12,14 +12,14 @@
 //! paper's convention), moves, flight distance, planner CPU time (a measurement); success =
 //! every target found.
 
-use super::engine::{self, Experiment, Record, Shard, Spec, check_seeds_and_shard};
+use super::engine::{self, Experiment, Record, Spec};
+use super::seeds::Seeds;
 use super::table::{Better, Comparable, Comparison, MetricDef};
 use super::{ExperimentError, JobDone};
 use crate::grid2d::{BeliefKind, EndReason, Run2d, Scenario2d, World2d};
 use crate::metrics::stats::Bounds;
 use sarbox_planner::{DistanceCache, Grid, Planner, PlannerConfig, PlannerError, PlannerKind, build_planner_sharing};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 use std::sync::Arc;
 
 /// Builds a planner from a config: [`build_planner_sharing`] or a test double.
@@ -40,7 +40,7 @@ pub struct Run2dRecord {
     pub alpha: f64,
     /// Arm label: the planner (comparison) or the (discount, alpha) cell (sweep).
     pub arm: String,
-    /// Seed number (0-based, without `seed_base`).
+    /// Seed number (0-based, without the seed base).
     pub seed_index: u32,
     /// The run's seed.
     pub seed: u64,
@@ -263,10 +263,6 @@ pub fn run_with<S: Grid2dSpec>(
     engine::run(&Grid2dRun { spec, worlds, factory }, spec.shard(), progress)
 }
 
-pub(super) fn seeds_of(seeds: u32, base: u64) -> impl Iterator<Item = (u32, u64)> {
-    (0..seeds).map(move |s| (s, base.wrapping_add(u64::from(s))))
-}
-
 pub(super) fn paper_base() -> PlannerConfig {
     let mut base = PlannerConfig::of(PlannerKind::Shrinking);
     base.pomcp.iterations = 3000;
@@ -316,12 +312,8 @@ pub struct Compare2dSpec {
     pub base: PlannerConfig,
     /// Discount and alpha per belief (applied to every planner; only the POMCP ones use them).
     pub tuned: Vec<Tuned>,
-    /// Seeds per (planner, belief).
-    pub seeds: u32,
-    /// Seed of seed number 0.
-    pub seed_base: u64,
-    /// Run only this shard of the job list.
-    pub shard: Option<Shard>,
+    /// Seeds per (planner, belief), their base and the shard this spec runs.
+    pub seeds: Seeds,
 }
 
 impl Default for Compare2dSpec {
@@ -333,9 +325,7 @@ impl Default for Compare2dSpec {
             baseline: PlannerKind::Lawnmower,
             base: paper_base(),
             tuned: Tuned::paper(),
-            seeds: 30,
-            seed_base: 0,
-            shard: None,
+            seeds: Seeds::new(30),
         }
     }
 }
@@ -361,11 +351,11 @@ impl Compare2dSpec {
 }
 
 impl Spec for Compare2dSpec {
-    fn shard(&self) -> Option<Shard> {
-        self.shard
+    fn seeds(&self) -> &Seeds {
+        &self.seeds
     }
-    fn with_shard(&self, shard: Option<Shard>) -> Self {
-        Self { shard, ..self.clone() }
+    fn seeds_mut(&mut self) -> &mut Seeds {
+        &mut self.seeds
     }
 }
 
@@ -374,7 +364,7 @@ impl Grid2dSpec for Compare2dSpec {
         let mut out = Vec::new();
         for &belief in &self.beliefs {
             for &p in &self.planners {
-                for (seed_index, seed) in seeds_of(self.seeds, self.seed_base) {
+                for (seed_index, seed) in self.seeds.iter() {
                     out.push(Job2d { config: self.config(p, belief), belief, arm: p.name().to_string(), seed_index, seed });
                 }
             }
@@ -388,7 +378,7 @@ impl Grid2dSpec for Compare2dSpec {
         &self.beliefs
     }
     fn validate(&self) -> Result<(), ExperimentError> {
-        check_seeds_and_shard(self.seeds, self.shard)?;
+        self.seeds.validate()?;
         if self.planners.is_empty() {
             return Err(ExperimentError::spec("planners", "needs at least one planner"));
         }
@@ -404,38 +394,6 @@ impl Grid2dSpec for Compare2dSpec {
         }
         worlds(&self.scenario, &self.beliefs).map(|_| ())
     }
-}
-
-/// Every run as CSV, one line per record (header included).
-pub fn records_csv(records: &[Run2dRecord]) -> String {
-    let mut s = String::from(
-        "job,planner,belief,discount,alpha,seed_index,seed,epochs_to_find_all,epochs,steps,distance_m,planner_time_s,iterations,targets_found,found_all,planner_stuck,violations,fingerprint\n",
-    );
-    for r in records {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{:.3},{:.6},{},{},{},{},{},{:016x}",
-            r.job,
-            r.planner.name(),
-            r.belief.name(),
-            r.discount,
-            r.alpha,
-            r.seed_index,
-            r.seed,
-            r.epochs_to_find_all,
-            r.epochs,
-            r.steps,
-            r.distance_m,
-            r.planner_time_s,
-            r.iterations,
-            r.targets_found,
-            r.found_all,
-            r.planner_stuck,
-            r.violations,
-            r.fingerprint
-        );
-    }
-    s
 }
 
 pub use super::sweep::{SweepSpec, SweepTable, cell_label};

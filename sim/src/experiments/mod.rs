@@ -9,21 +9,25 @@
 //! ```
 //!
 //! [`engine`] runs any [`engine::Experiment`]; [`table`] turns any [`table::Comparable`]
-//! records into one table format (Markdown and CSV) with the statistics of
-//! [`crate::metrics::stats`]. [`grid2d`] (the paper's sweep and planner comparison on the 2D
-//! surrogate), [`mission3d`] (whole 3D missions scored on COP metrics) and [`soak`] (random
-//! worlds, invariant counts) supply only their jobs, records and metric lists. The
-//! [`ExperimentSpec`] / [`Outcome`] pair is what an experiment folder holds.
+//! records into one table of numbers with the statistics of [`crate::metrics::stats`].
+//! [`grid2d`] (the paper's sweep and planner comparison on the 2D surrogate), [`mission3d`]
+//! (whole 3D missions scored on COP metrics), [`frontier`] (the latency frontier) and [`soak`]
+//! (random worlds, invariant counts) supply only their jobs, records and metric lists; every
+//! spec takes its seeds and shard from [`seeds::Seeds`]. The [`ExperimentSpec`] / [`Outcome`]
+//! pair is what an experiment folder holds; its Markdown and CSV files are written by the
+//! report layer of the `sarbox` crate (this crate keeps numbers, not their formatting).
 
 pub mod engine;
 pub mod frontier;
 pub mod grid2d;
 pub mod mission3d;
+pub mod seeds;
 pub mod soak;
 pub mod sweep;
 pub mod table;
 
 pub use engine::{JobDone, MergeError, Record, Results, Shard, Spec};
+pub use seeds::Seeds;
 pub use table::Comparison;
 
 use crate::mission::MissionError;
@@ -116,14 +120,18 @@ impl ExperimentSpec {
             ExperimentSpec::Frontier(_) => "frontier",
         }
     }
+    /// The seeds, seed base and shard of the spec.
+    pub fn seeds(&self) -> &Seeds {
+        match self {
+            ExperimentSpec::Sweep(s) => &s.seeds,
+            ExperimentSpec::Compare2d(s) => &s.seeds,
+            ExperimentSpec::Compare3d(s) => &s.seeds,
+            ExperimentSpec::Frontier(s) => &s.seeds,
+        }
+    }
     /// The shard this spec runs.
     pub fn shard(&self) -> Option<Shard> {
-        match self {
-            ExperimentSpec::Sweep(s) => s.shard,
-            ExperimentSpec::Compare2d(s) => s.shard,
-            ExperimentSpec::Compare3d(s) => s.shard,
-            ExperimentSpec::Frontier(s) => s.shard,
-        }
+        self.seeds().shard
     }
     /// The same spec with another shard.
     pub fn with_shard(&self, shard: Option<Shard>) -> Self {
@@ -214,48 +222,6 @@ impl Outcome {
             Outcome::Compare2d(r) => r.spec.table(&r.records),
             Outcome::Compare3d(r) => r.spec.table(&r.records),
             Outcome::Frontier(r) => r.spec.table(&r.records),
-        }
-    }
-    /// The Markdown summary (the sweep in the paper's layout, then its full table).
-    pub fn markdown(&self) -> String {
-        let n = |seeds: u32| format!("{seeds} seed(s) per planner and group");
-        match self {
-            Outcome::Sweep(r) => r.spec.table(&r.records).to_markdown(),
-            Outcome::Compare2d(r) => format!(
-                "Planner comparison on the 2D simulator (sarbox {}, {}): epochs to find all targets count limit-hit runs as {}.\n\n{}",
-                r.version,
-                n(r.spec.seeds),
-                r.spec.scenario.epoch_limit,
-                r.spec.table(&r.records).to_markdown("Planner")
-            ),
-            Outcome::Compare3d(r) => format!(
-                "3D closed-loop comparison (sarbox {}, {}, seed {}..); latency counts a never-reported target at the time limit.{}\n\n{}",
-                r.version,
-                n(r.spec.seeds),
-                r.spec.seed_base,
-                {
-                    let mut note = String::new();
-                    if r.spec.perceptions != [crate::world::PerceptionProfile::World] {
-                        let names: Vec<&str> = r.spec.perceptions.iter().map(|p| p.name()).collect();
-                        note.push_str(&format!(" Perception: {}.", names.join(", ")));
-                    }
-                    if r.records.iter().any(|x| !x.deterministic) {
-                        note.push_str(" **Measured planning clock: these runs depend on the machine and will not repeat exactly.**");
-                    }
-                    note
-                },
-                r.spec.table(&r.records).to_markdown("Planner") + &r.spec.perception_markdown(&r.records)
-            ),
-            Outcome::Frontier(r) => r.spec.markdown(&r.version, &r.records),
-        }
-    }
-    /// Every record as CSV (header included).
-    pub fn records_csv(&self) -> String {
-        match self {
-            Outcome::Sweep(r) => grid2d::records_csv(&r.records),
-            Outcome::Compare2d(r) => grid2d::records_csv(&r.records),
-            Outcome::Compare3d(r) => mission3d::records_csv(&r.records),
-            Outcome::Frontier(r) => frontier::records_csv(&r.records),
         }
     }
     /// The outcome with every wall-clock measurement zeroed (what must be equal across thread counts).

@@ -1,14 +1,14 @@
 //! The paper's hyperparameter sweep on the 2D surrogate: discount x alpha x belief, one
-//! planner (Shrinking POMCP), many seeds; its table in the paper's layout.
+//! planner (Shrinking POMCP), many seeds; the numbers of its table in the paper's layout.
 
 use super::ExperimentError;
-use super::engine::{Shard, Spec, check_seeds_and_shard};
-use super::grid2d::{Grid2dSpec, Job2d, Run2dRecord, align, paper_base, planner_err, seeds_of, worlds};
+use super::engine::Spec;
+use super::grid2d::{Grid2dSpec, Job2d, Run2dRecord, align, paper_base, planner_err, worlds};
+use super::seeds::Seeds;
 use super::table::Comparison;
 use crate::grid2d::{BeliefKind, Scenario2d};
 use sarbox_planner::{PlannerConfig, PlannerKind};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 
 /// The paper's hyperparameter sweep: discount x alpha x belief, Shrinking POMCP, many seeds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,12 +24,8 @@ pub struct SweepSpec {
     pub alphas: Vec<f64>,
     /// Planner settings other than discount and alpha (paper: Shrinking, 3000 iterations, c = sqrt 2).
     pub base: PlannerConfig,
-    /// Seeds per cell (paper table: at least 30).
-    pub seeds: u32,
-    /// Seed of seed number 0; seed number s uses `seed_base + s`.
-    pub seed_base: u64,
-    /// Run only this shard of the job list.
-    pub shard: Option<Shard>,
+    /// Seeds per cell (paper table: at least 30), their base and the shard this spec runs.
+    pub seeds: Seeds,
 }
 
 impl Default for SweepSpec {
@@ -40,9 +36,7 @@ impl Default for SweepSpec {
             discounts: vec![0.8, 0.9, 0.995],
             alphas: vec![0.0, 1.0, 10.0],
             base: paper_base(),
-            seeds: 30,
-            seed_base: 0,
-            shard: None,
+            seeds: Seeds::new(30),
         }
     }
 }
@@ -80,11 +74,11 @@ impl SweepSpec {
 }
 
 impl Spec for SweepSpec {
-    fn shard(&self) -> Option<Shard> {
-        self.shard
+    fn seeds(&self) -> &Seeds {
+        &self.seeds
     }
-    fn with_shard(&self, shard: Option<Shard>) -> Self {
-        Self { shard, ..self.clone() }
+    fn seeds_mut(&mut self) -> &mut Seeds {
+        &mut self.seeds
     }
 }
 
@@ -93,7 +87,7 @@ impl Grid2dSpec for SweepSpec {
         let mut out = Vec::new();
         for (d, a) in self.cells() {
             for &belief in &self.beliefs {
-                for (seed_index, seed) in seeds_of(self.seeds, self.seed_base) {
+                for (seed_index, seed) in self.seeds.iter() {
                     out.push(Job2d { config: self.config(d, a), belief, arm: cell_label(d, a), seed_index, seed });
                 }
             }
@@ -107,7 +101,7 @@ impl Grid2dSpec for SweepSpec {
         &self.beliefs
     }
     fn validate(&self) -> Result<(), ExperimentError> {
-        check_seeds_and_shard(self.seeds, self.shard)?;
+        self.seeds.validate()?;
         if self.discounts.is_empty() {
             return Err(ExperimentError::spec("discounts", "needs at least one value"));
         }
@@ -153,61 +147,5 @@ impl SweepTable {
             }
         }
         best.map(|b| b.0)
-    }
-    /// The paper's table as Markdown: DF, RA, then mean and SE of epochs per belief (best per
-    /// belief in bold; SE "n/a" below two seeds); then mean steps and flight distance.
-    pub fn to_markdown(&self) -> String {
-        let n = self.table.rows.first().map_or(0, |r| r.runs);
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "Decision epochs to find all targets ({p}; limit {l}, runs that hit it count as {l}; {n} seeds per cell; bold = best mean per belief)\n",
-            p = self.planner.name(),
-            l = self.epoch_limit
-        );
-        s.push_str("| DF | RA |");
-        for b in &self.beliefs {
-            let _ = write!(s, " {} Mean | SE |", b.label());
-        }
-        s.push_str("\n|---|---|");
-        s.push_str(&"---:|---:|".repeat(self.beliefs.len()));
-        s.push('\n');
-        let se = |x: &crate::metrics::stats::Summary| x.se.map_or("n/a".to_string(), |v| format!("{v:.1}"));
-        for &(d, a) in &self.cells {
-            let _ = write!(s, "| {d} | {a} |");
-            for b in &self.beliefs {
-                match self.epochs(d, a, *b) {
-                    Some(r) if self.best(*b) == Some((d, a)) => {
-                        let _ = write!(s, " **{:.1}** | **{}** |", r.mean, se(&r));
-                    }
-                    Some(r) => {
-                        let _ = write!(s, " {:.1} | {} |", r.mean, se(&r));
-                    }
-                    None => s.push_str(" – | – |"),
-                }
-            }
-            s.push('\n');
-        }
-        s.push_str("\nMean steps and flight distance (m)\n\n| DF | RA |");
-        for b in &self.beliefs {
-            let _ = write!(s, " {} steps | distance m |", b.label());
-        }
-        s.push_str("\n|---|---|");
-        s.push_str(&"---:|---:|".repeat(self.beliefs.len()));
-        s.push('\n');
-        for &(d, a) in &self.cells {
-            let _ = write!(s, "| {d} | {a} |");
-            for b in &self.beliefs {
-                let row = self.table.row(b.label(), &cell_label(d, a));
-                match row.and_then(|r| Some((self.table.summary(r, "steps")?, self.table.summary(r, "distance_m")?))) {
-                    Some((st, di)) => {
-                        let _ = write!(s, " {:.1} | {:.0} |", st.mean, di.mean);
-                    }
-                    None => s.push_str(" – | – |"),
-                }
-            }
-            s.push('\n');
-        }
-        s
     }
 }
