@@ -3,7 +3,8 @@
 //! (How these numbers are printed is tested with the report layer, `src/report/cells.rs`.)
 
 use sarbox_sim::metrics::stats::{
-    Bounds, BoxStats, IntervalMethod, Proportion, Summary, ci95, mean, median, paired, paired_bounded, quantile, sample_sd, std_error, t95,
+    Bounds, BoxStats, IntervalMethod, Proportion, REL_TOL, Summary, approx_eq, ci95, mean, median, paired, paired_bounded, quantile,
+    sample_sd, std_error, t95,
 };
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -143,6 +144,48 @@ fn fewer_than_two_values_or_no_spread_give_no_interval_and_say_so() {
     // Defined for only some of the runs: the rest are counted as skipped.
     let some = Summary::of_options(&[Some(1.0), None, Some(0.5)], Bounds::Unit).unwrap();
     assert_eq!((some.n, some.skipped), (2, 1));
+}
+
+/// 1/3 computed two ways differs in the last bit; that is noise, not spread.
+fn thirds() -> [f64; 4] {
+    let t = [(0.1 + 0.2) / 0.9, 1.0 / 3.0, (1.0 - 2.0 / 3.0), 0.1 / 0.3];
+    assert!(t.iter().any(|x| *x != t[1]), "the test needs values that differ in their last bits: {t:?}");
+    t
+}
+
+#[test]
+fn values_equal_up_to_floating_point_noise_are_all_equal() {
+    let t = thirds();
+    assert!(approx_eq(t[0], t[1]) && approx_eq(0.0, 0.0) && !approx_eq(1.0, 1.0 + 1e-8));
+    let s = Summary::of_bounded(&t, Bounds::Unit).unwrap();
+    assert!(s.sd.is_some_and(|sd| sd > 0.0), "the noise has a (tiny) sd: {s:?}");
+    assert!(s.all_equal() && s.ci95.is_none(), "{s:?}");
+    // Differences of noise-equal values: ties, no interval, not significant.
+    let zeros = [0.0; 4];
+    let ones = [1.0 / 3.0; 4];
+    let d = paired_bounded(&t, &ones, Bounds::Unit);
+    assert_eq!((d.wins, d.losses, d.ties, d.ci95), (0, 0, 4, None), "{d:?}");
+    assert!(!d.excludes_zero());
+    // Differences that are all 1/3 up to noise: one difference, no interval, no star.
+    let d = paired_bounded(&t, &zeros, Bounds::Unit);
+    assert!(d.mean_diff.is_some_and(|m| approx_eq(m, 1.0 / 3.0)) && d.ci95.is_none(), "{d:?}");
+    assert!(!d.excludes_zero() && !d.a_greater());
+    assert_eq!((d.wins, d.ties), (4, 0));
+}
+
+#[test]
+fn a_real_difference_just_above_the_tolerance_keeps_its_interval() {
+    // 1e-8 relative: ten times the tolerance, so a spread, however small.
+    let xs = [1.0, 1.0 + 1e-8, 1.0, 1.0 + 2e-8];
+    const { assert!(1e-8 > 5.0 * REL_TOL) };
+    let s = Summary::of(&xs).unwrap();
+    assert!(!s.all_equal() && s.ci95.is_some(), "{s:?}");
+    let d = paired(&xs, &[1.0; 4]);
+    assert!(d.ci95.is_some(), "{d:?}");
+    assert_eq!((d.wins, d.ties), (2, 2));
+    // Just below it: equal.
+    let ys = [1.0, 1.0 + 1e-10, 1.0];
+    assert!(Summary::of(&ys).unwrap().all_equal());
 }
 
 #[test]

@@ -76,7 +76,7 @@ pub fn arm_display(arm: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sarbox_sim::metrics::stats::{Bounds, paired};
+    use sarbox_sim::metrics::stats::{Bounds, paired, paired_bounded};
 
     #[test]
     fn fewer_than_two_values_or_no_spread_print_no_interval_and_say_so() {
@@ -110,6 +110,32 @@ mod tests {
         assert!(!fmt_paired(&paired(&b, &b), 1).contains('*'));
         let s = fmt_paired(&paired(&[12.0, 21.0, 33.0, 41.5], &b), 1);
         assert!(s.contains(" *"), "{s}");
+    }
+
+    /// 1/3 computed several ways: equal up to the last bit, which is noise.
+    fn thirds() -> Vec<f64> {
+        vec![(0.1 + 0.2) / 0.9, 1.0 / 3.0, 1.0 - 2.0 / 3.0, 0.1 / 0.3]
+    }
+
+    #[test]
+    fn values_equal_up_to_noise_print_all_equal_and_are_not_starred() {
+        let t = thirds();
+        assert!(t.iter().any(|x| *x != t[1]), "the values must differ in their last bits");
+        // Not `0.33333 ± 0.00000 [0.33333, 0.33333]`.
+        assert_eq!(fmt_summary(Summary::of_bounded(&t, Bounds::Unit).as_ref(), 2, 4), "0.33 (all equal)");
+        // Not `+0.33333 [+0.33333, +0.33333] *`.
+        assert_eq!(fmt_paired(&paired_bounded(&t, &[0.0; 4], Bounds::Unit), 2), "+0.33 (all pairs equal) (4/0/0)");
+        // Against 1/3 itself: every pair a tie.
+        assert_eq!(fmt_paired(&paired_bounded(&t, &[1.0 / 3.0; 4], Bounds::Unit), 2).split(' ').next_back(), Some("(0/0/4)"));
+    }
+
+    #[test]
+    fn a_real_tiny_difference_above_the_tolerance_still_gets_an_interval() {
+        let xs = [1.0, 1.0 + 1e-8, 1.0, 1.0 + 2e-8];
+        let text = fmt_summary(Summary::of(&xs).as_ref(), 2, 4);
+        assert!(text.contains(" ± ") && text.contains('['), "{text}");
+        let d = fmt_paired(&paired(&xs, &[1.0; 4]), 2);
+        assert!(d.contains('[') && !d.contains("all pairs equal"), "{d}");
     }
 
     #[test]

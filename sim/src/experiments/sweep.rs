@@ -141,7 +141,7 @@ impl SweepTable {
         let mut best: Option<((f64, f64), f64)> = None;
         for &(d, a) in &self.cells {
             if let Some(s) = self.epochs(d, a, belief)
-                && best.is_none_or(|(_, m)| s.mean < m)
+                && best.is_none_or(|(_, m)| s.mean < m && !crate::metrics::stats::approx_eq(s.mean, m))
             {
                 best = Some(((d, a), s.mean));
             }

@@ -20,6 +20,10 @@
 //!   [0, 1] and is not degenerate at 0 % or 100 %.
 //! - A paired difference is *significant* ([`Paired::excludes_zero`]) only when its interval
 //!   exists and excludes 0; all-equal differences (zero variance) get no interval and no mark.
+//! - "Equal" means equal within a relative [`REL_TOL`] (1e-9), everywhere: a sample whose
+//!   values differ only by floating-point noise (1/3 computed two ways) is all equal, and the
+//!   same noise between a pair's values is a tie, not a win. A difference above 1e-9 relative,
+//!   however small, keeps its interval.
 //! - Nothing here panics, on any input.
 //!
 //! # Definitions
@@ -35,7 +39,9 @@
 //!   ([`BoxStats`]) reach the most extreme data within 1.5 IQR of the box.
 //! - Paired comparison: differences `d_i = a_i - b_i` of the same seeds, the mean of
 //!   `d` with its Student-t 95% CI (a paired t interval), and counts of `a_i > b_i`
-//!   (wins), `a_i < b_i` (losses) and exact equality (ties).
+//!   (wins), `a_i < b_i` (losses) and equality within [`REL_TOL`] (ties). The differences are
+//!   all equal when they spread by at most [`REL_TOL`] times the largest |a_i|, |b_i|: the
+//!   scale of the values they are differences of.
 //!
 //! Sums are taken in input order, so a result is a pure function of the slice.
 
@@ -76,6 +82,23 @@ pub fn t95(df: usize) -> f64 {
             x + g1 / v + g2 / (v * v) + g3 / (v * v * v) + g4 / (v * v * v * v)
         }
     }
+}
+
+/// Relative tolerance of every equality decision here: `a` and `b` are equal when
+/// `|a - b| <= REL_TOL * max(|a|, |b|)`. Floating-point noise of sums and ratios (about 1e-16
+/// relative) is far below it; a difference a metric can really show is far above it.
+pub const REL_TOL: f64 = 1e-9;
+
+/// True when `a` and `b` are equal within the relative [`REL_TOL`] (exactly equal values,
+/// zeros included, always are).
+pub fn approx_eq(a: f64, b: f64) -> bool {
+    a == b || (a - b).abs() <= REL_TOL * a.abs().max(b.abs())
+}
+
+/// True when values spreading from `lo` to `hi` are all equal at the magnitude `scale`:
+/// `hi - lo <= REL_TOL * scale`.
+fn no_spread(lo: f64, hi: f64, scale: f64) -> bool {
+    lo == hi || hi - lo <= REL_TOL * scale
 }
 
 /// The finite values of `xs`, in input order.
@@ -215,8 +238,10 @@ impl Interval {
     }
 }
 
-fn t_interval(mean: f64, sd: f64, n: usize, bounds: Bounds, diff: bool) -> Option<Interval> {
-    if n < 2 || sd <= 0.0 {
+/// The Student-t interval of a mean; None below two values or without spread (`equal`: the
+/// values are all equal within [`REL_TOL`], so their tiny sd is noise, not a spread).
+fn t_interval(mean: f64, sd: f64, n: usize, bounds: Bounds, diff: bool, equal: bool) -> Option<Interval> {
+    if n < 2 || sd <= 0.0 || equal {
         return None;
     }
     let h = t95(n - 1) * (sd / (n as f64).sqrt());
@@ -237,7 +262,7 @@ pub struct Summary {
     pub sd: Option<f64>,
     /// Standard error of the mean, sd / sqrt(n) (None when n < 2).
     pub se: Option<f64>,
-    /// 95% CI of the mean (None when n < 2 or every value is equal); clipped to the bounds.
+    /// 95% CI of the mean (None when n < 2 or every value is equal within [`REL_TOL`]); clipped to the bounds.
     pub ci95: Option<Interval>,
     /// Median (type-7 quantile 0.5).
     pub median: f64,
@@ -265,9 +290,11 @@ impl Summary {
         let mean = mean_of(&f)?;
         let sd = sd_of(&f);
         let se = sd.map(|s| s / (n as f64).sqrt());
-        let ci95 = sd.and_then(|sd| t_interval(mean, sd, n, bounds, false));
         let mut sorted = f;
         sorted.sort_by(f64::total_cmp);
+        let (lo, hi) = (*sorted.first()?, *sorted.last()?);
+        let equal = no_spread(lo, hi, lo.abs().max(hi.abs()));
+        let ci95 = sd.and_then(|sd| t_interval(mean, sd, n, bounds, false, equal));
         Some(Summary {
             n,
             skipped,
@@ -289,9 +316,10 @@ impl Summary {
         Summary::of_bounded(&v, bounds)
     }
 
-    /// True when every value is the same (n >= 2 and no spread).
+    /// True when every value is the same within [`REL_TOL`] (n >= 2 and no spread beyond
+    /// floating-point noise).
     pub fn all_equal(&self) -> bool {
-        self.n >= 2 && self.min == self.max
+        self.n >= 2 && no_spread(self.min, self.max, self.min.abs().max(self.max.abs()))
     }
 
     /// Interquartile range q3 - q1.
@@ -380,13 +408,14 @@ pub struct Paired {
     pub mean_diff: Option<f64>,
     /// Sample standard deviation of the differences (None when n < 2).
     pub sd_diff: Option<f64>,
-    /// Paired 95% CI of the mean difference (None when n < 2 or every difference is equal).
+    /// Paired 95% CI of the mean difference (None when n < 2 or every difference is equal
+    /// within [`REL_TOL`] of the paired values).
     pub ci95: Option<Interval>,
     /// Pairs with a_i > b_i (for a lower-is-better metric such as latency these are a's losses).
     pub wins: usize,
     /// Pairs with a_i < b_i.
     pub losses: usize,
-    /// Pairs with a_i == b_i exactly.
+    /// Pairs with a_i == b_i within [`REL_TOL`].
     pub ties: usize,
 }
 
@@ -420,25 +449,30 @@ pub fn paired_bounded(a: &[f64], b: &[f64], bounds: Bounds) -> Paired {
     let tail = a.len().max(b.len()) - common;
     let mut d = Vec::with_capacity(common);
     let (mut wins, mut losses, mut ties, mut bad) = (0, 0, 0, 0);
+    // The magnitude of the values compared: the differences' noise is relative to it.
+    let mut scale = 0.0_f64;
     for (&x, &y) in a.iter().zip(b.iter()) {
         if !(x.is_finite() && y.is_finite()) {
             bad += 1;
             continue;
         }
-        if x > y {
-            wins += 1;
-        } else if x < y {
-            losses += 1;
-        } else {
+        if approx_eq(x, y) {
             ties += 1;
+        } else if x > y {
+            wins += 1;
+        } else {
+            losses += 1;
         }
+        scale = scale.max(x.abs()).max(y.abs());
         d.push(x - y);
     }
     let n = d.len();
     let mean_diff = mean_of(&d);
     let sd_diff = sd_of(&d);
+    let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    let equal = n > 0 && no_spread(lo, hi, scale);
     let ci95 = match (mean_diff, sd_diff) {
-        (Some(m), Some(sd)) => t_interval(m, sd, n, bounds, true),
+        (Some(m), Some(sd)) => t_interval(m, sd, n, bounds, true, equal),
         _ => None,
     };
     Paired { n, skipped: bad + tail, mean_diff, sd_diff, ci95, wins, losses, ties }
