@@ -11,7 +11,9 @@
 //! - [`experiments`]: experiment folders (2D sweep, 2D and 3D comparisons): write, read, merge shards;
 //! - [`report`]: the Markdown tables, CSV files and sentences of an experiment folder, from the
 //!   numbers the sim crate computes;
-//! - [`replay`]: the self-contained `replay.html` page of a run (and a 3D comparison's replays).
+//! - [`replay`]: the self-contained `replay.html` page of a run (and a 3D comparison's replays);
+//! - [`request`]: the setup rules every front end shares (world labels, the planning-cost
+//!   override, the start check) with typed errors.
 
 #![warn(missing_docs)]
 
@@ -21,6 +23,7 @@ pub mod export;
 pub mod plot;
 pub mod replay;
 pub mod report;
+pub mod request;
 pub mod runfolder;
 
 pub use sarbox_sim::VERSION;
