@@ -26,7 +26,7 @@
 //!
 //! # Modules
 //! [`spec`] (what is flown: worlds, planners, perceptions, seeds, overrides; the job list),
-//! [`user`] (user planners), [`run`] (setting worlds up and flying jobs), [`record`] (what a
+//! [`user`] (user planners), [`run`](mod@run) (setting worlds up and flying jobs), [`record`] (what a
 //! run leaves), [`metrics`] (the metric list and the table), [`perception`] (the planner ×
 //! perception decomposition).
 
