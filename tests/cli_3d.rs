@@ -74,7 +74,7 @@ fn compare_3d_writes_tables_files_and_figures_and_plot_redraws() {
         assert!(listed.contains(f), "{listed}");
     }
     assert!(!std::fs::read_dir(&dir).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().starts_with(".plot-tmp")));
-    // Issue 12 (11): the success figure's legend sits in its own strip above every panel, so it
+    // The success figure's legend sits in its own strip above every panel, so it
     // cannot cover a curve: each planner's legend text is higher up than the panel's caption.
     let svg = std::fs::read_to_string(dir.join("success.svg")).unwrap();
     let text_y = |label: &str| -> Vec<f64> {

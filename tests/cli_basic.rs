@@ -271,7 +271,7 @@ fn soak_flies_random_missions_and_reports_zero_violations() {
     assert_eq!(bad.status.code(), Some(2));
 }
 
-/// Issue 12 (3): the bundled worlds are compiled in. A copy of the binary, run from a folder
+/// The bundled worlds are compiled in. A copy of the binary, run from a folder
 /// with no `worlds/` and no source tree next to it, lists, checks and flies them by name, and
 /// `worlds --export` writes the same files as the repository's.
 #[test]
@@ -318,7 +318,7 @@ fn a_copied_binary_runs_the_bundled_worlds_and_exports_them() {
     assert!(text(&out.stderr).contains("no world file or bundled world named `smal`") && text(&out.stderr).contains("small"));
 }
 
-/// Issue 12 (4): a reader that goes away (`sarbox worlds | head -1`) ends sarbox quietly, not
+/// A reader that goes away (`sarbox worlds | head -1`) ends sarbox quietly, not
 /// with a broken-pipe panic (exit 101).
 #[test]
 fn a_closed_pipe_ends_output_quietly() {
@@ -336,7 +336,7 @@ fn a_closed_pipe_ends_output_quietly() {
     }
 }
 
-/// Issue 12 (5, 7): an earlier run is never replaced without `--force`; an output folder that
+/// An earlier run is never replaced without `--force`; an output folder that
 /// cannot be written is named as the user gave it (not the hidden temporary folder) and is bad
 /// input (exit 2); an I/O error's text appears once.
 #[test]
@@ -380,7 +380,7 @@ fn output_folders_are_protected_and_their_errors_name_the_users_path_once() {
     );
 }
 
-/// Issue 12 (10): the small rough edges get plain errors.
+/// The small rough edges get plain errors.
 #[test]
 fn rough_edges_get_plain_errors() {
     let tmp = tempfile::tempdir().unwrap();
@@ -407,7 +407,7 @@ fn rough_edges_get_plain_errors() {
     assert!(err.contains("is inside buildings[0]; move it at least 0.1 m"), "{err}");
 }
 
-/// Issue 12 (9): a start the drone cannot leave (boxed in by towers above h_max) is an error in
+/// A start the drone cannot leave (boxed in by towers above h_max) is an error in
 /// `check` and in `run` (exit 2, no run folder), instead of a mission that hovers to its limit.
 #[test]
 fn a_boxed_in_start_is_refused_by_check_and_run() {
@@ -495,7 +495,7 @@ fn check_run_and_compare_agree_on_the_start() {
     assert!(!tmp.path().join("w").exists() && !tmp.path().join("wc").exists(), "no output folder for a refused world");
 }
 
-/// Issue 12 (8): machine-readable output for `check` and `soak`, a version in report.json, and
+/// Machine-readable output for `check` and `soak`, a version in report.json, and
 /// plain progress lines when stderr is not a terminal (as in this test).
 #[test]
 fn machine_readable_outputs_and_plain_progress_off_a_terminal() {

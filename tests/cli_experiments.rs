@@ -92,7 +92,7 @@ fn sweep_writes_table_and_heatmap_and_redraws() {
     std::fs::remove_file(dir.join("sweep.png")).unwrap();
     ok(&sarbox(tmp.path(), &["plot", "sw"]));
     assert!(dir.join("sweep.png").is_file() && dir.join("sweep.svg").is_file());
-    // Issue 12 (11): each column (belief) has a colour bar labelled with its own range.
+    // Each column (belief) has a colour bar labelled with its own range.
     let svg = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
     let ends: Vec<&str> = svg.lines().map(str::trim).filter(|l| l.ends_with(" epochs") && l.parse::<f64>().is_err()).collect();
     assert_eq!(ends.len(), 2, "one colour bar end label per belief: {ends:?}");

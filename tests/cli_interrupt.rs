@@ -1,4 +1,4 @@
-//! Issue 12 (6): Ctrl-C (SIGINT) during `run` leaves no hidden temporary folder, and an
+//! Ctrl-C (SIGINT) during `run` leaves no hidden temporary folder, and an
 //! interrupted `compare` resumes from its finished jobs: the same command run again finishes
 //! with the records of an uninterrupted run.
 
@@ -96,7 +96,7 @@ fn an_interrupted_compare_resumes_from_its_finished_jobs() {
     assert_eq!(recs("c"), recs("d"), "resumed = uninterrupted");
 }
 
-/// Issue 12 (6): `soak --out` keeps its finished missions beside the folder; killed (SIGKILL:
+/// `soak --out` keeps its finished missions beside the folder; killed (SIGKILL:
 /// no cleanup at all) and run again it resumes, and its report equals an uninterrupted soak's.
 #[test]
 fn a_killed_soak_resumes_and_reports_what_an_uninterrupted_one_does() {

@@ -1,7 +1,7 @@
 //! Closed loop on the paper's 2D surrogate: the real planners (from `build_planner`, with the
 //! experiments' shared shortest-path table) fly the paper-style map over 20 seeds.
 //!
-//! Claims checked (issue 2, "Tests"):
+//! Claims checked:
 //! - on the one-peak and three-peak beliefs Shrinking POMCP needs fewer decision epochs to find
 //!   the target than MCTS and than Lawnmower (means; and paired over the same seeds, where the
 //!   target is the same for every planner: the mean paired difference is positive and its 95%

@@ -1,7 +1,7 @@
 //! Closed loop in the 3D sandbox: whole missions (parry3d scene, quadrotor, navigator, camera,
 //! noisy perception, world model, COP) flown by the real Shrinking POMCP and Lawnmower planners.
 //!
-//! Claims checked (issue 4, "Closed-loop tests in CI"), on 4 bundled worlds x 16 seeds, paired
+//! Claims checked on 4 bundled worlds x 16 seeds, paired
 //! on the same seeds (`sarbox_sim::metrics::stats::paired` of shrinking − lawnmower):
 //! - Shrinking's COP completeness is not lower: the upper end of the 95% CI of the completeness
 //!   difference is >= 0;
@@ -13,7 +13,7 @@
 //! - the whole result survives a JSON round trip (what `sarbox compare --sim 3d` writes).
 //!
 //! Worlds: small, one_peak, neighborhood, dense. Measured over 20 seeds on every bundled world
-//! (seeds 0..20 and again 1000..1020; the report of issue 4 lists all of them), the claim held
+//! (seeds 0..20 and again 1000..1020), the claim held
 //! with margin on these four. It does not hold on `uniform` (the latency difference is not
 //! significant: with a uniform prior both planners end up sweeping) nor on `nofly_window`
 //! (Shrinking reports less and later than Lawnmower there; measured, not yet explained).
@@ -185,7 +185,7 @@ fn fly(name: &str, planners: &[PlannerKind], seeds: u32, iterations: Option<u32>
     (spec, records)
 }
 
-/// Issue 11 (a): two belief peaks ~450 m apart, one target under each. With the sampled-target
+/// Two belief peaks ~450 m apart, one target under each. With the sampled-target
 /// reading of the A* rollout Shrinking found the first target and then wandered (both found
 /// in 9 of 20 seeds at 300 iterations, 15 of 20 at 3000): each particle's leaf value jumps
 /// with the peak its target was drawn in, while two moves differ by one step of discount, so
@@ -204,7 +204,7 @@ fn on_two_distant_peaks_shrinking_finds_both_targets_in_most_seeds() {
     }
 }
 
-/// Issue 11 (b): a 1 km town, N = 40, towers above h_init downtown, the targets ~800 m from
+/// A 1 km town, N = 40, towers above h_init downtown, the targets ~800 m from
 /// take-off. Shrinking is at least level with Lawnmower on completeness (paired) and reports
 /// sooner. Measured over 20 seeds: completeness +0.19 [+0.09, +0.29], latency −75 s [−107, −43].
 #[test]

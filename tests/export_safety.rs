@@ -1,4 +1,4 @@
-//! Issue 12 (1, 2): exported missions are safe by construction. Every leg of a `.plan` (flown
+//! Exported missions are safe by construction. Every leg of a `.plan` (flown
 //! or planned source) is parsed back from latitude/longitude and checked against the scene with
 //! the drone radius, independently of the exporter's own check (ball tests every 0.1 m along the
 //! leg instead of the exporter's shape cast). The cases are the ones a user found flying through

@@ -96,7 +96,7 @@ pub const PLATFORMS: [Platform; 3] = [
         name: "python-paper",
         per_iteration_s: 2e-4,
         per_call_s: 0.01,
-        source: "the paper's Python planner: 0.1-0.3 ms per simulation on the paper's 2D problem as measured with a reference implementation (issue 11; not re-measured here), midpoint taken; 10 ms per call",
+        source: "the paper's Python planner: 0.1-0.3 ms per simulation on the paper's 2D problem as measured with a reference implementation outside this repository (not re-measured here), midpoint taken; 10 ms per call",
     },
 ];
 

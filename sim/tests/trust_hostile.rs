@@ -118,7 +118,7 @@ fn hundreds_of_thousands_of_buildings_hit_the_object_limit() {
     let b = "(center: (x: 1, y: 1), size: (x: 1, y: 1), height_m: 1),".repeat(n);
     let text = SMALL.replacen("buildings: [", &format!("buildings: [{b}"), 1);
     let err = load(&text, "many.ron").expect_err("too many buildings");
-    // Refused while parsing (issue 12, item 9): at entry MAX_OBJECTS + 1, before the world is
+    // Refused while parsing: at entry MAX_OBJECTS + 1, before the world is
     // built, so memory stays bounded however long the list (a 67 MB file of 10^6 buildings
     // peaked at 1.7 GB when the count was checked after parsing; 75 MB now).
     assert!(matches!(err, WorldError::Syntax { .. }), "{err:?}");
@@ -154,8 +154,8 @@ fn deep_nesting_generated() {
     }
 }
 
-/// Regression (found by this suite): the snippet under an error used to echo the whole source
-/// line, so a 10 MB line gave a 10 MB message; it is now clipped around the column.
+/// The snippet under an error is clipped around the column: echoing the whole source line
+/// would turn a 10 MB line into a 10 MB message (a regression this suite found).
 #[test]
 fn error_messages_stay_short_for_huge_lines() {
     let big = "a".repeat(10 << 20);

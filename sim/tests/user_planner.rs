@@ -1,4 +1,4 @@
-//! A user's planner in the 3D mission loop (issue 12, item 12): a plan step outside the grid,
+//! A user's planner in the 3D mission loop: a plan step outside the grid,
 //! or a waypoint off the map, is refused with a clear reason (a fallback epoch naming the step),
 //! never a panic or a silently aliased cell.
 
@@ -51,8 +51,7 @@ fn a_plan_step_outside_the_grid_or_off_the_map_is_refused_with_its_reason() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// A user's planner in the paired 3D comparison (issue 12: "a public way to put a user's planner
-// into compare").
+// A user's planner in the paired 3D comparison, next to the built-in ones.
 // ---------------------------------------------------------------------------------------------
 
 use sarbox_planner::{Lawnmower, PlannerConfig, PlannerKind};

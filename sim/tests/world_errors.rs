@@ -450,7 +450,7 @@ fn target_speed_must_be_finite_and_not_negative() {
     assert_eq!(w.mission.target_speed_mps, 2.5);
 }
 
-/// Issue 12 (9): a target under a canopy can never be found, a car inside a trunk cannot be;
+/// A target under a canopy can never be found, a car inside a trunk cannot be;
 /// both are refused with the field and a distance to move. A distractor under a canopy is fine.
 #[test]
 fn targets_under_canopies_and_cars_in_trunks_are_refused() {

@@ -468,7 +468,7 @@ pub fn experiment_figures(dir: &Path, outcome: &Outcome) -> Result<Vec<PathBuf>,
 mod tests {
     use super::*;
 
-    /// Issue 12 (11): a proportion's axis stops at 1 (the bound is drawn, labels end there) and
+    /// A proportion's axis stops at 1 (the bound is drawn, labels end there) and
     /// the 2D epochs panel marks the epoch cap; unbounded metrics keep a free axis.
     #[test]
     fn proportions_are_bounded_at_one_and_times_are_not() {

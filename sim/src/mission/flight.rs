@@ -107,6 +107,33 @@ enum PlanAhead {
 
 /// A mission in flight: the drone, its sensors, the world model and the COP, driven by
 /// [`Mission::advance`] and [`Mission::submit`] (or [`Mission::run`] with a planner).
+///
+/// ```
+/// use sarbox_planner::{Lawnmower, Planner, PlannerConfig, PlannerKind};
+/// use sarbox_sim::mission::{Advance, MissionOptions, MissionSetup};
+/// use sarbox_sim::world::World;
+///
+/// let mut world = World::from_str(include_str!("../../../worlds/small.ron"), "small.ron")?;
+/// world.mission.time_limit_s = 20.0;
+/// let setup = MissionSetup::new(&world)?;
+/// let mut planner = Lawnmower::new(PlannerConfig { kind: PlannerKind::Lawnmower, ..world.planner_config() });
+/// let mut mission = setup.start(&MissionOptions::default())?;
+/// let mut decisions = 0;
+/// let end = loop {
+///     let plan = match mission.advance(&mut ()) {
+///         Advance::Decide(d) => {
+///             decisions += 1;
+///             planner.plan(&d.observation, d.rng)
+///         }
+///         Advance::Flying => continue,
+///         Advance::Ended(end) => break end,
+///     };
+///     mission.submit(plan)?;
+/// };
+/// assert!(decisions > 0 && mission.time_s() >= 20.0);
+/// # let _ = end;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct Mission<'a> {
     /// The setup a mission flies in: borrowed (experiments, the CLI) or shared (a Python session).
     setup: Held<'a, MissionSetup>,
@@ -271,16 +298,8 @@ impl<'a> Mission<'a> {
         };
         let t0 = Instant::now();
         let outcome = {
-            let setup = &*self.setup;
-            let obs = Observation {
-                time_s: self.t,
-                position,
-                belief: &self.wm.belief,
-                visited: if while_flying { &self.predicted_visited } else { &self.visited },
-                targets_remaining: targets_remaining(setup.expected_targets, self.wm.reported_count()),
-                unreachable: &self.unreachable,
-                airspace: &setup.scene,
-            };
+            let visited = if while_flying { &self.predicted_visited } else { &self.visited };
+            let obs = observation(&self.setup, &self.wm, visited, &self.unreachable, self.t, position);
             resolve_epoch(plan, &mut self.fallback, &obs, &mut self.planner_rng)
         };
         let wall_s = asked + t0.elapsed().as_secs_f64();
@@ -392,17 +411,9 @@ impl<'a> Mission<'a> {
             Pending::OnTheSpot { position } => (position, false),
             Pending::WhileFlying { position, .. } => (position, true),
         };
-        let setup: &MissionSetup = &self.setup;
+        let visited = if while_flying { &self.predicted_visited } else { &self.visited };
         Decision {
-            observation: Observation {
-                time_s: self.t,
-                position,
-                belief: &self.wm.belief,
-                visited: if while_flying { &self.predicted_visited } else { &self.visited },
-                targets_remaining: targets_remaining(setup.expected_targets, self.wm.reported_count()),
-                unreachable: &self.unreachable,
-                airspace: &setup.scene,
-            },
+            observation: observation(&self.setup, &self.wm, visited, &self.unreachable, self.t, position),
             rng: &mut self.planner_rng,
             while_flying,
         }
@@ -661,8 +672,24 @@ impl<'a> Mission<'a> {
     }
 }
 
-/// Targets the planner is told remain: at least one, so a planner always has something to
-/// look for (a world without targets of interest still flies its mission).
-fn targets_remaining(expected: usize, reported: usize) -> usize {
-    expected.saturating_sub(reported).max(1)
+/// What the planner is told at a decision at time `t` from `position`: the belief, the visited
+/// and unreachable cells, the airspace, and the targets that remain (at least one, so a
+/// planner always has something to look for: a world without targets still flies its mission).
+fn observation<'m>(
+    setup: &'m MissionSetup,
+    wm: &'m WorldModel,
+    visited: &'m [bool],
+    unreachable: &'m [Cell],
+    t: f64,
+    position: Point3,
+) -> Observation<'m> {
+    Observation {
+        time_s: t,
+        position,
+        belief: &wm.belief,
+        visited,
+        targets_remaining: setup.expected_targets.saturating_sub(wm.reported_count()).max(1),
+        unreachable,
+        airspace: &setup.scene,
+    }
 }

@@ -4,7 +4,7 @@
 //! [`RapierReferee`] is the mission's judge: rapier's collision pipeline over the world's rapier
 //! sets ([`RapierWorld`]), the drone's swept capsule against fixed obstacles and moving vehicles,
 //! its swept centre against the no-fly sensors active at the step's end. [`SceneReferee`] is the
-//! parry scene's exact ball test at the new pose (what the first version of sarbox used); the
+//! parry scene's exact ball test at the new pose; the
 //! mission runs both and reports every step where they disagree, so a bug in either shows.
 
 use super::events::ViolationKind;

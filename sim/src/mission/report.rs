@@ -48,7 +48,7 @@ pub struct PlanningSummary {
 }
 
 impl Default for PlanningSummary {
-    /// A free clock (what reports written before the clock existed flew).
+    /// A free clock: what a report file without a `planning` section flew.
     fn default() -> Self {
         Self { clock: PlanningClock::default(), deterministic: true, charged_s: 0.0, waited_s: 0.0 }
     }
@@ -57,8 +57,8 @@ impl Default for PlanningSummary {
 /// Everything one mission produced: a plain serialisable value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MissionReport {
-    /// Version of sarbox that flew the mission (so a saved report says what wrote it; empty in
-    /// reports written before the field existed).
+    /// Version of sarbox that flew the mission, so a saved report says what wrote it (empty when
+    /// the file does not say).
     #[serde(default)]
     pub sarbox_version: String,
     /// World name.

@@ -195,7 +195,7 @@ impl Quadrotor {
             self.step_velocity(Vector3::zeros(), dt_s);
             return false;
         }
-        // Multiply by the reciprocal (not divide): the same bits as the first version of this code.
+        // Multiply by the reciprocal (not divide): the golden fingerprints hang on these exact bits.
         let dir = d_vec * (1.0 / d);
         // Speed from which constant braking stops within d, discretised so that one step
         // of travel never overshoots: v such that v*dt + v^2/(2a) <= d.
