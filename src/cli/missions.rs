@@ -39,7 +39,7 @@ pub(super) fn run(a: RunArgs) -> Res {
         cfg.world.perception = p.spec(&cfg.world.perception);
     }
     cfg.sarbox_version = sarbox::VERSION.to_string();
-    request::prepare(&cfg.world).map_err(|e| Fail::Input(e.into()))?;
+    let setup = request::prepare(&cfg.world).map_err(|e| Fail::Input(e.into()))?.setup;
 
     let planner = cfg.world.planner.kind.name();
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(runfolder::default_name(&cfg.world.name, planner, cfg.seed)));
@@ -55,11 +55,11 @@ pub(super) fn run(a: RunArgs) -> Res {
     ));
     spinner.enable_steady_tick(Duration::from_millis(120));
     let wall = Instant::now();
-    let (world, opts) = (cfg.world.clone(), cfg.options());
+    let opts = cfg.options();
     let live = spinner.clone();
     let name = cfg.world.name.clone();
     let result = std::thread::spawn(move || {
-        sarbox::replay::fly_with_frames(&world, &opts, &mut |p| {
+        sarbox::replay::fly_setup_with_frames(&setup, &opts, &mut |p| {
             live.set_message(format!(
                 "flying `{name}` with {planner}: t = {:.0} s, epoch {}, {}/{} targets reported",
                 p.t_s, p.epochs, p.reported, p.expected

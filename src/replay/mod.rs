@@ -157,9 +157,17 @@ pub fn fly_with_frames(
     opts: &MissionOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(MissionReport, BeliefFrames), MissionError> {
-    let setup = MissionSetup::new(world)?;
+    fly_setup_with_frames(&MissionSetup::new(world)?, opts, progress)
+}
+
+/// [`fly_with_frames`] on a world already set up (`sarbox run` sets it up once, for its checks).
+pub fn fly_setup_with_frames(
+    setup: &MissionSetup,
+    opts: &MissionOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(MissionReport, BeliefFrames), MissionError> {
     let mut planner = setup.planner(None)?;
-    let mut frames = BeliefFrames::for_world(world);
+    let mut frames = BeliefFrames::for_world(setup.world());
     let report = setup.fly(planner.as_mut(), opts, &mut (ProgressSink(progress), &mut frames))?;
     Ok((report, frames))
 }
