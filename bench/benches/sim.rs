@@ -127,16 +127,29 @@ fn with_moving_vehicles(n: usize) -> World {
 
 /// The referee: rapier's collision pipeline judging one simulated second (20 steps of 0.05 s) of a
 /// drone crossing the neighbourhood at 10 m/s, with 0, 16 and 64 moving vehicles, at the search
-/// height (12 m, above every roof) and, the worst case, at 2 m among the cars.
+/// height (12 m, above every roof), at the vehicles' roof height and, the worst case, at 1 m
+/// among the cars.
 fn bench_referee(c: &mut Criterion) {
-    use sarbox_sim::physics::rapier_world::RapierWorld;
+    use sarbox_sim::physics::rapier_world::{self, RapierWorld};
     let mut g = c.benchmark_group("referee_per_simulated_second");
-    for (z, n) in [(12.0, 0), (12.0, 16), (12.0, 64), (2.0, 16), (2.0, 64)] {
+    // Heights: the search height (above every roof, so the vehicles are not moved), the
+    // tallest vehicle's roof (the body's underside 5 cm below it, so every vehicle is moved each
+    // step), and 1 m, below the roofs, among the cars.
+    let roof = |w: &World| w.vehicles.iter().map(|v| 2.0 * rapier_world::vehicle_half_extents(v.class)[2]).fold(0.0, f64::max);
+    for (level, n) in
+        [("search", 0), ("search", 16), ("search", 64), ("roof", 0), ("roof", 16), ("roof", 64), ("low", 0), ("low", 16), ("low", 64)]
+    {
         let w = with_moving_vehicles(n);
+        let z = match level {
+            "search" => 12.0,
+            // Without vehicles the roof row flies where the 16-vehicle world's roof is.
+            "roof" => roof(&with_moving_vehicles(16)) + w.quadrotor.radius_m - 0.05,
+            _ => 1.0,
+        };
         let scene = Scene::build(&w).unwrap();
         let mut rapier = RapierWorld::build(&w, &scene, Point3::new(5.0, 5.0, z));
         let mut t = 0.0_f64;
-        g.bench_function(format!("{n} vehicles, drone at {z} m"), |b| {
+        g.bench_function(format!("{n} vehicles, drone at {z:.2} m ({level})"), |b| {
             b.iter(|| {
                 let mut hits = 0;
                 for _ in 0..20 {

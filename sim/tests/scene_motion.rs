@@ -272,3 +272,32 @@ fn climbing_over_a_low_courtyard_wall_does_not_go_up_to_the_tallest_tower() {
     assert_sweep_free(&s, &p);
     fly(&s, &p, 0.0);
 }
+
+#[test]
+fn a_drone_inside_the_clearance_leaves_it_without_coming_closer() {
+    let mut w = world();
+    // A block x, y = 40..60, 20 m tall. The drone hovers 1.0 m off its west face (inside the
+    // 2 m clearance, e.g. pushed there by a gust) just south of the north-west corner; the goal
+    // is north of the block. The straight line passes the corner 0.30 m off the drone's skin:
+    // free for the bare radius, but closer than where the drone started.
+    w.buildings.push(building(50.0, 50.0, 20.0, 20.0, 20.0));
+    let s = Scene::build(&w).unwrap();
+    let r = s.drone_radius_m();
+    let start_gap = 1.0;
+    assert!(start_gap < s.clearance_m());
+    let (a, b) = (Point3::new(40.0 - r - start_gap, 58.0, 10.0), Point3::new(43.0, 72.0, 10.0));
+    let straight_gap = (0..=1000).map(|i| s.obstacle_distance(a + (b - a) * (i as f64 / 1000.0)) - r).fold(f64::INFINITY, f64::min);
+    assert!(straight_gap < 0.5 && straight_gap > 0.0, "the straight line is free but grazes the corner: {straight_gap}");
+    let path = navigator().plan(&s, a, b, 0.0).unwrap();
+    assert_sweep_free(&s, &path);
+    // The gap along the flown path, at 1 cm steps: never below the start's (less the sweeps' 1 cm slack).
+    let mut closest = f64::INFINITY;
+    for seg in path.points.windows(2) {
+        let n = ((seg[1] - seg[0]).norm() / 0.01).ceil().max(1.0) as usize;
+        for i in 0..=n {
+            closest = closest.min(s.obstacle_distance(seg[0] + (seg[1] - seg[0]) * (i as f64 / n as f64)) - r);
+        }
+    }
+    assert!(closest >= start_gap - 0.02, "the way out came to {closest:.3} m of the block, from {start_gap} m: {:?}", path.points);
+    fly(&s, &path, 0.0);
+}

@@ -4,8 +4,8 @@
 //! Counts (see `sarbox_sim::experiments::soak`): collisions, no-fly incursions, panics, stuck drones
 //! (inside a 1 m ball for 30 s of mission time before the mission ended), NaN anywhere,
 //! planner fallbacks, errors, leaving the airspace box (map, ground, ceiling), and steps on
-//! which the two judges disagree. Collisions, out-of-bounds, disagreements, panics, NaN and
-//! errors must be zero. No-fly
+//! which the two judges disagree, and clearance breaches. Collisions, out-of-bounds, disagreements,
+//! clearance breaches, panics, NaN and errors must be zero. No-fly
 //! incursions, stuck windows and fallbacks are allowed only where the drone was boxed in
 //! (planner and lawnmower fallback found no move, so the drone hovered where it was; a zone
 //! opening over that point is then an incursion): `unexplained` must be zero. The strict
@@ -18,11 +18,14 @@ use sarbox_sim::world::random::RandSize;
 
 fn print(r: &sarbox_sim::experiments::soak::SoakReport) {
     eprintln!(
-        "soak: {} missions, collisions {}, no-fly {}, out of bounds {}, disagreements {}, panics {}, stuck {}, nan {}, fallbacks {}, errors {}, boxed in {}, unexplained {}; {:.0} sim s, {} epochs",
+        "soak: {} missions, collisions {}, no-fly {}, out of bounds {}, clearance breaches {} in {} missions (closest {:?} m), disagreements {}, panics {}, stuck {}, nan {}, fallbacks {}, errors {}, boxed in {}, unexplained {}; {:.0} sim s, {} epochs",
         r.missions,
         r.collisions,
         r.no_fly_incursions,
         r.out_of_bounds,
+        r.clearance_breaches,
+        r.missions_with_clearance_breaches,
+        r.closest_breach_m,
         r.disagreements,
         r.panics,
         r.stuck,
@@ -45,6 +48,7 @@ fn assert_sound(r: &sarbox_sim::experiments::soak::SoakReport) {
     assert_eq!(r.no_fly_incursions, 0, "no-fly incursions");
     assert_eq!(r.out_of_bounds, 0, "off the map, into the ground or above the ceiling");
     assert_eq!(r.disagreements, 0, "steps on which the referee and the scene's cross-check disagree");
+    assert_eq!(r.clearance_breaches, 0, "stretches flown inside the safety clearance (closest gap {:?} m)", r.closest_breach_m);
     assert_eq!(r.panics, 0, "panics");
     assert_eq!(r.nan, 0, "non-finite values");
     assert_eq!(r.errors, 0, "missions that returned Err");

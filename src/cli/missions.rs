@@ -220,6 +220,12 @@ fn soak_text(r: &sarbox_sim::experiments::soak::SoakReport) -> String {
     line!("missions:          {}", r.missions);
     line!("collisions:        {}  (referee: rapier, swept steps; scene end-pose check: {})", r.collisions, r.scene_collisions);
     line!("no-fly incursions: {}  (scene end-pose check: {})", r.no_fly_incursions, r.scene_no_fly_incursions);
+    let closest = r.closest_breach_m.map_or(String::new(), |m| format!("; closest gap {m:.3} m"));
+    line!(
+        "clearance breaches: {} stretch(es) in {} mission(s){closest}  (not violations)",
+        r.clearance_breaches,
+        r.missions_with_clearance_breaches
+    );
     line!("disagreements:     {} step(s) in {} mission(s) between the two judges", r.disagreements, r.missions_with_disagreements);
     line!("panics:            {}", r.panics);
     line!("stuck:             {}  (boxed in by no-fly cells: {})", r.stuck, r.boxed_in);

@@ -107,6 +107,8 @@ pub enum SoakIssue {
     Disagreement,
     /// The drone left the airspace box: off the map, into the ground or above the ceiling.
     OutOfBounds,
+    /// The drone flew inside the safety clearance (`mission.clearance_m`) without touching.
+    ClearanceBreach,
 }
 
 /// One example of a problem, enough to reproduce it.
@@ -146,6 +148,15 @@ pub struct SoakReport {
     /// Airspace-box violations (off the map, below ground, above the ceiling) recorded by the referee.
     #[serde(default)]
     pub out_of_bounds: usize,
+    /// Stretches flown inside the safety clearance without touching anything (referee), in all.
+    #[serde(default)]
+    pub clearance_breaches: usize,
+    /// Missions with at least one clearance breach.
+    #[serde(default)]
+    pub missions_with_clearance_breaches: usize,
+    /// The smallest gap to an obstacle over every breach, metres (None without a breach).
+    #[serde(default)]
+    pub closest_breach_m: Option<f64>,
     /// Missions that panicked.
     pub panics: usize,
     /// Missions with a no-progress window (see [`STUCK_WINDOW_S`]).
@@ -201,6 +212,12 @@ pub struct MissionCheck {
     /// Airspace-box violations: off the map, below ground, above the ceiling (referee).
     #[serde(default)]
     pub out_of_bounds: usize,
+    /// Stretches flown inside the safety clearance (referee).
+    #[serde(default)]
+    pub clearance_breaches: usize,
+    /// The smallest gap to an obstacle over those stretches, metres.
+    #[serde(default)]
+    pub closest_breach_m: Option<f64>,
     /// Collision violations (scene cross-check).
     pub scene_collisions: usize,
     /// No-fly violations (scene cross-check).
@@ -359,6 +376,15 @@ impl SoakReport {
             if c.out_of_bounds > 0 {
                 example(&mut r, SoakIssue::OutOfBounds, i, seed, world, kind, c.first_violation.clone().unwrap_or_default());
             }
+            r.clearance_breaches += c.clearance_breaches;
+            if c.clearance_breaches > 0 {
+                r.missions_with_clearance_breaches += 1;
+                let d = format!("{} stretch(es); closest {:.3} m", c.clearance_breaches, c.closest_breach_m.unwrap_or(f64::NAN));
+                example(&mut r, SoakIssue::ClearanceBreach, i, seed, world, kind, d);
+            }
+            if let Some(m) = c.closest_breach_m {
+                r.closest_breach_m = Some(r.closest_breach_m.map_or(m, |o: f64| o.min(m)));
+            }
             r.scene_collisions += c.scene_collisions;
             r.scene_no_fly_incursions += c.scene_no_fly;
             r.disagreements += c.disagreements;
@@ -476,6 +502,8 @@ fn check_report(r: &MissionReport, c: &mut MissionCheck) {
             ViolationKind::OffMap | ViolationKind::BelowGround | ViolationKind::AboveCeiling => {}
         }
     }
+    c.clearance_breaches = r.clearance_breaches.len();
+    c.closest_breach_m = r.clearance_breaches.iter().map(|b| b.closest_m).reduce(f64::min);
     c.disagreements = r.disagreement_count;
     c.first_disagreement = r.disagreements.first().map(|d| {
         format!(

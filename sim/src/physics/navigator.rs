@@ -53,6 +53,21 @@ use thiserror::Error;
 /// Seconds after arrival during which a waypoint must stay outside every no-fly volume.
 pub const GOAL_LINGER_S: f64 = 30.0;
 
+/// How far below its current gap a drone inside the clearance may come on its way out, metres
+/// (the sweeps' numerical slack).
+const LEAVE_SLACK_M: f64 = 0.01;
+
+/// How the first leg of a plan may leave a start inside the safety clearance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum LeavingBreach {
+    /// The start keeps the clearance: every leg keeps it.
+    No,
+    /// The first leg may keep this gap (metres beyond the radius) instead of the clearance.
+    NoCloser(f64),
+    /// No path keeps the gap: the first leg keeps only the bare radius.
+    Bare,
+}
+
 /// Spacing of the points an escape path is checked at against volumes opening on the way, metres.
 const ESCAPE_SAMPLE_M: f64 = 0.5;
 
@@ -189,8 +204,8 @@ pub struct Navigator {
     scene_fingerprint: Option<u64>,
     search: RasterSearch,
     stats: NavStats,
-    /// The drone of the current plan starts inside the clearance (see [`Navigator::plan`]).
-    leaving_breach: bool,
+    /// How the first leg of the current plan may leave a start inside the clearance.
+    leaving_breach: LeavingBreach,
 }
 
 impl Navigator {
@@ -229,7 +244,7 @@ impl Navigator {
             scene_fingerprint: None,
             search: RasterSearch::new(),
             stats: NavStats::default(),
-            leaving_breach: false,
+            leaving_breach: LeavingBreach::No,
         })
     }
 
@@ -341,8 +356,25 @@ impl Navigator {
         if !scene.is_clear_with(to, active, 0.0) {
             return Err(UnreachableReason::GoalBlocked);
         }
-        // A drone already inside the clearance (but not touching) may leave with the bare radius.
-        self.leaving_breach = !scene.is_clear_with(from, active, 0.0);
+        // A drone already inside the clearance (but not touching) may leave it: first without
+        // coming closer to an obstacle than it is now, and only if no such path exists with the
+        // bare radius (a first leg flown at the bare radius would otherwise cut every corner on
+        // its way, however far it goes).
+        if scene.is_clear_with(from, active, 0.0) {
+            self.leaving_breach = LeavingBreach::No;
+            return self.plan_from(scene, from, to, active);
+        }
+        let gap = scene.obstacle_distance(from) - scene.drone_radius_m();
+        self.leaving_breach = LeavingBreach::NoCloser((gap - LEAVE_SLACK_M).max(0.0));
+        let first = self.plan_from(scene, from, to, active);
+        if first.is_ok() {
+            return first;
+        }
+        self.leaving_breach = LeavingBreach::Bare;
+        self.plan_from(scene, from, to, active)
+    }
+
+    fn plan_from(&mut self, scene: &Scene, from: Point3, to: Point3, active: &ActiveSet) -> Result<Vec<Point3>, UnreachableReason> {
         let hi = from.z.max(to.z);
         let lo = from.z.min(to.z);
         let mut reason = UnreachableReason::NoPath;
@@ -511,7 +543,7 @@ impl Navigator {
     }
 
     /// Sweep test of a segment: radius `r + c + slack`, or `r + c` when it touches a true end
-    /// (bare `r` when it leaves a drone already inside the clearance).
+    /// (when it leaves a drone already inside the clearance: `r` + the gap it has now, else bare `r`).
     fn los(&mut self, scene: &Scene, a: Point3, b: Point3, active: &ActiveSet, a_is_end: bool, b_is_end: bool) -> bool {
         if same(a, b) {
             return true;
@@ -525,9 +557,13 @@ impl Navigator {
             if scene.sweep_clear_with(a, b, active, 0.0) {
                 return true;
             }
-            if a_is_end && self.leaving_breach {
+            if a_is_end && self.leaving_breach != LeavingBreach::No {
                 self.stats.sweeps += 1;
-                return scene.sweep_free_with(a, b, active, 0.0);
+                let r = scene.drone_radius_m();
+                return match self.leaving_breach {
+                    LeavingBreach::NoCloser(gap) => scene.sweep_free_radii(a, b, active, r + gap, r),
+                    _ => scene.sweep_free_with(a, b, active, 0.0),
+                };
             }
         }
         false
