@@ -50,7 +50,7 @@ fn frontier_writes_tables_and_figure_and_repeats_from_its_spec() {
     let pwf2: Vec<_> = r.records.iter().filter(|x| x.arm == "mcts+pwf" && x.cost_s == Some(2.0)).collect();
     assert!(pwf2.iter().all(|x| x.run.planning_waited_s < x.run.planning_charged_s), "planning while flying hides part of the charge");
     let csv = std::fs::read_to_string(dir.join("records.csv")).unwrap();
-    assert!(csv.starts_with("arm,cost_s,job,world,planner,"), "{csv}");
+    assert!(csv.starts_with("arm,cost_s,platform,budget_s,iterations_run,job,world,planner,"), "{csv}");
 
     let again = sarbox(tmp.path(), &["frontier", "--spec", "f/experiment.ron", "--jobs", "1", "--out", "g", "--no-figures"]);
     ok(&again);
@@ -75,6 +75,68 @@ fn frontier_shards_merge_into_the_unsharded_run() {
     let all = load_folder(&tmp.path().join("all")).unwrap();
     let merged = load_folder(&tmp.path().join("m")).unwrap();
     assert_eq!(merged.without_timing(), all.without_timing());
+}
+
+/// The anytime axis: each searching arm runs what fits in the budget on the platform, the
+/// records say which budget and how many iterations ran, and each decision is charged it.
+#[test]
+fn the_anytime_axis_buys_iterations_by_budget_and_platform() {
+    use sarbox_sim::experiments::anytime::iterations_in_budget;
+    let tmp = tempfile::tempdir().unwrap();
+    let args = [
+        "frontier",
+        "--worlds",
+        "small",
+        "--seeds",
+        "1",
+        "--budgets",
+        "0.02,0.06",
+        "--platforms",
+        "companion,python-paper",
+        "--arms",
+        "shrinking,mcts+pwf,lawnmower",
+        "--jobs",
+        "2",
+        "--out",
+        "a",
+    ];
+    let out = sarbox(tmp.path(), &args);
+    ok(&out);
+    let md = String::from_utf8_lossy(&out.stdout);
+    assert!(md.contains("Anytime frontier") && md.contains("## Platform python-paper") && md.contains("| Budget per decision (s) |"), "{md}");
+    assert!(md.contains("Break-even in seconds per decision"), "{md}");
+    let dir = tmp.path().join("a");
+    for f in ["frontier-companion.png", "frontier-python-paper.svg", "records.csv"] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let Outcome::Frontier(r) = load_folder(&dir).unwrap() else { panic!("not a frontier folder") };
+    assert_eq!(r.records.len(), 2 * 2 * 2 + 1);
+    let per_search = |arm: &str, platform: &str, budget: f64| {
+        let x = r.records.iter().find(|x| x.arm == arm && x.platform.as_deref() == Some(platform) && x.budget_s == Some(budget)).unwrap();
+        assert!(x.cost_s.is_none() && x.run.searches > 0);
+        let n = iterations_in_budget(platform, budget).unwrap();
+        // Every search ran exactly what the budget buys, and each was charged at least that.
+        assert_eq!(x.iterations_run, x.run.searches as u64 * u64::from(n), "{arm} on {platform} at {budget} s");
+        let p = sarbox_sim::clock::platform(platform).unwrap();
+        let bought_s = p.per_call_s + p.per_iteration_s * f64::from(n);
+        assert!(bought_s <= budget + 1e-12 && x.run.planning_charged_s >= x.run.searches as f64 * bought_s - 1e-9);
+        x.iterations_run / x.run.searches as u64
+    };
+    for arm in ["shrinking", "mcts+pwf"] {
+        for p in ["companion", "python-paper"] {
+            assert!(per_search(arm, p, 0.06) > per_search(arm, p, 0.02), "a bigger budget runs more iterations");
+        }
+        for b in [0.02, 0.06] {
+            assert!(per_search(arm, "python-paper", b) < per_search(arm, "companion", b), "a slower platform runs fewer");
+        }
+    }
+    let lawn: Vec<_> = r.records.iter().filter(|x| x.arm == "lawnmower").collect();
+    assert!(lawn.len() == 1 && lawn[0].budget_s.is_none() && lawn[0].run.planning_charged_s == 0.0);
+    let csv = std::fs::read_to_string(dir.join("records.csv")).unwrap();
+    assert!(csv.lines().any(|l| l.starts_with("shrinking,,python-paper,0.060000,")), "{csv}");
+
+    bad(&sarbox(tmp.path(), &["frontier", "--worlds", "small", "--budgets", "0.1", "--platforms", "cray", "--out", "x"]), "cray");
+    bad(&sarbox(tmp.path(), &["frontier", "--worlds", "small", "--platforms", "companion", "--out", "x"]), "--budgets");
 }
 
 #[test]

@@ -180,12 +180,17 @@ Examples:
   sarbox frontier --jobs 2                               the README's frontier: 4 worlds x 20 seeds x 7 costs
   sarbox frontier --worlds one_peak --seeds 5 --costs 0,1,4 --arms shrinking,mcts,mcts+pwf
   sarbox frontier --shard 0/4 --out /tmp/f-0             one of 4 shards; then `sarbox merge`
+  sarbox frontier --budgets 0.05,0.2,0.6,2 --platforms python-paper --arms shrinking,mcts,mcts+pwf,lawnmower
+                                                         the anytime axis: a search time per decision
 
 Every planner call is charged per_call + (COST / reference-iterations) x its search iterations
 of mission time, during which the drone hovers with its camera on. Shrinking plans a whole
 action sequence per call, MCTS one move; `+pwf` arms search the next plan while flying the
 last leg, timed to end as it ends (`+pwf@leg`: from the leg's start). The first decision also
-pays for the shortest-path fields it computes. Lawnmower and Greedy do no search and fly once per seed. Writes DIR/experiment.ron,
+pays for the shortest-path fields it computes. Lawnmower and Greedy do no search and fly once per seed.
+With --budgets the axis is a search time per decision on each of --platforms instead: every
+searching planner runs the iterations that fit in it there and each decision is charged them.
+Writes DIR/experiment.ron,
 records.jsonl/.csv, summary.md (latency and completeness per cost point, paired Shrinking −
 MCTS differences and the break-even), summary.csv, paired.csv and frontier.png/.svg.")]
     Frontier(FrontierArgs),
@@ -570,7 +575,16 @@ pub(crate) struct FrontierArgs {
     /// (default 0,0.25,0.5,1,2,4,8).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub(crate) costs: Vec<f64>,
-    /// Iterations of the search a cost point prices (default 3000, the paper's).
+    /// The anytime axis instead of the cost axis: search seconds per decision, ascending; each
+    /// searching planner runs what fits in the budget on each of --platforms.
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) budgets: Vec<f64>,
+    /// Platforms of the anytime axis, comma-separated (this-machine, companion, python-paper;
+    /// default companion). Needs --budgets.
+    #[arg(long, alias = "platform", value_delimiter = ',')]
+    pub(crate) platforms: Vec<String>,
+    /// Iterations of the search a cost point prices (default 3000, the paper's; on the anytime
+    /// axis, the search marked on each platform).
     #[arg(long)]
     pub(crate) reference_iterations: Option<u32>,
     /// Seconds every planner call costs on top of its iterations (default 0).

@@ -6,6 +6,7 @@ use anyhow::{Context as _, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use sarbox::experiments::{self, WriteOptions};
 use sarbox::runfolder::{self, RunFolderWriter};
+use sarbox_sim::experiments::anytime::AnytimeAxis;
 use sarbox_sim::experiments::frontier::FrontierSpec;
 use sarbox_sim::experiments::grid2d::{Compare2dSpec, SweepSpec};
 use sarbox_sim::experiments::mission3d::{Compare3dSpec, PlannerOverride};
@@ -310,6 +311,15 @@ pub(super) fn frontier(a: FrontierArgs) -> Res {
     }
     if let Some(n) = a.reference_iterations {
         spec.reference_iterations = n;
+    }
+    if !a.budgets.is_empty() {
+        let platforms = if a.platforms.is_empty() { vec!["companion".to_string()] } else { a.platforms.clone() };
+        spec.anytime = Some(AnytimeAxis { platforms, budgets_s: a.budgets.clone() });
+    } else if !a.platforms.is_empty() {
+        match &mut spec.anytime {
+            Some(axis) => axis.platforms = a.platforms.clone(),
+            None => return Err(Fail::Input(anyhow!("--platforms sets the anytime axis's platforms; give its budgets with --budgets"))),
+        }
     }
     if let Some(s) = a.per_call {
         spec.per_call_s = s;

@@ -222,11 +222,20 @@ pub fn records_3d_csv(records: &[Run3dRecord]) -> String {
 struct FrontierPrefix<'a> {
     arm: &'a str,
     cost_s: Fixed<6>,
+    platform: &'a str,
+    budget_s: Fixed<6>,
+    iterations_run: u64,
 }
 
 /// Frontier runs as CSV: the arm and cost point, then the 3D record's columns.
 pub fn frontier_records_csv(records: &[FrontierRecord]) -> String {
-    write_rows(records.iter().map(|r| (FrontierPrefix { arm: &r.arm, cost_s: Fixed(r.cost_s) }, Run3dRow::from(&r.run))))
+    write_rows(records.iter().map(|r| (FrontierPrefix {
+            arm: &r.arm,
+            cost_s: Fixed(r.cost_s),
+            platform: r.platform.as_deref().unwrap_or(""),
+            budget_s: Fixed(r.budget_s),
+            iterations_run: r.iterations_run,
+        }, Run3dRow::from(&r.run))))
 }
 
 /// One line of `curves.csv`: a run's values at one whole second.
@@ -445,10 +454,19 @@ mod tests {
 
     #[test]
     fn frontier_records_put_arm_and_cost_first() {
-        let r = FrontierRecord { job: 3, cost: None, cost_s: None, arm: "lawnmower".into(), run: run3d("small", Some(1.0)) };
+        let r = FrontierRecord {
+            job: 3,
+            cost: None,
+            cost_s: None,
+            arm: "lawnmower".into(),
+            platform: None,
+            budget_s: None,
+            iterations_run: 0,
+            run: run3d("small", Some(1.0)),
+        };
         let csv = frontier_records_csv(&[r]);
-        assert_eq!(csv.lines().next(), Some(format!("arm,cost_s,{HEADER_3D}").as_str()));
-        assert!(csv.lines().nth(1).is_some_and(|l| l.starts_with("lawnmower,,3,small,")), "{csv}");
+        assert_eq!(csv.lines().next(), Some(format!("arm,cost_s,platform,budget_s,iterations_run,{HEADER_3D}").as_str()));
+        assert!(csv.lines().nth(1).is_some_and(|l| l.starts_with("lawnmower,,,,0,3,small,")), "{csv}");
     }
 
     #[test]

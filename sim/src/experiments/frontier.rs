@@ -13,6 +13,7 @@
 //! Jobs: world, then arm, then cost point (searching arms only), then seed. Pairs match the
 //! same world and seed; rows pool the worlds at each cost point.
 
+use super::anytime::AnytimeAxis;
 use super::break_even_ci::{BOOTSTRAP_REPLICATES, BOOTSTRAP_SEED, BreakEvenCi, break_even_ci};
 use super::engine::{self, Experiment, Record, Spec};
 use super::mission3d::Run3dRecord;
@@ -128,6 +129,19 @@ pub struct FrontierSpec {
     /// Camera ground-coverage sampling of every mission.
     #[serde(default)]
     pub coverage: CoverageSampling,
+    /// The anytime axis in place of the cost axis: a search time per decision on modelled
+    /// platforms (`costs_s` and `per_call_s` are then unused; see [`super::anytime`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anytime: Option<AnytimeAxis>,
+}
+
+/// One curve of the frontier: the points of one platform on the anytime axis, or every cost point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrontierSeries {
+    /// The platform (anytime axis), None on the cost axis.
+    pub platform: Option<String>,
+    /// Point indices, ascending in x.
+    pub points: Vec<usize>,
 }
 
 /// One job: an arm on a world at one cost point (None for arms that do not search) and seed.
@@ -137,7 +151,8 @@ pub struct FrontierJob {
     pub world: usize,
     /// Index into `spec.arms`.
     pub arm: usize,
-    /// Index into `spec.costs_s` (None: the arm's charge does not depend on it).
+    /// Index of the axis point: into `spec.costs_s`, or the anytime axis's points (None: the
+    /// arm's charge does not depend on it).
     pub cost: Option<usize>,
     /// Seed number.
     pub seed_index: u32,
@@ -157,7 +172,49 @@ impl FrontierSpec {
             per_call_s: 0.0,
             seeds: Seeds::new(seeds),
             coverage: CoverageSampling::default(),
+            anytime: None,
         }
+    }
+
+    /// Number of points on the axis (cost points, or platforms x budgets).
+    pub fn point_count(&self) -> usize {
+        match &self.anytime {
+            Some(a) => a.platforms.len() * a.budgets_s.len(),
+            None => self.costs_s.len(),
+        }
+    }
+
+    /// The x value of point `k`: seconds per reference search, or the budget per decision.
+    pub fn point_x(&self, k: usize) -> f64 {
+        match &self.anytime {
+            Some(a) => a.budgets_s[k % a.budgets_s.len()],
+            None => self.costs_s[k],
+        }
+    }
+
+    /// The platform of point `k` on the anytime axis.
+    pub fn point_platform(&self, k: usize) -> Option<&str> {
+        self.anytime.as_ref().map(|a| a.platforms[k / a.budgets_s.len()].as_str())
+    }
+
+    /// The curves of the axis: one per platform on the anytime axis, one on the cost axis.
+    pub fn series(&self) -> Vec<FrontierSeries> {
+        match &self.anytime {
+            Some(a) => {
+                let nb = a.budgets_s.len();
+                a.platforms
+                    .iter()
+                    .enumerate()
+                    .map(|(p, name)| FrontierSeries { platform: Some(name.clone()), points: (p * nb..(p + 1) * nb).collect() })
+                    .collect()
+            }
+            None => vec![FrontierSeries { platform: None, points: (0..self.costs_s.len()).collect() }],
+        }
+    }
+
+    /// The x values of a series' points.
+    pub fn xs(&self, series: &FrontierSeries) -> Vec<f64> {
+        series.points.iter().map(|k| self.point_x(*k)).collect()
     }
 
     /// Every job in order: world, arm, cost point (searching arms), seed.
@@ -165,7 +222,7 @@ impl FrontierSpec {
         let mut out = Vec::new();
         for world in 0..self.worlds.len() {
             for (arm, a) in self.arms.iter().enumerate() {
-                let costs: Vec<Option<usize>> = if a.searches() { (0..self.costs_s.len()).map(Some).collect() } else { vec![None] };
+                let costs: Vec<Option<usize>> = if a.searches() { (0..self.point_count()).map(Some).collect() } else { vec![None] };
                 for cost in costs {
                     for (seed_index, seed) in self.seeds.iter() {
                         out.push(FrontierJob { world, arm, cost, seed_index, seed });
@@ -176,16 +233,28 @@ impl FrontierSpec {
         out
     }
 
-    /// The planning clock of a job.
-    pub fn clock(&self, job: &FrontierJob) -> PlanningClock {
-        let per_iteration_s = job.cost.map_or(0.0, |k| self.costs_s[k] / f64::from(self.reference_iterations));
+    /// The planning clock of a job. On the anytime axis a searching arm gets its platform's
+    /// profile with the point's budget; an arm that does not search is charged nothing.
+    pub fn clock(&self, job: &FrontierJob) -> Result<PlanningClock, ExperimentError> {
         let arm = self.arms[job.arm];
-        PlanningClock {
+        if let Some(a) = &self.anytime {
+            return match job.cost {
+                Some(k) => a.points()[k].clock(arm.plan_while_flying, arm.start),
+                None => Ok(PlanningClock {
+                    cost: PlanningCost::Modelled { per_iteration_s: 0.0, per_call_s: 0.0 },
+                    plan_while_flying: arm.plan_while_flying,
+                    plan_ahead_start: arm.start,
+                    budget_s: None,
+                }),
+            };
+        }
+        let per_iteration_s = job.cost.map_or(0.0, |k| self.costs_s[k] / f64::from(self.reference_iterations));
+        Ok(PlanningClock {
             cost: PlanningCost::Modelled { per_iteration_s, per_call_s: self.per_call_s },
             plan_while_flying: arm.plan_while_flying,
             plan_ahead_start: arm.start,
             budget_s: None,
-        }
+        })
     }
 
     /// Checks the spec, naming the bad field.
@@ -203,15 +272,19 @@ impl FrontierSpec {
                 return Err(err("arms", format!("{} is listed twice", a.label())));
             }
         }
-        if self.costs_s.is_empty() {
-            return Err(err("costs_s", "needs at least one cost point"));
-        }
-        for (i, c) in self.costs_s.iter().enumerate() {
-            if !(c.is_finite() && *c >= 0.0) {
-                return Err(err(format!("costs_s[{i}]"), format!("is {c}; must be finite and >= 0 s")));
+        if let Some(a) = &self.anytime {
+            a.validate()?;
+        } else {
+            if self.costs_s.is_empty() {
+                return Err(err("costs_s", "needs at least one cost point"));
             }
-            if i > 0 && *c <= self.costs_s[i - 1] {
-                return Err(err("costs_s", "must be strictly ascending"));
+            for (i, c) in self.costs_s.iter().enumerate() {
+                if !(c.is_finite() && *c >= 0.0) {
+                    return Err(err(format!("costs_s[{i}]"), format!("is {c}; must be finite and >= 0 s")));
+                }
+                if i > 0 && *c <= self.costs_s[i - 1] {
+                    return Err(err("costs_s", "must be strictly ascending"));
+                }
             }
         }
         if self.reference_iterations == 0 {
@@ -236,9 +309,12 @@ impl FrontierSpec {
         Ok(())
     }
 
-    /// Label of cost point `k`: `0.5 s`.
-    pub fn cost_label(&self, k: usize) -> String {
-        format!("{} s", self.costs_s[k])
+    /// Label of point `k`: `0.5 s` (cost axis), `companion 0.2 s` (anytime axis).
+    pub fn point_label(&self, k: usize) -> String {
+        match self.point_platform(k) {
+            Some(p) => format!("{p} {} s", self.point_x(k)),
+            None => format!("{} s", self.point_x(k)),
+        }
     }
 
     /// Every record viewed at every cost point (records of arms that do not search appear at
@@ -246,16 +322,16 @@ impl FrontierSpec {
     /// under [`FrontierSpec::best_label`].
     fn rows(&self, records: &[FrontierRecord]) -> Vec<FrontierRow> {
         let mut out = Vec::new();
-        for k in 0..self.costs_s.len() {
+        for k in 0..self.point_count() {
             let at_k: Vec<&FrontierRecord> = records.iter().filter(|r| r.cost.is_none_or(|c| c == k)).collect();
             for r in &at_k {
-                out.push(FrontierRow { group: self.cost_label(k), record: (*r).clone() });
+                out.push(FrontierRow { group: self.point_label(k), record: (*r).clone() });
             }
             for planner in [PlannerKind::Shrinking, PlannerKind::Mcts] {
                 let Some(best) = self.best_arm_among(&at_k, planner) else { continue };
                 for r in at_k.iter().filter(|r| r.arm == best) {
                     let record = FrontierRecord { arm: Self::best_label(planner), ..(*r).clone() };
-                    out.push(FrontierRow { group: self.cost_label(k), record });
+                    out.push(FrontierRow { group: self.point_label(k), record });
                 }
             }
         }
@@ -299,7 +375,7 @@ impl FrontierSpec {
     /// The comparison table: one group per cost point (worlds pooled), arms against `mcts`
     /// (or the first arm when MCTS is not flown).
     pub fn table(&self, records: &[FrontierRecord]) -> Comparison {
-        let groups: Vec<String> = (0..self.costs_s.len()).map(|k| self.cost_label(k)).collect();
+        let groups: Vec<String> = (0..self.point_count()).map(|k| self.point_label(k)).collect();
         let arms: Vec<String> = self.arms.iter().map(FrontierArm::label).collect();
         let baseline = if arms.iter().any(|a| a == "mcts") { "mcts".to_string() } else { arms[0].clone() };
         let mut t = Comparison::build(&self.rows(records), &groups, &arms, Some(&baseline), &FRONTIER_METRICS);
@@ -310,13 +386,16 @@ impl FrontierSpec {
         t
     }
 
-    /// The frontier of the paired difference `a − b` of `metric` over the cost points.
-    pub fn paired_curve(&self, records: &[FrontierRecord], a: &str, b: &str, metric: &str) -> Vec<(f64, Paired)> {
+    /// The frontier of the paired difference `a − b` of `metric` over the points of `series`.
+    pub fn paired_curve(&self, records: &[FrontierRecord], a: &str, b: &str, metric: &str, series: &FrontierSeries) -> Vec<(f64, Paired)> {
         let Some(m) = FRONTIER_METRICS.iter().find(|m| m.name == metric) else { return Vec::new() };
         let rows = self.rows(records);
-        (0..self.costs_s.len())
+        series
+            .points
+            .iter()
+            .copied()
             .filter_map(|k| {
-                let g = self.cost_label(k);
+                let g = self.point_label(k);
                 let of = |arm: &str| rows.iter().filter(|r| r.group == g && r.record.arm == arm).collect::<Vec<_>>();
                 let (xa, xb) = (of(a), of(b));
                 if xa.is_empty() || xb.is_empty() {
@@ -331,22 +410,29 @@ impl FrontierSpec {
                     })
                     .collect();
                 let (x, y): (Vec<f64>, Vec<f64>) = pairs.into_iter().unzip();
-                Some((self.costs_s[k], paired_bounded(&x, &y, m.bounds)))
+                Some((self.point_x(k), paired_bounded(&x, &y, m.bounds)))
             })
             .collect()
     }
 
-    /// The paired differences `a − b` of `metric` by world and seed at every cost point:
-    /// the world labels (spec order) and `diffs[world][seed][cost point]` (NaN where a pair
-    /// or a value is missing), seeds in ascending order.
-    pub fn paired_differences(&self, records: &[FrontierRecord], a: &str, b: &str, metric: &str) -> (Vec<String>, Vec<Vec<Vec<f64>>>) {
+    /// The paired differences `a − b` of `metric` by world and seed at every point of
+    /// `series`: the world labels (spec order) and `diffs[world][seed][point]` (NaN where a
+    /// pair or a value is missing), seeds in ascending order.
+    pub fn paired_differences(
+        &self,
+        records: &[FrontierRecord],
+        a: &str,
+        b: &str,
+        metric: &str,
+        series: &FrontierSeries,
+    ) -> (Vec<String>, Vec<Vec<Vec<f64>>>) {
         let worlds: Vec<String> = self.worlds.iter().map(|w| w.0.clone()).collect();
         let Some(m) = FRONTIER_METRICS.iter().find(|m| m.name == metric) else { return (worlds, Vec::new()) };
         let rows = self.rows(records);
-        let n = self.costs_s.len();
+        let n = series.points.len();
         let mut by: Vec<std::collections::BTreeMap<u64, Vec<f64>>> = vec![Default::default(); worlds.len()];
-        for k in 0..n {
-            let g = self.cost_label(k);
+        for (i, &k) in series.points.iter().enumerate() {
+            let g = self.point_label(k);
             let value = |arm: &str, world: &str, seed: u64| {
                 rows.iter()
                     .find(|r| r.group == g && r.record.arm == arm && r.record.run.world == world && r.record.run.seed == seed)
@@ -358,41 +444,47 @@ impl FrontierSpec {
                     (Some(x), Some(y)) => x - y,
                     _ => f64::NAN,
                 };
-                by[w].entry(r.record.run.seed).or_insert_with(|| vec![f64::NAN; n])[k] = d;
+                by[w].entry(r.record.run.seed).or_insert_with(|| vec![f64::NAN; n])[i] = d;
             }
         }
         (worlds, by.into_iter().map(|m| m.into_values().collect()).collect())
     }
 
-    /// The break-even of `a − b` in `metric` with its bootstrap interval (seeds resampled within
-    /// each world, see [`super::break_even_ci`]): pooled over the worlds, then per world.
+    /// The break-even of `a − b` in `metric` along `series` with its bootstrap interval (seeds
+    /// resampled within each world, see [`super::break_even_ci`]): pooled over the worlds, then
+    /// per world.
     pub fn break_even_intervals(
         &self,
         records: &[FrontierRecord],
         a: &str,
         b: &str,
         metric: &str,
+        series: &FrontierSeries,
     ) -> (Option<BreakEvenCi>, Vec<(String, Option<BreakEvenCi>)>) {
         let Some(m) = FRONTIER_METRICS.iter().find(|m| m.name == metric) else { return (None, Vec::new()) };
-        let (worlds, diffs) = self.paired_differences(records, a, b, metric);
+        let (worlds, diffs) = self.paired_differences(records, a, b, metric, series);
+        let xs = self.xs(series);
         let ci = |d: &[Vec<Vec<f64>>]| {
             let d: Vec<Vec<Vec<f64>>> = d.iter().filter(|w| !w.is_empty()).cloned().collect();
-            break_even_ci(&self.costs_s, &d, m.better, BOOTSTRAP_REPLICATES, BOOTSTRAP_SEED)
+            break_even_ci(&xs, &d, m.better, BOOTSTRAP_REPLICATES, BOOTSTRAP_SEED)
         };
         let pooled = ci(&diffs);
         let per = worlds.into_iter().zip(&diffs).map(|(w, d)| (w, ci(std::slice::from_ref(d)))).collect();
         (pooled, per)
     }
 
-    /// The summary of `metric` for `arm` at every cost point (worlds pooled).
-    pub fn arm_curve(&self, records: &[FrontierRecord], arm: &str, metric: &str) -> Vec<(f64, Summary)> {
+    /// The summary of `metric` for `arm` at every point of `series` (worlds pooled).
+    pub fn arm_curve(&self, records: &[FrontierRecord], arm: &str, metric: &str, series: &FrontierSeries) -> Vec<(f64, Summary)> {
         let Some(m) = FRONTIER_METRICS.iter().find(|m| m.name == metric) else { return Vec::new() };
         let rows = self.rows(records);
-        (0..self.costs_s.len())
+        series
+            .points
+            .iter()
+            .copied()
             .filter_map(|k| {
-                let g = self.cost_label(k);
+                let g = self.point_label(k);
                 let v: Vec<Option<f64>> = rows.iter().filter(|r| r.group == g && r.record.arm == arm).map(|r| (m.value)(r)).collect();
-                Summary::of_options(&v, m.bounds).map(|s| (self.costs_s[k], s))
+                Summary::of_options(&v, m.bounds).map(|s| (self.point_x(k), s))
             })
             .collect()
     }
@@ -522,8 +614,10 @@ impl Experiment for FrontierRun<'_> {
         let setup = &self.setups[job.world];
         let mut cfg = world.planner_config();
         cfg.kind = arm.planner;
-        let mut planner = setup.planner_with(&cfg).map_err(err)?;
-        let opts = MissionOptions { seed: job.seed, coverage: spec.coverage, planning: Some(spec.clock(job)), ..MissionOptions::default() };
+        let clock = spec.clock(job)?;
+        // The anytime budget, if any, becomes the search's iteration count.
+        let mut planner = setup.planner_with_clock(&cfg, &clock).map_err(err)?;
+        let opts = MissionOptions { seed: job.seed, coverage: spec.coverage, planning: Some(clock), ..MissionOptions::default() };
         let report = setup.fly(planner.as_mut(), &opts, &mut ()).map_err(err)?;
         let job3d = super::mission3d::Job3d {
             world: job.world,
@@ -534,7 +628,17 @@ impl Experiment for FrontierRun<'_> {
         };
         let mut run = Run3dRecord::from_report(index, &job3d, label, &report, false);
         run.arm = arm.label();
-        Ok(FrontierRecord { job: index, cost: job.cost, cost_s: job.cost.map(|k| spec.costs_s[k]), arm: arm.label(), run })
+        let anytime = spec.anytime.is_some();
+        Ok(FrontierRecord {
+            job: index,
+            cost: job.cost,
+            cost_s: job.cost.filter(|_| !anytime).map(|k| spec.costs_s[k]),
+            arm: arm.label(),
+            platform: job.cost.and_then(|k| spec.point_platform(k)).map(str::to_string),
+            budget_s: job.cost.filter(|_| anytime).map(|k| spec.point_x(k)),
+            iterations_run: report.tree_reuse().simulations_run,
+            run,
+        })
     }
 }
 
@@ -559,10 +663,19 @@ pub struct FrontierRecord {
     pub job: usize,
     /// Cost point index (None: an arm that does not search, standing for every point).
     pub cost: Option<usize>,
-    /// Cost per reference search, seconds (None as above).
+    /// Cost per reference search, seconds (None as above, and on the anytime axis).
     pub cost_s: Option<f64>,
     /// Arm label.
     pub arm: String,
+    /// The platform of the anytime point (None on the cost axis and for arms that do not search).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform: Option<String>,
+    /// Search seconds per decision of the anytime point (None as above).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub budget_s: Option<f64>,
+    /// Search iterations the mission's planner calls actually ran, all calls together.
+    #[serde(default)]
+    pub iterations_run: u64,
     /// The mission's record.
     pub run: Run3dRecord,
 }
@@ -575,9 +688,10 @@ impl Record for FrontierRecord {
         self.run.fingerprint
     }
     fn describe(&self) -> String {
-        match self.cost_s {
-            Some(c) => format!("{} on {} at {c} s, seed {}", self.arm, self.run.world, self.run.seed),
-            None => format!("{} on {}, seed {}", self.arm, self.run.world, self.run.seed),
+        match (self.cost_s, &self.platform, self.budget_s) {
+            (Some(c), _, _) => format!("{} on {} at {c} s, seed {}", self.arm, self.run.world, self.run.seed),
+            (None, Some(p), Some(b)) => format!("{} on {} with {b} s per decision on {p}, seed {}", self.arm, self.run.world, self.run.seed),
+            _ => format!("{} on {}, seed {}", self.arm, self.run.world, self.run.seed),
         }
     }
     fn without_timing(&self) -> Self {

@@ -11,12 +11,14 @@
 //! [`engine`] runs any [`engine::Experiment`]; [`table`] turns any [`table::Comparable`]
 //! records into one table of numbers with the statistics of [`crate::metrics::stats`].
 //! [`grid2d`] (the paper's sweep and planner comparison on the 2D surrogate), [`mission3d`]
-//! (whole 3D missions scored on COP metrics), [`frontier`] (the latency frontier) and [`soak`]
+//! (whole 3D missions scored on COP metrics), [`frontier`] (the latency frontier, with its
+//! [`anytime`] axis) and [`soak`]
 //! (random worlds, invariant counts) supply only their jobs, records and metric lists; every
 //! spec takes its seeds and shard from [`seeds::Seeds`]. The [`ExperimentSpec`] / [`Outcome`]
 //! pair is what an experiment folder holds; its Markdown and CSV files are written by the
 //! report layer of the `sarbox` crate (this crate keeps numbers, not their formatting).
 
+pub mod anytime;
 pub mod break_even_ci;
 pub mod engine;
 pub mod frontier;
