@@ -58,12 +58,25 @@ impl XAxis {
     /// Plot coordinates to a tick label.
     fn label(&self, v: f64) -> String {
         if self.log {
-            let x = 10f64.powf(v);
-            let digits = (-x.log10().floor()).max(0.0) as usize;
-            format!("{x:.digits$}")
+            significant(10f64.powf(v))
         } else {
             format!("{v}")
         }
+    }
+}
+
+/// `x` to two significant digits (log-axis ticks fall between round numbers: 0.16, 0.25, 2.5).
+fn significant(x: f64) -> String {
+    if !(x.is_finite() && x > 0.0) {
+        return format!("{x}");
+    }
+    let digits = (1.0 - x.log10().floor()).max(0.0) as usize;
+    let rounded = format!("{x:.digits$}").parse::<f64>().unwrap_or(x);
+    if digits == 0 {
+        let scale = 10f64.powf(x.log10().floor() - 1.0);
+        format!("{:.0}", (x / scale).round() * scale)
+    } else {
+        format!("{rounded:.digits$}")
     }
 }
 
@@ -87,7 +100,6 @@ fn pci_of(p: &Paired) -> Option<(f64, f64, f64)> {
     Some(p.ci95.map_or((m, m, m), |c| (m, c.lo, c.hi)))
 }
 
-#[allow(clippy::too_many_arguments)]
 fn draw_arm_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     spec: &FrontierSpec,
@@ -268,7 +280,7 @@ where
         .y_label_area_size(60)
         .build_cartesian_2d(x.lo..x.hi, lo..hi)?;
     let xfmt = |v: &f64| x.label(*v);
-    let yfmt = |v: &f64| format!("{:.0}", 10f64.powf(*v));
+    let yfmt = |v: &f64| significant(10f64.powf(*v));
     chart
         .configure_mesh()
         .x_desc(x.desc)
@@ -280,7 +292,8 @@ where
         .draw()?;
     let grey = RGBColor(90, 90, 90);
     chart.draw_series(DashedLineSeries::new(vec![(x.lo, reference), (x.hi, reference)], 6, 4, grey.stroke_width(1)))?;
-    chart.draw_series(std::iter::once(Text::new(format!("{} iterations", spec.reference_iterations), (x.lo, reference), font(12).color(&grey))))?;
+    let label_at = x.hi - 0.3 * (x.hi - x.lo);
+    chart.draw_series(std::iter::once(Text::new(format!("{} iterations", spec.reference_iterations), (label_at, reference), font(12).color(&grey))))?;
     for (k, (name, c)) in curves.iter().enumerate() {
         let col = SERIES[(k + 3) % SERIES.len()];
         let flown = series.platform.as_deref() == Some(*name);
@@ -367,4 +380,18 @@ pub fn frontier_figure(base: &Path, result: &Results<FrontierSpec, FrontierRecor
         out.extend(render_both!(&path, (1500, 1100), draw_frontier(result, series))?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::significant;
+
+    #[test]
+    fn log_ticks_read_to_two_significant_digits() {
+        assert_eq!(significant(0.158_489), "0.16");
+        assert_eq!(significant(2.511_886), "2.5");
+        assert_eq!(significant(0.05), "0.050");
+        assert_eq!(significant(316_227.8), "320000");
+        assert_eq!(significant(31.62), "32");
+    }
 }
