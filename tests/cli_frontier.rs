@@ -103,7 +103,10 @@ fn the_anytime_axis_buys_iterations_by_budget_and_platform() {
     let out = sarbox(tmp.path(), &args);
     ok(&out);
     let md = String::from_utf8_lossy(&out.stdout);
-    assert!(md.contains("Anytime frontier") && md.contains("## Platform python-paper") && md.contains("| Budget per decision (s) |"), "{md}");
+    assert!(
+        md.contains("Anytime frontier") && md.contains("## Platform python-paper") && md.contains("| Budget per decision (s) |"),
+        "{md}"
+    );
     assert!(md.contains("Break-even in seconds per decision"), "{md}");
     let dir = tmp.path().join("a");
     for f in ["frontier-companion.png", "frontier-python-paper.svg", "records.csv"] {

@@ -7,7 +7,9 @@ use super::*;
 use sarbox_sim::clock::PLATFORMS;
 use sarbox_sim::experiments::Results;
 use sarbox_sim::experiments::anytime::{budget_for_iterations, iterations_in_budget};
-use sarbox_sim::experiments::frontier::{BreakEven, FRONTIER_METRICS, FrontierArm, FrontierRecord, FrontierSeries, FrontierSpec, break_even};
+use sarbox_sim::experiments::frontier::{
+    BreakEven, FRONTIER_METRICS, FrontierArm, FrontierRecord, FrontierSeries, FrontierSpec, break_even,
+};
 use sarbox_sim::metrics::stats::{Paired, Summary};
 
 fn range_of(vals: impl Iterator<Item = (f64, f64)>, floor: Option<f64>, ceil: Option<f64>) -> (f64, f64) {
@@ -57,11 +59,7 @@ impl XAxis {
     }
     /// Plot coordinates to a tick label.
     fn label(&self, v: f64) -> String {
-        if self.log {
-            significant(10f64.powf(v))
-        } else {
-            format!("{v}")
-        }
+        if self.log { significant(10f64.powf(v)) } else { format!("{v}") }
     }
 }
 
@@ -216,7 +214,8 @@ where
     chart.draw_series(std::iter::once(PathElement::new(vec![(x.lo, 0.0), (x.hi, 0.0)], BLACK.stroke_width(1))))?;
     for (k, ((a, b), curve)) in pairs.iter().zip(&curves).enumerate() {
         let c = SERIES[(k + 3) % SERIES.len()];
-        let band: Vec<(f64, f64, f64, f64)> = curve.iter().filter_map(|(c, p)| pci_of(p).map(|(m, lo, hi)| (x.at(*c), m, lo, hi))).collect();
+        let band: Vec<(f64, f64, f64, f64)> =
+            curve.iter().filter_map(|(c, p)| pci_of(p).map(|(m, lo, hi)| (x.at(*c), m, lo, hi))).collect();
         if band.len() >= 2 {
             let mut poly: Vec<(f64, f64)> = band.iter().map(|p| (p.0, p.3)).collect();
             poly.extend(band.iter().rev().map(|p| (p.0, p.2)));
@@ -272,7 +271,11 @@ where
     };
     let curves: Vec<(&str, Vec<(f64, f64)>)> = PLATFORMS.iter().map(|p| (p.name, curve(p.name))).collect();
     let reference = f64::from(spec.reference_iterations).log10();
-    let (lo, hi) = range_of(curves.iter().flat_map(|(_, c)| c.iter().map(|p| (p.1, p.1))).chain(std::iter::once((reference, reference))), Some(0.0), None);
+    let (lo, hi) = range_of(
+        curves.iter().flat_map(|(_, c)| c.iter().map(|p| (p.1, p.1))).chain(std::iter::once((reference, reference))),
+        Some(0.0),
+        None,
+    );
     let mut chart = ChartBuilder::on(area)
         .caption("Search iterations per decision on each platform (log-log)", font(17))
         .margin(14)
@@ -293,7 +296,11 @@ where
     let grey = RGBColor(90, 90, 90);
     chart.draw_series(DashedLineSeries::new(vec![(x.lo, reference), (x.hi, reference)], 6, 4, grey.stroke_width(1)))?;
     let label_at = x.hi - 0.3 * (x.hi - x.lo);
-    chart.draw_series(std::iter::once(Text::new(format!("{} iterations", spec.reference_iterations), (label_at, reference), font(12).color(&grey))))?;
+    chart.draw_series(std::iter::once(Text::new(
+        format!("{} iterations", spec.reference_iterations),
+        (label_at, reference),
+        font(12).color(&grey),
+    )))?;
     for (k, (name, c)) in curves.iter().enumerate() {
         let col = SERIES[(k + 3) % SERIES.len()];
         let flown = series.platform.as_deref() == Some(*name);

@@ -229,13 +229,18 @@ struct FrontierPrefix<'a> {
 
 /// Frontier runs as CSV: the arm and cost point, then the 3D record's columns.
 pub fn frontier_records_csv(records: &[FrontierRecord]) -> String {
-    write_rows(records.iter().map(|r| (FrontierPrefix {
-            arm: &r.arm,
-            cost_s: Fixed(r.cost_s),
-            platform: r.platform.as_deref().unwrap_or(""),
-            budget_s: Fixed(r.budget_s),
-            iterations_run: r.iterations_run,
-        }, Run3dRow::from(&r.run))))
+    write_rows(records.iter().map(|r| {
+        (
+            FrontierPrefix {
+                arm: &r.arm,
+                cost_s: Fixed(r.cost_s),
+                platform: r.platform.as_deref().unwrap_or(""),
+                budget_s: Fixed(r.budget_s),
+                iterations_run: r.iterations_run,
+            },
+            Run3dRow::from(&r.run),
+        )
+    }))
 }
 
 /// One line of `curves.csv`: a run's values at one whole second.

@@ -4,9 +4,11 @@
 use super::cells::{fmt_paired, fmt_summary};
 use sarbox_planner::PlannerKind;
 use sarbox_sim::experiments::Results;
-use sarbox_sim::experiments::break_even_ci::{BOOTSTRAP_REPLICATES, BreakEvenCi, Crossing};
 use sarbox_sim::experiments::anytime::{budget_for_iterations, iterations_in_budget};
-use sarbox_sim::experiments::frontier::{BreakEven, FRONTIER_METRICS, FrontierArm, FrontierRecord, FrontierSeries, FrontierSpec, break_even};
+use sarbox_sim::experiments::break_even_ci::{BOOTSTRAP_REPLICATES, BreakEvenCi, Crossing};
+use sarbox_sim::experiments::frontier::{
+    BreakEven, FRONTIER_METRICS, FrontierArm, FrontierRecord, FrontierSeries, FrontierSpec, break_even,
+};
 use sarbox_sim::experiments::table::Better;
 use sarbox_sim::metrics::stats::{Paired, Summary};
 use std::fmt::Write as _;
@@ -33,18 +35,18 @@ pub fn markdown(r: &Results<FrontierSpec, FrontierRecord>) -> String {
         );
     } else {
         let _ = writeln!(
-        s,
-        "Latency frontier (sarbox {}; worlds {}; {} seed(s) per world, arm and cost point, seed {}..). \
+            s,
+            "Latency frontier (sarbox {}; worlds {}; {} seed(s) per world, arm and cost point, seed {}..). \
          Cost = mission seconds one {}-iteration search costs (modelled clock: per iteration cost/{}, per call {} s); \
          the drone hovers, camera on, while it plans. Lawnmower and Greedy do no search. \
          Pairs: same world and seed. Latency counts a never-reported target at the time limit.\n",
-        r.version,
-        worlds.join(", "),
-        spec.seeds.count,
-        spec.seeds.base,
-        spec.reference_iterations,
-        spec.reference_iterations,
-        spec.per_call_s
+            r.version,
+            worlds.join(", "),
+            spec.seeds.count,
+            spec.seeds.base,
+            spec.reference_iterations,
+            spec.reference_iterations,
+            spec.per_call_s
         );
     }
     let arms: Vec<String> = spec.arms.iter().map(FrontierArm::label).collect();
@@ -63,7 +65,13 @@ fn x_name(series: &FrontierSeries) -> &'static str {
 }
 
 /// The tables of one series (the cost axis, or one platform of the anytime axis).
-fn series_report(spec: &FrontierSpec, records: &[FrontierRecord], arms: &[String], pairs: &[(String, String)], series: &FrontierSeries) -> String {
+fn series_report(
+    spec: &FrontierSpec,
+    records: &[FrontierRecord],
+    arms: &[String],
+    pairs: &[(String, String)],
+    series: &FrontierSeries,
+) -> String {
     let mut s = String::new();
     let xs = spec.xs(series);
     if let Some(p) = &series.platform {
@@ -120,7 +128,11 @@ fn series_report(spec: &FrontierSpec, records: &[FrontierRecord], arms: &[String
         s.push('\n');
         let unit = if series.platform.is_some() { "s per decision" } else { "s per search" };
         for ((a, b), d) in pairs.iter().zip(&diffs) {
-            let _ = writeln!(s, "- {a} − {b}: {}", describe_break_even(&break_even(d, m.better), m.better, m.label).replace("s per search", unit));
+            let _ = writeln!(
+                s,
+                "- {a} − {b}: {}",
+                describe_break_even(&break_even(d, m.better), m.better, m.label).replace("s per search", unit)
+            );
         }
         s.push('\n');
         if name == "latency_mean_s" {
@@ -149,7 +161,13 @@ pub fn fmt_break_even(ci: &Option<BreakEvenCi>, costs: &[f64]) -> String {
 }
 
 /// The break-even of each headline pair with its 95% bootstrap interval, pooled and per world.
-fn break_even_table(spec: &FrontierSpec, records: &[FrontierRecord], pairs: &[(String, String)], metric: &str, series: &FrontierSeries) -> String {
+fn break_even_table(
+    spec: &FrontierSpec,
+    records: &[FrontierRecord],
+    pairs: &[(String, String)],
+    metric: &str,
+    series: &FrontierSeries,
+) -> String {
     let mut s = String::new();
     let xs = spec.xs(series);
     let (unit, what) = if series.platform.is_some() { ("decision", "budget") } else { ("search", "cost") };

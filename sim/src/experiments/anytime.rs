@@ -35,10 +35,7 @@ pub struct AnytimePoint {
 impl AnytimeAxis {
     /// Every point, platform-major: `platforms[p]` at `budgets_s[b]` is point `p x budgets + b`.
     pub fn points(&self) -> Vec<AnytimePoint> {
-        self.platforms
-            .iter()
-            .flat_map(|p| self.budgets_s.iter().map(move |b| AnytimePoint { platform: p.clone(), budget_s: *b }))
-            .collect()
+        self.platforms.iter().flat_map(|p| self.budgets_s.iter().map(move |b| AnytimePoint { platform: p.clone(), budget_s: *b })).collect()
     }
 
     /// Checks the platform names and the budgets, naming the bad field.
@@ -50,7 +47,10 @@ impl AnytimeAxis {
         for (i, p) in self.platforms.iter().enumerate() {
             if platform(p).is_none() {
                 let known: Vec<&str> = PLATFORMS.iter().map(|p| p.name).collect();
-                return Err(err(format!("anytime.platforms[{i}]"), format!("no platform named {p:?}; the platforms are {}", known.join(", "))));
+                return Err(err(
+                    format!("anytime.platforms[{i}]"),
+                    format!("no platform named {p:?}; the platforms are {}", known.join(", ")),
+                ));
             }
             if self.platforms[..i].contains(p) {
                 return Err(err("anytime.platforms".into(), format!("{p} is listed twice")));
@@ -75,7 +75,8 @@ impl AnytimePoint {
     /// The clock of a searching arm at this point: the platform's profile with the budget.
     pub fn clock(&self, plan_while_flying: bool, start: PlanAheadStart) -> Result<PlanningClock, ExperimentError> {
         let bad = |e: crate::clock::ClockError| ExperimentError::spec("anytime", e.to_string());
-        let clock = PlanningClock::new(&PlanningCost::Platform(self.platform.clone()), plan_while_flying, Some(self.budget_s)).map_err(bad)?;
+        let clock =
+            PlanningClock::new(&PlanningCost::Platform(self.platform.clone()), plan_while_flying, Some(self.budget_s)).map_err(bad)?;
         Ok(clock.with_plan_ahead_start(start))
     }
 

@@ -690,7 +690,9 @@ impl Record for FrontierRecord {
     fn describe(&self) -> String {
         match (self.cost_s, &self.platform, self.budget_s) {
             (Some(c), _, _) => format!("{} on {} at {c} s, seed {}", self.arm, self.run.world, self.run.seed),
-            (None, Some(p), Some(b)) => format!("{} on {} with {b} s per decision on {p}, seed {}", self.arm, self.run.world, self.run.seed),
+            (None, Some(p), Some(b)) => {
+                format!("{} on {} with {b} s per decision on {p}, seed {}", self.arm, self.run.world, self.run.seed)
+            }
             _ => format!("{} on {}, seed {}", self.arm, self.run.world, self.run.seed),
         }
     }
