@@ -22,6 +22,7 @@ pub mod reuse;
 pub mod rollout;
 pub mod search_pomdp;
 pub mod shrinking;
+pub mod team;
 
 pub use airspace::{Airspace, ObstacleRaster, RasterAirspace};
 pub use baselines::{Greedy, Lawnmower};
@@ -35,3 +36,4 @@ pub use planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
 pub use pomcp::{Pomcp, PomcpConfig, Pomdp, SearchStats, Step};
 pub use rollout::DistanceCache;
 pub use shrinking::{ShrinkingPomcp, build_planner, build_planner_sharing};
+pub use team::{StripAxis, StripLawnmower, TeamPlannerKind};

@@ -190,8 +190,9 @@ pub struct Mission<'a> {
     nav: Navigator,
     /// The judge of every step: rapier's collision pipeline over the swept motion.
     referee: RapierReferee,
-    /// Camera, perception, world model and COP: the sensing half, shared with [`SearchSession`](super::SearchSession).
-    observer: Observer,
+    /// Camera, perception, world model and COP: the sensing half, shared with [`SearchSession`](super::SearchSession)
+    /// (a team's drones take turns holding the one fused world model in it).
+    pub(super) observer: Observer,
     planner_rng: SimRng,
     visited: Vec<bool>,
     /// The visited cells a plan searched while flying assumes (the leg's cell counted).
@@ -236,29 +237,36 @@ pub struct Mission<'a> {
 
 impl<'a> Mission<'a> {
     pub(super) fn borrowed(setup: &'a MissionSetup, opts: &MissionOptions) -> Result<Self, MissionError> {
-        Self::new(Held::Borrowed(setup), opts)
+        let start = (setup.start, setup.world.start.heading_deg.to_radians());
+        Self::new(Held::Borrowed(setup), opts, start)
+    }
+
+    /// A mission whose drone takes off from `start` heading `yaw_rad` (a team's drone).
+    pub(super) fn borrowed_at(setup: &'a MissionSetup, opts: &MissionOptions, start: Point3, yaw_rad: f64) -> Result<Self, MissionError> {
+        Self::new(Held::Borrowed(setup), opts, (start, yaw_rad))
     }
 
     pub(super) fn shared(setup: Arc<MissionSetup>, opts: &MissionOptions) -> Result<Mission<'static>, MissionError> {
-        Mission::new(Held::Shared(setup), opts)
+        let start = (setup.start, setup.world.start.heading_deg.to_radians());
+        Mission::new(Held::Shared(setup), opts, start)
     }
 
-    fn new(setup: Held<'a, MissionSetup>, opts: &MissionOptions) -> Result<Self, MissionError> {
+    fn new(setup: Held<'a, MissionSetup>, opts: &MissionOptions, (start, yaw_rad): (Point3, f64)) -> Result<Self, MissionError> {
         let w = &setup.world;
-        let mut quad = Quadrotor::new(setup.start, w.start.heading_deg.to_radians(), setup.limits)?;
+        let mut quad = Quadrotor::new(start, yaw_rad, setup.limits)?;
         let wind = w.wind.as_ref().map(|spec| WindField::new(spec, seed::rng(opts.seed, Stream::Gusts)));
         // Hovering at take-off already in that wind.
         quad.trim_for_wind(wind.as_ref().map_or(Vector3::zeros(), WindField::velocity));
         let nav = Navigator::new(setup.limits, setup.navigator)?;
         let mut visited = vec![false; setup.grid.len()];
-        if let Some(c) = setup.grid.cell_of(setup.start.xy()) {
+        if let Some(c) = setup.grid.cell_of(start.xy()) {
             visited[setup.grid.index(c)] = true;
         }
         Ok(Self {
             fallback: Lawnmower::new(setup.fallback.clone()),
             quad,
             nav,
-            referee: RapierReferee::new(w, &setup.scene, setup.start),
+            referee: RapierReferee::new(w, &setup.scene, start),
             observer: Observer::new(&setup, opts),
             planner_rng: seed::rng(opts.seed, Stream::Planner),
             predicted_visited: visited.clone(),

@@ -18,6 +18,8 @@
 //!                                      ProgressSink drives a progress display
 //!   Mission::run(planner, sink)        the shortest driver: ask the planner at every Decide
 //!
+//! TeamMission (team.rs)          K drones, each a Mission, one fused world model; the separation
+//!                                referee (team_referee.rs) judges every pair every step
 //! SearchSession (session.rs)     the same sensing (observer.rs) and decisions for a drone flown
 //!                                from outside (a MAVLink vehicle): observe_at(pose, t), next_plan
 //! ```
@@ -40,6 +42,8 @@ mod report;
 mod session;
 mod setup;
 mod start;
+mod team;
+mod team_referee;
 mod tracking;
 
 pub use crate::clock::{PlanningClock, PlanningCost};
@@ -56,6 +60,8 @@ pub use report::{FlightView, MAX_DISAGREEMENTS, MissionReport, PlanningSummary, 
 pub use session::{SearchSession, SessionEpoch};
 pub use setup::{MissionOptions, MissionSetup};
 pub use start::{BoxedIn, BoxedInReason, StartCheck, ZoneExit};
+pub use team::{TeamError, TeamMission, TeamOptions, TeamReport, drone_seed, team_planners, team_starts};
+pub use team_referee::{SeparationBreach, SeparationReferee, closest_approach};
 pub use tracking::{CrossTrack, distance_to_segment};
 
 use crate::world::World;

@@ -43,6 +43,15 @@ impl Observer {
         }
     }
 
+    /// Exchanges the fused half (world model, COP and its report ids) with `other`'s, keeping
+    /// each one's camera, frame clock and perception stream: a team's drones take turns holding
+    /// the one world model every camera feeds.
+    pub(super) fn swap_fused(&mut self, other: &mut Observer) {
+        std::mem::swap(&mut self.wm, &mut other.wm);
+        std::mem::swap(&mut self.cop, &mut other.cop);
+        std::mem::swap(&mut self.cop_ids, &mut other.cop_ids);
+    }
+
     /// Mission time of the next camera frame, seconds.
     pub(super) fn next_frame_s(&self) -> f64 {
         self.next_frame

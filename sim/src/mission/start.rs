@@ -153,7 +153,18 @@ impl MissionSetup {
     /// Checks that the drone can leave its start and reach the map (see the module doc of
     /// `mission/start.rs`); the same check for every front end.
     pub fn check_start(&self) -> Result<StartCheck, BoxedIn> {
-        self.judge_start(true).map(|c| c.expect("a full start check reports its coverage"))
+        self.check_start_at(self.start)
+    }
+
+    /// [`check_start`](Self::check_start) for a drone taking off from `start` (a team's drone;
+    /// at the search altitude) instead of the world's start.
+    pub fn check_start_at(&self, start: Point3) -> Result<StartCheck, BoxedIn> {
+        self.judge_start(start, true).map(|c| c.expect("a full start check reports its coverage"))
+    }
+
+    /// [`start_can_leave`](Self::start_can_leave) for a drone taking off from `start`.
+    pub fn start_can_leave_at(&self, start: Point3) -> Result<(), BoxedIn> {
+        self.judge_start(start, false).map(|_| ())
     }
 
     /// The verdict of [`check_start`](Self::check_start) alone: the same questions, but the
@@ -161,18 +172,18 @@ impl MissionSetup {
     /// filling the whole map, so it is cheap on large maps (the importer tries candidate starts
     /// with it).
     pub fn start_can_leave(&self) -> Result<(), BoxedIn> {
-        self.judge_start(false).map(|_| ())
+        self.start_can_leave_at(self.start)
     }
 
     /// The start check; with `coverage`, the whole reachable map is measured too.
-    fn judge_start(&self, coverage: bool) -> Result<Option<StartCheck>, BoxedIn> {
+    fn judge_start(&self, start: Point3, coverage: bool) -> Result<Option<StartCheck>, BoxedIn> {
         let grid = &self.grid;
-        let Some(here) = grid.cell_of(self.start.xy()) else { return Err(BoxedIn { cell: None, reason: BoxedInReason::OutsideMap }) };
+        let Some(here) = grid.cell_of(start.xy()) else { return Err(BoxedIn { cell: None, reason: BoxedInReason::OutsideMap }) };
         let boxed = |reason| BoxedIn { cell: Some(here), reason };
         let mut nav = Navigator::new(self.limits, self.navigator).map_err(|_| boxed(BoxedInReason::NavigatorBlocked { tried: 0 }))?;
         let layers = Layers::build(self, &mut nav);
-        let zone_exits = self.zone_exits(&layers).map_err(boxed)?;
-        if let Err(why) = self.first_leg(here, &mut nav) {
+        let zone_exits = self.zone_exits(start, &layers).map_err(boxed)?;
+        if let Err(why) = self.first_leg(here, start, &mut nav) {
             // Over the take-off of a zone about to open, the first leg is its way out.
             return Err(boxed(match zone_exits.first() {
                 Some(z) => BoxedInReason::CannotLeaveZone { zone: z.zone.clone(), opens_at_s: z.opens_at_s, exit_s: Some(z.exit_s) },
@@ -183,14 +194,14 @@ impl MissionSetup {
         let has_far_cells = (0..grid.n).any(|i| (0..grid.n).any(|j| Cell::new(i, j).chebyshev(here) >= 2));
         if !coverage {
             // Stop at the first reachable pixel beyond the start cell's neighbours: `beyond` below.
-            let (reach, found) = layers.flood_until(self.start, |node| layers.cell_of(node).chebyshev(here) >= 2);
+            let (reach, found) = layers.flood_until(start, |node| layers.cell_of(node).chebyshev(here) >= 2);
             if !found && has_far_cells {
                 let (reachable_cells, _, _) = layers.coverage(&reach, here);
                 return Err(boxed(BoxedInReason::Enclosed { reachable_cells, total_cells }));
             }
             return Ok(None);
         }
-        let (reach, _) = layers.flood_until(self.start, |_| false);
+        let (reach, _) = layers.flood_until(start, |_| false);
         let (reachable_cells, reachable_share, beyond) = layers.coverage(&reach, here);
         if !beyond && has_far_cells {
             return Err(boxed(BoxedInReason::Enclosed { reachable_cells, total_cells }));
@@ -199,18 +210,18 @@ impl MissionSetup {
     }
 
     /// The mission's first leg: to a neighbouring cell's valid position, else the fallback's step aside.
-    fn first_leg(&self, here: Cell, nav: &mut Navigator) -> Result<(), BoxedInReason> {
+    fn first_leg(&self, here: Cell, start: Point3, nav: &mut Navigator) -> Result<(), BoxedInReason> {
         let cells = CellAirspace::compute(&self.scene, &self.grid, &self.world.height_params(), 0.0);
         let mut tried = 0;
         for m in Move::ALL {
             let Some(c) = self.grid.step(here, m) else { continue };
-            let Some(wp) = cells.waypoint(c, self.start.xy()) else { continue };
+            let Some(wp) = cells.waypoint(c, start.xy()) else { continue };
             tried += 1;
-            if nav.plan(&self.scene, self.start, wp, 0.0).is_ok() {
+            if nav.plan(&self.scene, start, wp, 0.0).is_ok() {
                 return Ok(());
             }
         }
-        if refuge(&self.scene, nav, &self.grid, self.start, 0.0).is_some() {
+        if refuge(&self.scene, nav, &self.grid, start, 0.0).is_some() {
             return Ok(());
         }
         Err(if tried == 0 { BoxedInReason::NoFreeNeighbour } else { BoxedInReason::NavigatorBlocked { tried } })
@@ -218,7 +229,7 @@ impl MissionSetup {
 
     /// The no-fly zones over the take-off that open during the mission, each with its shortest
     /// way out; refused when the drone cannot be out before one opens.
-    fn zone_exits(&self, layers: &Layers) -> Result<Vec<ZoneExit>, BoxedInReason> {
+    fn zone_exits(&self, start: Point3, layers: &Layers) -> Result<Vec<ZoneExit>, BoxedInReason> {
         let limit = self.world.mission.time_limit_s;
         let mut out = Vec::new();
         for (k, v) in self.scene.no_fly().iter().enumerate() {
@@ -226,11 +237,11 @@ impl MissionSetup {
                 continue;
             }
             let only = ActiveSet::of([k]);
-            if self.scene.is_free_with(self.start, &only, 0.0) {
+            if self.scene.is_free_with(start, &only, 0.0) {
                 continue;
             }
             let opens_at_s = v.no_earlier_than_s.unwrap_or(0.0);
-            let exit_m = layers.shortest_exit(self.start, |p| self.scene.is_free_with(p, &only, 0.0));
+            let exit_m = layers.shortest_exit(start, |p| self.scene.is_free_with(p, &only, 0.0));
             let Some(exit_m) = exit_m else {
                 return Err(BoxedInReason::CannotLeaveZone { zone: v.name.clone(), opens_at_s, exit_s: None });
             };

@@ -194,6 +194,14 @@ pub struct MissionSpec {
     /// the clearance from the ceiling as from every obstacle).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ceiling_m: Option<f64>,
+    /// Least distance between the centres of two drones of a team, metres (None =
+    /// [`DEFAULT_SEPARATION_M`]); a team's referee reports every closer approach as a breach.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub separation_m: Option<f64>,
+    /// The take-off poses of a team, one per drone (at most [`MAX_DRONES`]); empty = one drone
+    /// at `start`, or the starts a team of `--drones K` spreads along the launch edge.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub drones: Vec<Start>,
 }
 
 impl MissionSpec {
@@ -201,7 +209,18 @@ impl MissionSpec {
     pub fn ceiling(&self) -> f64 {
         self.ceiling_m.unwrap_or(self.h_max_m + self.clearance_m)
     }
+    /// The team's least separation, metres: `separation_m`, or [`DEFAULT_SEPARATION_M`] when unset.
+    pub fn separation(&self) -> f64 {
+        self.separation_m.unwrap_or(DEFAULT_SEPARATION_M)
+    }
 }
+
+/// Default [`MissionSpec::separation_m`], metres: two GNSS errors (1-3 m each) apart, so two
+/// drones that each think they keep half of it do not touch.
+pub const DEFAULT_SEPARATION_M: f64 = 5.0;
+
+/// Most drones a team may fly.
+pub const MAX_DRONES: usize = 8;
 
 /// Default [`MissionSpec::clearance_m`], metres: about a consumer GNSS receiver's horizontal
 /// error (1-3 m, 95 %) with wind and tracking error inside it.
@@ -228,6 +247,8 @@ impl Default for MissionSpec {
             clearance_m: DEFAULT_CLEARANCE_M,
             assumed_perception: None,
             ceiling_m: None,
+            separation_m: None,
+            drones: Vec::new(),
         }
     }
 }

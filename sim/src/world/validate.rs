@@ -208,29 +208,31 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
             }
         }
     }
-    // Start.
-    let start = w.start.position;
-    if v.point("start.position", start) {
+    // Start, and the team's starts: each must be a take-off point a drone can stand on.
+    let takeoff = |v: &mut V, path: &str, start: Point2| {
+        if !v.point(path, start) {
+            return;
+        }
         if size.is_finite() && size > 0.0 && !inside_map(start) {
-            v.err("start.position", format!("({}, {}) is outside the map [0, {size}] x [0, {size}]", start.x, start.y));
+            v.err(path, format!("({}, {}) is outside the map [0, {size}] x [0, {size}]", start.x, start.y));
         }
         let r = if w.quadrotor.radius_m.is_finite() && w.quadrotor.radius_m > 0.0 { w.quadrotor.radius_m } else { 0.0 };
         for &k in &good_buildings {
             let b = &w.buildings[k];
             if in_rotated_rect(start, b.center, b.size, b.yaw_deg, r) {
-                v.err("start.position", format!("is inside buildings[{k}] (or within the drone radius {r} m of it)"));
+                v.err(path, format!("is inside buildings[{k}] (or within the drone radius {r} m of it)"));
             }
         }
         for &k in &good_polygons {
             // Under an overhang too: the drone takes off straight up.
             if w.polygon_buildings[k].distance_xy(start) <= r {
-                v.err("start.position", format!("is inside or under polygon_buildings[{k}] (or within the drone radius {r} m of it)"));
+                v.err(path, format!("is inside or under polygon_buildings[{k}] (or within the drone radius {r} m of it)"));
             }
         }
         if t_ok {
             for (k, t) in w.trees.iter().enumerate() {
                 if t.position.is_finite() && t.trunk_radius_m.is_finite() && distance(&start, &t.position) <= t.trunk_radius_m + r {
-                    v.err("start.position", format!("is inside the trunk of trees[{k}]"));
+                    v.err(path, format!("is inside the trunk of trees[{k}]"));
                 }
             }
         }
@@ -238,11 +240,17 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
             let h = w.mission.h_init_m;
             for (k, z) in w.no_fly.iter().enumerate() {
                 if z.active_at(0.0) && z.z_min_m <= h && z.z_max_m >= 0.0 && z.contains_xy(start) {
-                    v.err("start.position", format!("is inside no-fly zone `{}` (no_fly[{k}]), active at take-off", z.name));
+                    v.err(path, format!("is inside no-fly zone `{}` (no_fly[{k}]), active at take-off", z.name));
                 }
             }
         }
+        };
+    takeoff(&mut v, "start.position", w.start.position);
+    for (k, d) in w.mission.drones.iter().enumerate() {
+        takeoff(&mut v, &format!("mission.drones[{k}].position"), d.position);
+        v.finite(format!("mission.drones[{k}].heading_deg"), d.heading_deg);
     }
+    team(&mut v, w);
     v.finite("start.heading_deg", w.start.heading_deg);
 
     // Vehicles.
@@ -778,5 +786,32 @@ fn planner(v: &mut V, w: &World, grid_ok: bool) {
                 w.map.size_m / MAX_RASTER_SIDE
             ),
         );
+    }
+}
+
+/// The team: how many drones, their separation, and starts that keep it.
+fn team(v: &mut V, w: &World) {
+    let m = &w.mission;
+    if let Some(s) = m.separation_m
+        && !(s.is_finite() && s > 0.0)
+    {
+        v.err("mission.separation_m", format!("is {s} m; must be finite and > 0 (the least distance between two drones of a team)"));
+    }
+    if m.drones.len() > MAX_DRONES {
+        v.err("mission.drones", format!("lists {} drones; a team flies 1 to {}", m.drones.len(), MAX_DRONES));
+    }
+    let sep = m.separation();
+    if sep.is_finite() && sep > 0.0 {
+        for (b, db) in m.drones.iter().enumerate() {
+            for (a, da) in m.drones.iter().enumerate().take(b) {
+                let d = distance(&da.position, &db.position);
+                if d < sep {
+                    v.err(
+                        format!("mission.drones[{b}].position"),
+                        format!("is {d:.2} m from mission.drones[{a}], closer than the separation {sep} m (mission.separation_m)"),
+                    );
+                }
+            }
+        }
     }
 }
