@@ -3,7 +3,7 @@
 
 use sarbox_planner::geom::AtHeight;
 use sarbox_planner::{Cell, Observation, Plan, PlanStep, Planner, PlannerError, PlannerKind, SimRng, TeamPlannerKind};
-use sarbox_sim::mission::{MissionOptions, MissionSetup, TeamMission, TeamOptions, team_starts};
+use sarbox_sim::mission::{MissionOptions, MissionSetup, TeamMission, TeamOptions, altitude_band, team_starts};
 use sarbox_sim::world::{Start, World};
 use std::path::PathBuf;
 
@@ -29,8 +29,8 @@ fn a_team_of_one_flies_the_single_drone_mission_exactly() {
     }
 }
 
-/// Flies every decision straight to one cell.
-struct ToCell(Cell);
+/// Flies every decision straight to one cell's centre at one altitude (whatever the drone's band).
+struct ToCell(Cell, f64);
 
 impl Planner for ToCell {
     fn name(&self) -> &str {
@@ -38,7 +38,7 @@ impl Planner for ToCell {
     }
     fn plan(&mut self, obs: &Observation<'_>, _rng: &mut SimRng) -> Result<Plan, PlannerError> {
         let grid = obs.belief.grid();
-        let waypoint = grid.center(self.0).at_height(obs.position.z);
+        let waypoint = grid.center(self.0).at_height(self.1);
         Ok(Plan { steps: vec![PlanStep { cell: self.0, waypoint }], ..Default::default() })
     }
 }
@@ -59,18 +59,20 @@ fn two_drones_sent_to_one_cell_breach_the_separation_and_it_is_recorded() {
     let setup = MissionSetup::new(&world).unwrap();
     let starts = team_starts(&setup, 2).unwrap();
     assert_eq!(starts.len(), 2);
-    let mut planners: Vec<Box<dyn Planner + Send>> = vec![Box::new(ToCell(Cell::new(5, 5))), Box::new(ToCell(Cell::new(5, 5)))];
+    let h = world.mission.h_init_m;
+    let mut planners: Vec<Box<dyn Planner + Send>> = vec![Box::new(ToCell(Cell::new(1, 0), h)), Box::new(ToCell(Cell::new(1, 0), h))];
     let opts = MissionOptions::default();
     let mut team = TeamMission::new(&setup, &opts, &starts, TeamPlannerKind::Independent, &["to-cell", "to-cell"]).unwrap();
     team.run(&mut planners);
     let report = team.finish();
+
     assert!(!report.separation_breaches.is_empty(), "{:?}", report.separation_breaches);
     let b = &report.separation_breaches[0];
     assert_eq!(b.drones, (0, 1));
     assert!(b.closest_m < 5.0 && b.t_s > 0.0 && b.end_t_s >= b.t_s, "{b:?}");
     assert!(report.violations() >= report.separation_breaches.len());
-    // The same two drones sent to cells far apart keep the separation.
-    let mut planners: Vec<Box<dyn Planner + Send>> = vec![Box::new(ToCell(Cell::new(0, 8))), Box::new(ToCell(Cell::new(9, 8)))];
+    // The same two drones sent to cells far apart (each at the one altitude) keep the separation.
+    let mut planners: Vec<Box<dyn Planner + Send>> = vec![Box::new(ToCell(Cell::new(0, 8), h)), Box::new(ToCell(Cell::new(9, 8), h))];
     let mut team = TeamMission::new(&setup, &opts, &starts, TeamPlannerKind::Independent, &["to-cell", "to-cell"]).unwrap();
     team.run(&mut planners);
     assert!(team.finish().separation_breaches.is_empty());
@@ -86,6 +88,12 @@ fn launch_edge_starts_spread_along_the_nearest_edge_and_keep_the_separation() {
     for (k, (p, _)) in starts.iter().enumerate() {
         // The world's start is at (5, 5): south edge (tie with west goes south), so along x.
         assert!((p.y - world.start.position.y).abs() < 1e-9, "drone {k} at {p:?}");
+        let (lo, hi) = altitude_band(&setup, k, 4);
+        assert_eq!(p.z, lo, "drone {k} takes off at its band's floor");
+        for j in 0..k {
+            let (lo_j, hi_j) = altitude_band(&setup, j, 4);
+            assert!(lo - hi_j >= sep - 1e-9 || lo_j - hi >= sep - 1e-9, "bands {j} and {k} overlap");
+        }
         for (q, _) in &starts[..k] {
             assert!((p - q).norm() >= sep, "{p:?} {q:?}");
         }
@@ -107,7 +115,12 @@ fn every_team_planner_flies_three_drones_and_repeats_itself() {
         assert_eq!(a.fingerprint(), b.fingerprint(), "{}", planner.name());
         assert_eq!(a.members.len(), 3);
         assert!(a.members.iter().all(|m| m.distance_m > 0.0 && !m.epochs.is_empty()), "{}", planner.name());
-        assert!(a.members.iter().all(|m| m.violations.is_empty()), "{}: {:?}", planner.name(), a.members.iter().map(|m| &m.violations).collect::<Vec<_>>());
+        assert!(
+            a.members.iter().all(|m| m.violations.is_empty()),
+            "{}: {:?}",
+            planner.name(),
+            a.members.iter().map(|m| &m.violations).collect::<Vec<_>>()
+        );
         assert!((0.0..=1.0).contains(&a.duplicated_coverage) && a.seen_cells > 0);
     }
 }

@@ -26,6 +26,7 @@ pub mod seeds;
 pub mod soak;
 pub mod sweep;
 pub mod table;
+pub mod team;
 
 pub use engine::{JobDone, MergeError, Record, Results, Shard, Spec};
 pub use seeds::Seeds;

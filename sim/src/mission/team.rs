@@ -23,6 +23,14 @@
 //! along the edge, `s = 2 × mission.separation_m`, skipping offsets off the map or from which the
 //! start check ([`MissionSetup::start_can_leave_at`]) says the drone cannot leave.
 //!
+//! # Altitude bands
+//! Drone k searches in its own altitude band ([`altitude_band`]): `[h_init, h_max]` cut into
+//! bands a separation apart vertically; it takes off at its band's floor and its planner's
+//! height adjustment climbs within the band only (a cell that needs more is no-fly for it). Two
+//! drones in different bands keep the separation whatever their paths; the separation referee
+//! still judges every pair (drones sharing a band, a navigator path climbing out of its band,
+//! or the lawnmower fallback at the world's `h_init`).
+//!
 //! # What the team reads
 //! [`TeamReport`]: the team's COP (completeness, accuracy, latency, time to find all), every
 //! drone's own [`MissionReport`] (distance, planning CPU, epochs, violations), the separation
@@ -112,12 +120,19 @@ pub fn team_starts(setup: &MissionSetup, drones: usize) -> Result<Vec<(Point3, f
     }
     let w = &setup.world;
     let h = w.mission.h_init_m;
+    let layer = |k: usize, p: Point3| Point3::new(p.x, p.y, altitude_band(setup, k, drones).0);
     if !w.mission.drones.is_empty() {
         if drones > w.mission.drones.len() {
             return Err(TeamError::TooFewStarts { asked: drones, listed: w.mission.drones.len() });
         }
-        let starts: Vec<(Point3, f64)> =
-            w.mission.drones.iter().take(drones).map(|s| (s.position.at_height(h), s.heading_deg.to_radians())).collect();
+        let starts: Vec<(Point3, f64)> = w
+            .mission
+            .drones
+            .iter()
+            .take(drones)
+            .enumerate()
+            .map(|(k, s)| (layer(k, s.position.at_height(h)), s.heading_deg.to_radians()))
+            .collect();
         for (drone, (p, _)) in starts.iter().enumerate() {
             setup.start_can_leave_at(*p).map_err(|why| TeamError::Start { drone, why })?;
         }
@@ -145,7 +160,7 @@ pub fn team_starts(setup: &MissionSetup, drones: usize) -> Result<Vec<(Point3, f
         if !(margin..=size - margin).contains(&q.x) || !(margin..=size - margin).contains(&q.y) {
             continue;
         }
-        let p = q.at_height(h);
+        let p = layer(out.len(), q.at_height(h));
         if setup.scene.is_free(p, 0.0) && setup.start_can_leave_at(p).is_ok() {
             out.push((p, yaw));
         }
@@ -156,7 +171,22 @@ pub fn team_starts(setup: &MissionSetup, drones: usize) -> Result<Vec<(Point3, f
     Ok(out)
 }
 
-/// One planner per drone for `kind`, with the run's clock budget when `opts` sets one.
+/// The altitude band drone `k` of a team of `drones` searches in, `(lowest, highest)` metres:
+/// the airspace from `h_init` to `h_max` cut into bands a separation apart vertically (as many
+/// as fit with each band at least a separation deep; a larger team shares them in turn, drone
+/// k in band k mod bands). A team of one has the whole `[h_init, h_max]`.
+pub fn altitude_band(setup: &MissionSetup, k: usize, drones: usize) -> (f64, f64) {
+    let m = &setup.world.mission;
+    let sep = m.separation();
+    let span = m.h_max_m - m.h_init_m + sep;
+    let bands = drones.clamp(1, ((span / sep).floor().max(1.0) as usize).max(1));
+    let depth = span / bands as f64;
+    let lo = m.h_init_m + (k % bands) as f64 * depth;
+    (lo, (lo + depth - sep).max(lo).min(m.h_max_m))
+}
+
+/// One planner per drone for `kind`, with the run's clock budget when `opts` sets one; drone
+/// k's planner's height adjustment keeps to its altitude band ([`altitude_band`]).
 pub fn team_planners(
     setup: &MissionSetup,
     kind: TeamPlannerKind,
@@ -173,8 +203,14 @@ pub fn team_planners(
         Some(clock) => setup.planner_with_clock(cfg, clock),
         None => setup.planner_with(cfg),
     };
+    let band = |k: usize| {
+        let (lo, hi) = altitude_band(setup, k, starts.len());
+        let mut c = cfg.clone();
+        (c.height.h_init_m, c.height.h_max_m) = (lo, hi);
+        c
+    };
     if kind != TeamPlannerKind::Strips {
-        return starts.iter().map(|_| build(&cfg).map_err(TeamError::from)).collect();
+        return (0..starts.len()).map(|k| build(&band(k)).map_err(TeamError::from)).collect();
     }
     // Strips across the direction the starts spread along, handed out in start order.
     let grid = setup.grid;
@@ -192,7 +228,8 @@ pub fn team_planners(
     }
     Ok(rank
         .iter()
-        .map(|r| Box::new(StripLawnmower::new(cfg.clone(), strips(&grid, axis, *r, starts.len()))) as Box<dyn Planner + Send>)
+        .enumerate()
+        .map(|(k, r)| Box::new(StripLawnmower::new(band(k), strips(&grid, axis, *r, starts.len()))) as Box<dyn Planner + Send>)
         .collect())
 }
 
@@ -313,7 +350,13 @@ pub struct TeamMission<'a> {
 impl<'a> TeamMission<'a> {
     /// A team of `team.drones` planning as `team.planner`, ready to fly; `planner_names` are
     /// the names their reports give (one per drone).
-    pub fn new(setup: &'a MissionSetup, opts: &MissionOptions, starts: &[(Point3, f64)], kind: TeamPlannerKind, planner_names: &[&str]) -> Result<Self, TeamError> {
+    pub fn new(
+        setup: &'a MissionSetup,
+        opts: &MissionOptions,
+        starts: &[(Point3, f64)],
+        kind: TeamPlannerKind,
+        planner_names: &[&str],
+    ) -> Result<Self, TeamError> {
         if !(1..=MAX_DRONES).contains(&starts.len()) {
             return Err(TeamError::Size(starts.len()));
         }
@@ -323,7 +366,11 @@ impl<'a> TeamMission<'a> {
             let o = MissionOptions { seed: drone_seed(opts.seed, k), ..opts.clone() };
             let m = Mission::borrowed_at(setup, &o, *p, *yaw)?;
             let name = planner_names.get(k).copied().unwrap_or(kind.name());
-            sinks.push(DroneSink { recorder: ReportRecorder::new(&m, name, &o), seen: vec![false; setup.grid.len()], grid_n: setup.grid.n });
+            sinks.push(DroneSink {
+                recorder: ReportRecorder::new(&m, name, &o),
+                seen: vec![false; setup.grid.len()],
+                grid_n: setup.grid.n,
+            });
             members.push(m);
         }
         Ok(Self {
@@ -406,7 +453,9 @@ impl<'a> TeamMission<'a> {
                     .collect();
                 claim(&mut others, grid, claimed);
             }
-            let Advance::Decide(d) = self.members[k].advance(&mut self.sinks[k]) else { unreachable!("a pending decision is handed out again") };
+            let Advance::Decide(d) = self.members[k].advance(&mut self.sinks[k]) else {
+                unreachable!("a pending decision is handed out again")
+            };
             let mut visited = d.observation.visited.to_vec();
             visited.iter_mut().zip(&others).for_each(|(v, o)| *v |= *o);
             let obs = Observation { visited: &visited, ..d.observation };

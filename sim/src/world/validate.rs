@@ -244,7 +244,7 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
                 }
             }
         }
-        };
+    };
     takeoff(&mut v, "start.position", w.start.position);
     for (k, d) in w.mission.drones.iter().enumerate() {
         takeoff(&mut v, &format!("mission.drones[{k}].position"), d.position);
