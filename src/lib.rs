@@ -25,6 +25,7 @@ pub mod replay;
 pub mod report;
 pub mod request;
 pub mod runfolder;
+pub mod team_export;
 pub mod world_geojson;
 
 pub use sarbox_sim::VERSION;

@@ -17,6 +17,9 @@ use std::time::{Duration, Instant};
 // ------------------------------------------------------------------------------------------
 
 pub(super) fn run(a: RunArgs) -> Res {
+    if let Some(k) = a.drones {
+        return super::team::run(&a, k);
+    }
     let mut cfg = match &a.config {
         Some(p) => RunConfig::load(p).map_err(folder_fail)?,
         None => {

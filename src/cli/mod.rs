@@ -6,10 +6,11 @@ mod import;
 mod mavlink;
 mod missions;
 mod studies;
+mod team;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use sarbox::runfolder::RunFolderError;
-use sarbox_planner::PlannerKind;
+use sarbox_planner::{PlannerKind, TeamPlannerKind};
 use sarbox_sim::clock::PlanningCost;
 use sarbox_sim::experiments::Shard;
 use sarbox_sim::experiments::frontier::FrontierArm;
@@ -277,6 +278,13 @@ pub(crate) struct RunArgs {
     /// Do not draw the figures.
     #[arg(long)]
     pub(crate) no_figures: bool,
+    /// Fly a team of K drones (1 to 8) searching one shared belief; without a `mission.drones`
+    /// list in the world the starts spread along the launch edge (README, "Several drones").
+    #[arg(long, value_name = "K", conflicts_with = "config")]
+    pub(crate) drones: Option<usize>,
+    /// With --drones: how the team plans: coordinated (default), independent, strips or greedy.
+    #[arg(long, value_parser = parse_team_planner, requires = "drones")]
+    pub(crate) team_planner: Option<TeamPlannerKind>,
 }
 
 #[derive(Args, Debug)]
@@ -463,6 +471,14 @@ pub(crate) struct CompareArgs {
     /// open-vocabulary): a mis-specified world model (default: each knows its true detector).
     #[arg(long, value_parser = parse_perception)]
     pub(crate) assumed_perception: Option<PerceptionProfile>,
+    /// 3D only: compare teams of these sizes K, comma-separated (e.g. 1,2,4), paired on the seeds
+    /// across K and team planners (README, "Several drones").
+    #[arg(long, value_delimiter = ',', value_name = "K,...")]
+    pub(crate) drones: Vec<usize>,
+    /// With --drones: team planners, comma-separated: coordinated, independent, strips, greedy
+    /// (default coordinated,independent; the first at the smallest K is the baseline).
+    #[arg(long, value_delimiter = ',', value_parser = parse_team_planner, requires = "drones")]
+    pub(crate) team_planners: Vec<TeamPlannerKind>,
 }
 
 /// The planning-cost clock flags of `run` and `compare --sim 3d` (written into every world).
@@ -623,6 +639,10 @@ pub(crate) struct MergeArgs {
 
 pub(crate) fn parse_planner(s: &str) -> Result<PlannerKind, String> {
     PlannerKind::from_name(s).ok_or_else(|| format!("unknown planner `{s}`; expected one of shrinking, mcts, lawnmower, greedy"))
+}
+
+pub(crate) fn parse_team_planner(s: &str) -> Result<TeamPlannerKind, String> {
+    TeamPlannerKind::parse(s).ok_or_else(|| format!("unknown team planner `{s}`; expected one of coordinated, independent, strips, greedy"))
 }
 
 pub(crate) fn parse_seed(s: &str) -> Result<u64, String> {

@@ -97,6 +97,12 @@ pub(super) fn compare(a: CompareArgs) -> Res {
         (SimArg::TwoD, Some(_)) => return Err(Fail::Input(anyhow!("--replays only applies to `--sim 3d` (2D runs have no replay page)"))),
     };
     let opts = WriteOptions { curves_csv: a.curves, no_figures: a.no_figures, replays };
+    if !a.drones.is_empty() {
+        if a.sim != SimArg::ThreeD {
+            return Err(Fail::Input(anyhow!("--drones only applies to `--sim 3d`")));
+        }
+        return super::team::compare(&a);
+    }
     if a.sim == SimArg::ThreeD {
         return compare3d(&a, opts);
     }
