@@ -33,7 +33,7 @@ use crate::clock::{CallWork, PlanningClock};
 use crate::cpu_time::{Spent, Stopwatch};
 use crate::held::Held;
 use crate::metrics::cop::CopMetrics;
-use crate::physics::navigator::{FollowStatus, NavError, Navigator, PathFollower};
+use crate::physics::navigator::{FollowStatus, NavError, Navigator, NavigatorConfig, PathFollower};
 use crate::physics::quadrotor::Quadrotor;
 use crate::physics::wind::WindField;
 use crate::seed::{self, Stream};
@@ -241,9 +241,18 @@ impl<'a> Mission<'a> {
         Self::new(Held::Borrowed(setup), opts, start)
     }
 
-    /// A mission whose drone takes off from `start` heading `yaw_rad` (a team's drone).
-    pub(super) fn borrowed_at(setup: &'a MissionSetup, opts: &MissionOptions, start: Point3, yaw_rad: f64) -> Result<Self, MissionError> {
-        Self::new(Held::Borrowed(setup), opts, (start, yaw_rad))
+    /// A mission whose drone takes off from `start` heading `yaw_rad` and whose navigator climbs
+    /// over obstacles to `ceiling_m` at most (a team's drone, kept to its altitude band).
+    pub(super) fn borrowed_at(
+        setup: &'a MissionSetup,
+        opts: &MissionOptions,
+        start: Point3,
+        yaw_rad: f64,
+        ceiling_m: f64,
+    ) -> Result<Self, MissionError> {
+        let mut m = Self::new(Held::Borrowed(setup), opts, (start, yaw_rad))?;
+        m.nav = Navigator::new(setup.limits, NavigatorConfig { ceiling_m: Some(ceiling_m), ..setup.navigator })?;
+        Ok(m)
     }
 
     pub(super) fn shared(setup: Arc<MissionSetup>, opts: &MissionOptions) -> Result<Mission<'static>, MissionError> {

@@ -364,7 +364,9 @@ impl<'a> TeamMission<'a> {
         let mut sinks = Vec::with_capacity(starts.len());
         for (k, (p, yaw)) in starts.iter().enumerate() {
             let o = MissionOptions { seed: drone_seed(opts.seed, k), ..opts.clone() };
-            let m = Mission::borrowed_at(setup, &o, *p, *yaw)?;
+            // The navigator keeps to the drone's band too (a team of one: `h_max`, as alone).
+            let (_, top) = altitude_band(setup, k, starts.len());
+            let m = Mission::borrowed_at(setup, &o, *p, *yaw, top)?;
             let name = planner_names.get(k).copied().unwrap_or(kind.name());
             sinks.push(DroneSink {
                 recorder: ReportRecorder::new(&m, name, &o),
