@@ -22,6 +22,9 @@ fn team_fail(e: TeamError) -> Fail {
 /// `sarbox run WORLD --drones K`: one team mission, its folder with team.json, summary.txt and,
 /// for a world with a geographic origin, path-1.plan ... and paths.geojson.
 pub(super) fn run(a: &RunArgs, drones: usize) -> Res {
+    if a.planner.is_some() {
+        return Err(Fail::Input(anyhow!("with --drones the team's planner is --team-planner (coordinated, independent, strips or greedy), not --planner")));
+    }
     let arg = a.world.clone().unwrap_or_else(|| bundled::DEFAULT_WORLD.to_string());
     let mut world = bundled::load_world(&arg).input()?;
     if let Some(n) = a.iterations {

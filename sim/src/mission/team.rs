@@ -348,8 +348,8 @@ pub struct TeamMission<'a> {
 }
 
 impl<'a> TeamMission<'a> {
-    /// A team of `team.drones` planning as `team.planner`, ready to fly; `planner_names` are
-    /// the names their reports give (one per drone).
+    /// A team taking off from `starts` (one drone each, as [`team_starts`] makes them) that
+    /// plans as `kind`, ready to fly; `planner_names` are the names the drones' reports give.
     pub fn new(
         setup: &'a MissionSetup,
         opts: &MissionOptions,
