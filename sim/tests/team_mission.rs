@@ -121,6 +121,7 @@ fn every_team_planner_flies_three_drones_and_repeats_itself() {
             planner.name(),
             a.members.iter().map(|m| &m.violations).collect::<Vec<_>>()
         );
+        assert!(a.separation_breaches.is_empty(), "{}: {:?}", planner.name(), a.separation_breaches);
         assert!((0.0..=1.0).contains(&a.duplicated_coverage) && a.seen_cells > 0);
     }
 }
