@@ -115,6 +115,12 @@ pub struct PlannerConfig {
     /// because the camera updates the belief far beyond the cells the tree observes, so the
     /// kept statistics are stale.
     pub reuse_tree: bool,
+    /// Move the search model's targets by the world's target motion kernel each simulated step
+    /// ([`crate::motion`]), as the world model moves its belief; false = the targets of the
+    /// search stand still where the root drew them (Shrinking and MCTS; the baselines read the
+    /// world model's belief, which moves either way).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub target_motion_model: bool,
 }
 
 impl Default for PlannerConfig {
@@ -131,6 +137,7 @@ impl Default for PlannerConfig {
             raster_m: 1.0,
             height: HeightParams::default(),
             reuse_tree: false,
+            target_motion_model: false,
         }
     }
 }

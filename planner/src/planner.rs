@@ -91,4 +91,7 @@ pub trait Planner {
     fn name(&self) -> &str;
     /// Computes the plan of one decision epoch.
     fn plan(&mut self, obs: &Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError>;
+    /// Tells the planner how the targets move over one planning step (a cell transition
+    /// kernel; None = they stand still). Planners without a motion model ignore it.
+    fn set_target_motion(&mut self, _kernel: Option<std::sync::Arc<crate::TargetKernel>>) {}
 }

@@ -90,6 +90,8 @@ pub struct SearchPomdp<'a> {
     pub search: &'a RefCell<RasterSearch>,
     /// This search's memo of [`RolloutKind::ExpectedAStar`] (a fresh one per search).
     pub leaf_memo: &'a LeafMemo,
+    /// How the targets move each simulated step (None = they stand still).
+    pub motion: Option<&'a crate::TargetKernel>,
 }
 
 /// The belief's cells with mass as seen from one lattice point, nearest first.
@@ -373,6 +375,14 @@ impl Pomdp for SearchPomdp<'_> {
         let mut reward = 0.0;
         if s.visit(k) {
             reward += self.alpha * self.token[k];
+        }
+        // The targets drive on while the drone crosses the cell.
+        if let Some(kernel) = self.motion {
+            for t in 0..s.targets.len() {
+                if s.captured >> t & 1 == 0 {
+                    s.targets[t] = kernel.step(s.targets[t], rng);
+                }
+            }
         }
         let mut captured = false;
         for t in 0..s.targets.len() {

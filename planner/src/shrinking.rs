@@ -117,6 +117,8 @@ pub struct ShrinkingPomcp {
     /// Per distance table this planner has used: the fields it has needed so far (what a
     /// modelled clock has charged it for).
     fields_needed: Vec<((u64, u64, u64), Vec<bool>)>,
+    /// The targets' motion over one planning step, used when `target_motion_model` is on.
+    target_motion: Option<Arc<crate::TargetKernel>>,
 }
 
 impl ShrinkingPomcp {
@@ -136,6 +138,7 @@ impl ShrinkingPomcp {
             tree,
             last: None,
             fields_needed: Vec::new(),
+            target_motion: None,
         })
     }
     /// Shares a shortest-path cache with other planners flying the same world (every seed of an
@@ -218,6 +221,10 @@ impl Planner for ShrinkingPomcp {
         self.cfg.kind.name()
     }
 
+    fn set_target_motion(&mut self, kernel: Option<Arc<crate::TargetKernel>>) {
+        self.target_motion = kernel;
+    }
+
     fn plan(&mut self, obs: &Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError> {
         let start = Instant::now();
         // Whatever happens below, the last plan is only good for this one epoch.
@@ -264,6 +271,7 @@ impl Planner for ShrinkingPomcp {
             distances: &table,
             search: &self.search,
             leaf_memo: &memo,
+            motion: if self.cfg.target_motion_model { self.target_motion.as_deref() } else { None },
         };
         let m = obs.targets_remaining.min(64);
         let sampler = CellSampler::new(&weights_belief);

@@ -51,6 +51,7 @@ impl Parts {
             distances: &self.table,
             search: &self.search,
             leaf_memo: &self.memo,
+            motion: None,
         }
     }
 }

@@ -37,6 +37,8 @@
 //! twice (`Track::duplicate_of`): it is never reported, so one target is not counted twice
 //! and the mission does not end with a target still unfound.
 
+pub mod motion;
+
 use crate::sensing::perception::Detection;
 use crate::world::{Colour, EntityOfInterest, VehicleClass};
 use sarbox_planner::geom::distance;
@@ -178,6 +180,9 @@ pub struct WorldModel {
     /// Time of the last frame, for the prediction step.
     #[serde(default)]
     last_frame_s: Option<f64>,
+    /// The motion model of the prediction step when it is not diffusion (see [`motion`]).
+    #[serde(skip)]
+    walk: Option<motion::PersistentWalk>,
 }
 
 /// Per-frame detection statistics the model needs from the perception model.
@@ -196,7 +201,19 @@ impl WorldModel {
     pub fn new(prior: Belief, interest: Vec<EntityOfInterest>, cfg: WorldModelConfig) -> Self {
         let n = prior.values().len();
         let prior_norm = prior.normalized();
-        Self { belief: prior, tracks: Vec::new(), interest, cfg, miss: vec![1.0; n], prior_norm, last_frame_s: None }
+        Self { belief: prior, tracks: Vec::new(), interest, cfg, miss: vec![1.0; n], prior_norm, last_frame_s: None, walk: None }
+    }
+
+    /// This model with its prediction step moving the belief by a persistent walk on `graph`
+    /// ([`motion::PersistentWalk`]) at `target_speed_mps` instead of diffusing it.
+    pub fn with_walk(mut self, graph: motion::CellGraph, stay_put: f64) -> Self {
+        self.walk = Some(motion::PersistentWalk::new(graph, self.cfg.target_speed_mps, stay_put));
+        self
+    }
+
+    /// The persistent walk of the prediction step, if the model has one.
+    pub fn walk(&self) -> Option<&motion::PersistentWalk> {
+        self.walk.as_ref()
     }
 
     /// True when a perceived class and colour match an entity of interest.
@@ -210,12 +227,23 @@ impl WorldModel {
         self.prior_norm.iter().zip(&self.miss).map(|(p, m)| p * (1.0 - m)).sum()
     }
 
-    /// The prediction step for moving targets: over `dt_s` seconds a share
+    /// The prediction step for moving targets. With a walk ([`WorldModel::with_walk`]) the
+    /// belief moves by it (see [`motion`]); otherwise, diffusion: over `dt_s` seconds a share
     /// `min(1, v dt / L)` of each cell's occupancy flows out, a quarter to each of its four
     /// neighbours (inside the map), with `v` = `target_speed_mps` and `L` the cell size: the
     /// expected share of targets that cross into a neighbouring cell. A first-order (diffusion)
     /// model of a target moving in an unknown direction; every value stays in [0, 1].
     pub fn predict(&mut self, dt_s: f64) {
+        if let Some(walk) = &mut self.walk {
+            let mut values = self.belief.values().to_vec();
+            if walk.advance(&mut values, dt_s) {
+                let grid = *self.belief.grid();
+                for c in grid.cells() {
+                    self.belief.set(c, values[grid.index(c)]);
+                }
+            }
+            return;
+        }
         let grid = *self.belief.grid();
         let out = (self.cfg.target_speed_mps * dt_s / grid.cell_size()).clamp(0.0, 1.0);
         if out.is_nan() || out <= 0.0 {

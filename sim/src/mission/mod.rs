@@ -34,6 +34,7 @@ mod decide;
 mod error;
 mod events;
 mod flight;
+mod motion;
 mod observer;
 mod referee;
 mod report;

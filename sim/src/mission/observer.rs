@@ -33,7 +33,7 @@ impl Observer {
     pub(super) fn new(setup: &MissionSetup, opts: &MissionOptions) -> Self {
         Self {
             camera: setup.camera.clone(),
-            wm: WorldModel::new(setup.prior.clone(), setup.world.interest.clone(), setup.world_model.clone()),
+            wm: setup.world_model(),
             // The COP scores the world model's reports against the truth the planner never sees.
             cop: setup.cop.clone(),
             cop_ids: Vec::new(),

@@ -85,6 +85,9 @@ pub struct MissionSetup {
     /// The map's edge, the ground and the ceiling, refereed every step.
     pub(super) bounds: super::bounds::AirspaceBounds,
     distances: Arc<DistanceCache>,
+    /// The targets' motion ([`crate::worldmodel::motion`]): the world model's walk graph and
+    /// the planner's kernel (None = static targets, or no motion model asked for).
+    motion: super::motion::MissionMotion,
 }
 
 impl MissionSetup {
@@ -137,6 +140,7 @@ impl MissionSetup {
             }),
             wind_drift_m,
             bounds: super::bounds::AirspaceBounds::of_world(world),
+            motion: super::motion::MissionMotion::of_world(world),
             scene,
             world: world.clone(),
         })
@@ -180,7 +184,24 @@ impl MissionSetup {
     /// A planner of any configuration, sharing this world's shortest-path cache (the cache keys
     /// on the raster and lattice, so a config with other values simply gets its own tables).
     pub fn planner_with(&self, cfg: &PlannerConfig) -> Result<Box<dyn Planner + Send>, MissionError> {
-        Ok(build_planner_sharing(cfg, &self.grid, &self.distances)?)
+        let mut p = build_planner_sharing(cfg, &self.grid, &self.distances)?;
+        p.set_target_motion(self.motion.kernel.clone());
+        Ok(p)
+    }
+
+    /// A fresh world model of this world: the prior belief, the interest, and the targets'
+    /// motion model in its prediction step.
+    pub fn world_model(&self) -> crate::worldmodel::WorldModel {
+        let wm = crate::worldmodel::WorldModel::new(self.prior.clone(), self.world.interest.clone(), self.world_model.clone());
+        match &self.motion.graph {
+            Some(g) => wm.with_walk(g.clone(), self.motion.stay_put),
+            None => wm,
+        }
+    }
+
+    /// The targets' motion over one planning step that the planners are handed (None = static).
+    pub fn target_kernel(&self) -> Option<&Arc<sarbox_planner::TargetKernel>> {
+        self.motion.kernel.as_ref()
     }
 
     /// [`planner_with`](Self::planner_with), with the anytime budget of `clock` (a run's own

@@ -174,6 +174,10 @@ pub struct MissionSpec {
     pub expected_targets: Option<f64>,
     /// How fast a lost target may move, m/s: the world model's prediction step spreads the belief at this speed between frames (0 = static targets).
     pub target_speed_mps: f64,
+    /// How lost targets move at `target_speed_mps` (`Diffusion`, `Streets`, `OnFoot(stay_put:
+    /// p)`; see [`crate::worldmodel::motion`]); None = `Diffusion`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_motion: Option<crate::worldmodel::motion::TargetMotion>,
     /// Safety clearance kept beyond the drone's radius from every building and tree, metres
     /// (default [`DEFAULT_CLEARANCE_M`]). The sandbox knows the drone's position exactly; a real
     /// drone does not: GNSS alone is off by 1-3 m, a gust pushes it off its line, its tracking
@@ -225,6 +229,7 @@ impl Default for MissionSpec {
             report_threshold: 0.8,
             expected_targets: None,
             target_speed_mps: 0.0,
+            target_motion: None,
             clearance_m: DEFAULT_CLEARANCE_M,
             assumed_perception: None,
             ceiling_m: None,

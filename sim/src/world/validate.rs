@@ -337,6 +337,9 @@ pub(crate) fn validate(w: &World) -> Vec<Issue> {
             v.err(i.path, i.message);
         }
     }
+    for i in crate::worldmodel::motion::motion_issues(w) {
+        v.err(i.path, i.message);
+    }
     belief(&mut v, w, grid_ok);
     sensors(&mut v, w);
     if let Some(wind) = &w.wind {
