@@ -467,3 +467,93 @@ fn an_assumed_perception_is_checked_like_the_flown_one() {
         BASE.replace("    belief: Uniform,\n", "    belief: Uniform,\n    mission: (assumed_perception: Some((p_detect_max: 0.9))),\n");
     assert!(World::from_str(&ok, "t.ron").is_ok());
 }
+
+// Target motion models (`mission.target_motion`) and the street graph they move on.
+
+/// BASE with a street along y = 50 (line 23) and `mission` (line 7) set to `mission`.
+fn with_streets(streets: &str, mission: &str) -> String {
+    let t = edit("    belief: Uniform,", &format!("    streets: {streets},\n    belief: Uniform,"));
+    edit_once(&t, "    start: (position: (x: 5, y: 5)),", &format!("    start: (position: (x: 5, y: 5)),\n    mission: {mission},"))
+}
+
+const STREET: &str = r#"(nodes: [(x: 0, y: 50), (x: 100, y: 50)], edges: [(a: 0, b: 1, kind: "residential")])"#;
+const STREETS_MODEL: &str = "(target_speed_mps: 2.5, target_motion: Streets)";
+
+#[test]
+fn a_route_on_the_street_graph_loads_under_a_street_model() {
+    let text = with_streets(STREET, STREETS_MODEL);
+    let text = edit_once(&text, "position: (x: 50, y: 50))", "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 50)], speed_mps: 2.5))");
+    World::from_str(&text, "t.ron").unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn a_route_off_the_street_graph_is_refused_under_a_street_model() {
+    let text = with_streets(STREET, STREETS_MODEL);
+    let text = edit_once(
+        &text,
+        "position: (x: 50, y: 50))",
+        "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 50), (x: 90, y: 80)], speed_mps: 2.5))",
+    );
+    let e = err(&text);
+    let (line, col, msg) = located(&e, "vehicles[0].route.waypoints[1]");
+    assert_eq!((line, col), (20, column_of(&text, 20, "(x: 90, y: 80)")), "{e}");
+    assert!(msg.contains("from the nearest car street"), "{msg}");
+    // The closing leg of a Loop route counts too: out along the street, back across the field.
+    let text = with_streets(STREET, STREETS_MODEL);
+    let text = edit_once(
+        &text,
+        "position: (x: 50, y: 50))",
+        "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 50), (x: 90, y: 50)], speed_mps: 2.5))",
+    );
+    assert!(World::from_str(&text, "t.ron").is_ok(), "a shuttle on the street is fine");
+    // The same route is fine without a street model.
+    let text = with_streets(STREET, "(target_speed_mps: 2.5)");
+    let text = edit_once(&text, "position: (x: 50, y: 50))", "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 80)], speed_mps: 2.5))");
+    World::from_str(&text, "t.ron").unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn a_route_starting_off_the_streets_names_the_vehicle_position() {
+    let text = with_streets(STREET, STREETS_MODEL);
+    let text = edit_once(&text, "position: (x: 55, y: 50))", "position: (x: 55, y: 60), route: (waypoints: [(x: 55, y: 50)], speed_mps: 2.5))");
+    let e = err(&text);
+    let (line, col, _) = located(&e, "vehicles[1].position");
+    assert_eq!((line, col), (21, column_of(&text, 21, "(x: 55, y: 60)")), "{e}");
+}
+
+#[test]
+fn a_street_model_needs_car_streets() {
+    let e = err(&with_streets(r#"(nodes: [(x: 0, y: 50), (x: 100, y: 50)], edges: [(a: 0, b: 1, kind: "footway")])"#, STREETS_MODEL));
+    let (line, _, msg) = located(&e, "mission.target_motion");
+    assert_eq!(line, 7, "{e}");
+    assert!(msg.contains("no car street"), "{msg}");
+}
+
+#[test]
+fn stay_put_outside_zero_one_is_refused() {
+    for bad in ["1.5", "-0.1", "NaN"] {
+        let text = with_streets(STREET, &format!("(target_speed_mps: 1.3, target_motion: OnFoot(stay_put: {bad}))"));
+        let e = err(&text);
+        let (line, col, msg) = located(&e, "mission.target_motion.stay_put");
+        assert_eq!((line, col), (7, column_of(&text, 7, &format!("stay_put: {bad}")) + "stay_put: ".len()), "{e}");
+        assert!(msg.contains("[0, 1]"), "{msg}");
+    }
+    let ok = with_streets(STREET, "(target_speed_mps: 1.3, target_motion: OnFoot(stay_put: 0.4))");
+    World::from_str(&ok, "t.ron").unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn dangling_and_zero_length_street_edges_are_refused() {
+    let graph = r#"(nodes: [(x: 0, y: 50), (x: 100, y: 50), (x: 100, y: 50)], edges: [(a: 0, b: 1, kind: "residential"), (a: 0, b: 7, kind: "residential"), (a: 1, b: 1, kind: "residential"), (a: 1, b: 2, kind: "residential")])"#;
+    let text = with_streets(graph, STREETS_MODEL);
+    let e = err(&text);
+    let (line, col, msg) = located(&e, "streets.edges[1]");
+    assert_eq!((line, col), (24, column_of(&text, 24, "(a: 0, b: 7")), "{e}");
+    assert!(msg.contains("only 3 nodes"), "{msg}");
+    let (line, col, msg) = located(&e, "streets.edges[2]");
+    assert_eq!((line, col), (24, column_of(&text, 24, "(a: 1, b: 1")), "{e}");
+    assert!(msg.contains("itself"), "{msg}");
+    let (line, col, msg) = located(&e, "streets.edges[3]");
+    assert_eq!((line, col), (24, column_of(&text, 24, "(a: 1, b: 2")), "{e}");
+    assert!(msg.contains("zero-length"), "{msg}");
+}

@@ -40,6 +40,13 @@
 //! re-scored later (the world model re-issues a report when its track moves, which is a
 //! correction with a new time).
 //!
+//! So "correct" for a report of a target that has moved on since means: *the picture was
+//! right when it was drawn*. The report's class, colour and location matched the target at the
+//! report's time stamp; it does not claim the target is still there. A COP reader at a later
+//! time must read a moving target's report with its time (the target may be up to
+//! `target_speed_mps x age` away by now), and completeness at time `t` counts such a report as
+//! a target accounted for, not as a target whose current position is known.
+//!
 //! # Information elements
 //! Each target has [`ELEMENTS_PER_TARGET`] = 3 elements: its class, its colour (the one
 //! attribute the world schema has) and its location. With an associated report, the
