@@ -204,3 +204,36 @@ fn planner_kernel_keeps_particles_on_the_graph() {
         }
     }
 }
+
+/// The bundled street world flown closed-loop (Shrinking with the moving-model planner, and
+/// Greedy), 3 seeds each: no violation, and the belief stays on the streets. Its prior is on
+/// the street cells, the prediction step never moves mass off them, and the cell updates are
+/// Bayes' rule, which keeps a zero a zero (a detection that falls off the streets raises
+/// nothing there), so the off-street mass is exactly 0 all mission long.
+#[test]
+fn the_street_world_flies_clean_and_its_belief_stays_on_the_streets() {
+    use sarbox_sim::mission::{MissionOptions, MissionSetup};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/streets.ron");
+    let world = World::load(&path).unwrap();
+    assert_eq!(world.mission.target_motion, Some(TargetMotion::Streets));
+    assert!(world.planner.target_motion_model);
+    let setup = MissionSetup::new(&world).unwrap();
+    assert!(setup.target_kernel().is_some(), "the planner is handed the street kernel");
+    let grid = world.grid();
+    let graph = CellGraph::streets(&world, &grid).unwrap();
+    let off_street = |v: &[f64]| grid.cells().filter(|c| !graph.is_on(*c)).map(|c| v[grid.index(c)]).sum::<f64>();
+    assert_eq!(off_street(setup.prior().values()), 0.0, "the prior lies on the street cells");
+    for kind in [sarbox_planner::PlannerKind::Shrinking, sarbox_planner::PlannerKind::Greedy] {
+        for seed in 0..3 {
+            let mut planner = setup.planner(Some(kind)).unwrap();
+            let opts = MissionOptions { seed, belief_snapshots: 31, ..Default::default() };
+            let report = setup.fly(planner.as_mut(), &opts, &mut ()).unwrap();
+            assert!(report.violations.is_empty(), "{kind:?} seed {seed}: {:?}", report.violations);
+            for (t, values) in &report.belief_snapshots {
+                let total: f64 = values.iter().sum();
+                let off = off_street(values);
+                assert_eq!(off, 0.0, "{kind:?} seed {seed} t {t}: {off} of {total} off the streets");
+            }
+        }
+    }
+}
