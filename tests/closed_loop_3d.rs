@@ -152,9 +152,8 @@ fn the_result_round_trips_through_json_with_its_spec_and_version() {
 
 /// Moving targets (`worlds/moving.ron`: two red sedans driving the street grid among driving and
 /// parked distractors, the world model's prediction step at 2.5 m/s): Shrinking against the
-/// Lawnmower on 12 paired seeds. Measured over 20 seeds (README): completeness +0.30
-/// [+0.16, +0.44], latency −89 s [−109, −69]; Greedy, which follows the street belief from
-/// cell to cell, is ahead of both there.
+/// Lawnmower on 12 paired seeds. Measured over 20 seeds (README): completeness +0.68
+/// [+0.56, +0.79], latency −134 s [−156, −113].
 #[test]
 fn with_moving_targets_shrinking_is_more_complete_and_sooner_than_lawnmower() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("worlds");
