@@ -22,6 +22,7 @@ pub const BUNDLED: &[(&str, &str)] = &[
     ("nofly_window", include_str!("../worlds/nofly_window.ron")),
     ("one_peak", include_str!("../worlds/one_peak.ron")),
     ("small", include_str!("../worlds/small.ron")),
+    ("streets", include_str!("../worlds/streets.ron")),
     ("three_peaks", include_str!("../worlds/three_peaks.ron")),
     ("two_peaks", include_str!("../worlds/two_peaks.ron")),
     ("uniform", include_str!("../worlds/uniform.ron")),
