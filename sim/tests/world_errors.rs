@@ -482,7 +482,8 @@ const STREETS_MODEL: &str = "(target_speed_mps: 2.5, target_motion: Streets)";
 #[test]
 fn a_route_on_the_street_graph_loads_under_a_street_model() {
     let text = with_streets(STREET, STREETS_MODEL);
-    let text = edit_once(&text, "position: (x: 50, y: 50))", "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 50)], speed_mps: 2.5))");
+    let text =
+        edit_once(&text, "position: (x: 50, y: 50))", "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 50)], speed_mps: 2.5))");
     World::from_str(&text, "t.ron").unwrap_or_else(|e| panic!("{e}"));
 }
 
@@ -508,14 +509,16 @@ fn a_route_off_the_street_graph_is_refused_under_a_street_model() {
     assert!(World::from_str(&text, "t.ron").is_ok(), "a shuttle on the street is fine");
     // The same route is fine without a street model.
     let text = with_streets(STREET, "(target_speed_mps: 2.5)");
-    let text = edit_once(&text, "position: (x: 50, y: 50))", "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 80)], speed_mps: 2.5))");
+    let text =
+        edit_once(&text, "position: (x: 50, y: 50))", "position: (x: 50, y: 50), route: (waypoints: [(x: 90, y: 80)], speed_mps: 2.5))");
     World::from_str(&text, "t.ron").unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]
 fn a_route_starting_off_the_streets_names_the_vehicle_position() {
     let text = with_streets(STREET, STREETS_MODEL);
-    let text = edit_once(&text, "position: (x: 55, y: 50))", "position: (x: 55, y: 60), route: (waypoints: [(x: 55, y: 50)], speed_mps: 2.5))");
+    let text =
+        edit_once(&text, "position: (x: 55, y: 50))", "position: (x: 55, y: 60), route: (waypoints: [(x: 55, y: 50)], speed_mps: 2.5))");
     let e = err(&text);
     let (line, col, _) = located(&e, "vehicles[1].position");
     assert_eq!((line, col), (21, column_of(&text, 21, "(x: 55, y: 60)")), "{e}");

@@ -142,10 +142,19 @@ fn foot_model(w: &World, stay_put: f64, uniform_outside: bool) -> (WorldModel, C
     let graph = CellGraph::of(&w.mission.target_motion.clone().unwrap(), w, &grid).unwrap();
     let p: Vec<f64> = grid
         .cells()
-        .map(|c| if !graph.is_on(c) { 0.0 } else if uniform_outside || c == Cell::new(2, 2) { 0.01 } else { 0.0 })
+        .map(|c| {
+            if !graph.is_on(c) {
+                0.0
+            } else if uniform_outside || c == Cell::new(2, 2) {
+                0.01
+            } else {
+                0.0
+            }
+        })
         .collect();
     let prior = Belief::from_probabilities(&grid, p).unwrap();
-    let wm = WorldModel::new(prior, vec![], WorldModelConfig { target_speed_mps: 1.3, ..WorldModelConfig::default() }).with_walk(graph.clone(), stay_put);
+    let wm = WorldModel::new(prior, vec![], WorldModelConfig { target_speed_mps: 1.3, ..WorldModelConfig::default() })
+        .with_walk(graph.clone(), stay_put);
     (wm, graph)
 }
 

@@ -23,7 +23,9 @@ fn team_fail(e: TeamError) -> Fail {
 /// for a world with a geographic origin, path-1.plan ... and paths.geojson.
 pub(super) fn run(a: &RunArgs, drones: usize) -> Res {
     if a.planner.is_some() {
-        return Err(Fail::Input(anyhow!("with --drones the team's planner is --team-planner (coordinated, independent, strips or greedy), not --planner")));
+        return Err(Fail::Input(anyhow!(
+            "with --drones the team's planner is --team-planner (coordinated, independent, strips or greedy), not --planner"
+        )));
     }
     let arg = a.world.clone().unwrap_or_else(|| bundled::DEFAULT_WORLD.to_string());
     let mut world = bundled::load_world(&arg).input()?;

@@ -177,8 +177,12 @@ impl CellGraph {
             .grid
             .cells()
             .map(|c| {
-                let out: Vec<u32> =
-                    Move::ALL.iter().filter(|&&m| self.allows(c, m)).filter_map(|&m| self.grid.step(c, m)).map(|n| self.grid.index(n) as u32).collect();
+                let out: Vec<u32> = Move::ALL
+                    .iter()
+                    .filter(|&&m| self.allows(c, m))
+                    .filter_map(|&m| self.grid.step(c, m))
+                    .map(|n| self.grid.index(n) as u32)
+                    .collect();
                 let mut row = vec![(self.grid.index(c) as u32, if out.is_empty() { 1.0 } else { 1.0 - hop })];
                 row.extend(out.iter().map(|&n| (n, hop / out.len() as f64)));
                 row.retain(|r| r.1 > 0.0);
@@ -365,7 +369,9 @@ pub(crate) fn motion_issues(w: &World) -> Vec<crate::world::error::Issue> {
             let edges: Vec<(Point2, Point2)> = w
                 .streets
                 .iter()
-                .flat_map(|g| g.edges.iter().filter(|e| is_car_kind(&e.kind)).filter_map(|e| Some((*g.nodes.get(e.a)?, *g.nodes.get(e.b)?))))
+                .flat_map(|g| {
+                    g.edges.iter().filter(|e| is_car_kind(&e.kind)).filter_map(|e| Some((*g.nodes.get(e.a)?, *g.nodes.get(e.b)?)))
+                })
                 .collect();
             if edges.is_empty() {
                 out.push(Issue::new(
@@ -374,9 +380,8 @@ pub(crate) fn motion_issues(w: &World) -> Vec<crate::world::error::Issue> {
                 ));
                 return out;
             }
-            let off = |p: Point2| {
-                edges.iter().map(|&(a, b)| crate::world::geometry::dist_point_segment(p, a, b)).fold(f64::INFINITY, f64::min)
-            };
+            let off =
+                |p: Point2| edges.iter().map(|&(a, b)| crate::world::geometry::dist_point_segment(p, a, b)).fold(f64::INFINITY, f64::min);
             let tol = ROUTE_ON_STREET_TOLERANCE_M;
             for (i, veh) in w.vehicles.iter().enumerate() {
                 let Some(r) = &veh.route else { continue };
@@ -394,7 +399,10 @@ pub(crate) fn motion_issues(w: &World) -> Vec<crate::world::error::Issue> {
                 for (k, (a, b)) in r.legs(veh.position).enumerate() {
                     let len = sarbox_planner::distance(&a, &b);
                     let n = (len.ceil() as usize).clamp(1, 100_000);
-                    let worst = (0..=n).map(|s| a + (b - a) * (s as f64 / n as f64)).map(|p| (off(p), p)).fold((0.0, a), |m, x| if x.0 > m.0 { x } else { m });
+                    let worst = (0..=n)
+                        .map(|s| a + (b - a) * (s as f64 / n as f64))
+                        .map(|p| (off(p), p))
+                        .fold((0.0, a), |m, x| if x.0 > m.0 { x } else { m });
                     if worst.0 > tol {
                         // The Loop's closing leg back to the start has no waypoint of its own.
                         let (path, leg) = if k < r.waypoints.len() {
