@@ -9,17 +9,9 @@
 //!   of the earlier drones' current plans as *claimed* ([`claim`]): a claimed cell pays no
 //!   belief token, exactly as a visited cell does in the planner's simulations.
 //! - **Strips**: the map split into one strip per drone ([`strips`]), a boustrophedon in each
-//!   ([`StripLawnmower`]).
+//!   ([`StripLawnmower`], the lawnmower restricted to its strip).
 
-use crate::PlannerError;
-use crate::baselines::cell_path;
-use crate::baselines::lawnmower::boustrophedon;
-use crate::config::PlannerConfig;
 use crate::grid::{Cell, Grid};
-use crate::height::CellCache;
-use crate::planner::{Observation, Plan, Planner, SimRng};
-use crate::shrinking::{begin_epoch, single_step};
-use std::time::Instant;
 
 /// How a team of drones plans.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -98,70 +90,8 @@ pub fn strips(grid: &Grid, axis: StripAxis, k: usize, count: usize) -> Vec<bool>
         .collect()
 }
 
-/// A lawnmower that sweeps only its strip: the strip's non-zero-belief cells in boustrophedon
-/// order (the whole strip when its belief is all zero), one cell per epoch, as the lawnmower.
-pub struct StripLawnmower {
-    cfg: PlannerConfig,
-    strip: Vec<bool>,
-    cells: CellCache,
-    pattern: Vec<Cell>,
-    done: Vec<bool>,
-}
-
-impl StripLawnmower {
-    /// A lawnmower over the cells flagged in `strip` (row-major, the planning grid's).
-    pub fn new(cfg: PlannerConfig, strip: Vec<bool>) -> Self {
-        Self { cfg, strip, cells: CellCache::default(), pattern: Vec::new(), done: Vec::new() }
-    }
-    /// The sweep order (empty before the first plan).
-    pub fn pattern(&self) -> &[Cell] {
-        &self.pattern
-    }
-}
-
-impl Planner for StripLawnmower {
-    fn name(&self) -> &str {
-        "strips"
-    }
-
-    fn plan(&mut self, obs: &Observation<'_>, _rng: &mut SimRng) -> Result<Plan, PlannerError> {
-        let t0 = Instant::now();
-        let Some((here, cells)) = begin_epoch(obs, &mut self.cells, &self.cfg.height)? else { return Ok(Plan::default()) };
-        let grid = *obs.belief.grid();
-        if self.strip.len() != grid.len() {
-            return Err(PlannerError::param("strip", format!("has {} cells, grid has {}", self.strip.len(), grid.len())));
-        }
-        if self.pattern.is_empty() {
-            let region: Vec<bool> = obs.belief.values().iter().zip(&self.strip).map(|(p, s)| *s && *p > 1e-12).collect();
-            self.pattern = boustrophedon(&grid, &region, here);
-            if self.pattern.is_empty() {
-                self.pattern = boustrophedon(&grid, &self.strip, here);
-            }
-            self.done = vec![false; self.pattern.len()];
-        }
-        for (k, c) in self.pattern.iter().enumerate() {
-            if *c == here {
-                self.done[k] = true;
-            }
-        }
-        // The next pattern cell not yet swept and reachable; a finished sweep starts a new pass.
-        for _pass in 0..2 {
-            for k in 0..self.pattern.len() {
-                if self.done[k] {
-                    continue;
-                }
-                if let Some(path) = cell_path(&grid, &cells, here, self.pattern[k])
-                    && let Some(first) = path.first()
-                {
-                    return Ok(single_step(&cells, obs, *first, t0));
-                }
-                self.done[k] = true;
-            }
-            self.done.iter_mut().for_each(|d| *d = false);
-        }
-        Err(PlannerError::Boxed { i: here.i, j: here.j })
-    }
-}
+/// A lawnmower that sweeps only its strip (see [`strips`]): the lawnmower restricted to a region.
+pub type StripLawnmower = crate::baselines::lawnmower::Lawnmower;
 
 #[cfg(test)]
 mod tests {

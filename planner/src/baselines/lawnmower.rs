@@ -16,6 +16,8 @@ const ZERO: f64 = 1e-12;
 /// The Lawnmower planner (state: its sweep pattern and progress through it).
 pub struct Lawnmower {
     cfg: PlannerConfig,
+    /// The cells it may sweep (row-major flags; None = the whole map), e.g. one drone's strip.
+    region: Option<Vec<bool>>,
     cells: CellCache,
     pattern: Vec<Cell>,
     done: Vec<bool>,
@@ -24,7 +26,12 @@ pub struct Lawnmower {
 impl Lawnmower {
     /// A lawnmower that builds its pattern from the first belief it sees.
     pub fn new(cfg: PlannerConfig) -> Self {
-        Self { cfg, cells: CellCache::default(), pattern: Vec::new(), done: Vec::new() }
+        Self { cfg, region: None, cells: CellCache::default(), pattern: Vec::new(), done: Vec::new() }
+    }
+    /// A lawnmower that sweeps only the cells flagged in `region` (row-major, the planning
+    /// grid's): its non-zero-belief cells, or the whole region when its belief is all zero.
+    pub fn in_region(cfg: PlannerConfig, region: Vec<bool>) -> Self {
+        Self { region: Some(region), ..Self::new(cfg) }
     }
     /// The sweep order (empty before the first plan).
     pub fn pattern(&self) -> &[Cell] {
@@ -57,18 +64,25 @@ pub fn boustrophedon(grid: &crate::Grid, region: &[bool], start: Cell) -> Vec<Ce
 
 impl Planner for Lawnmower {
     fn name(&self) -> &str {
-        "lawnmower"
+        if self.region.is_some() { "strips" } else { "lawnmower" }
     }
 
     fn plan(&mut self, obs: &Observation<'_>, _rng: &mut SimRng) -> Result<Plan, PlannerError> {
         let t0 = Instant::now();
         let Some((here, cells)) = begin_epoch(obs, &mut self.cells, &self.cfg.height)? else { return Ok(Plan::default()) };
         let grid = *obs.belief.grid();
+        if let Some(r) = &self.region
+            && r.len() != grid.len()
+        {
+            return Err(PlannerError::param("region", format!("has {} cells, grid has {}", r.len(), grid.len())));
+        }
         if self.pattern.is_empty() {
-            let region: Vec<bool> = obs.belief.values().iter().map(|p| *p > ZERO).collect();
-            self.pattern = boustrophedon(&grid, &region, here);
+            let allowed = |k: usize| self.region.as_ref().is_none_or(|r| r[k]);
+            let nonzero: Vec<bool> = obs.belief.values().iter().enumerate().map(|(k, p)| allowed(k) && *p > ZERO).collect();
+            self.pattern = boustrophedon(&grid, &nonzero, here);
             if self.pattern.is_empty() {
-                self.pattern = boustrophedon(&grid, &vec![true; grid.len()], here);
+                let whole: Vec<bool> = (0..grid.len()).map(allowed).collect();
+                self.pattern = boustrophedon(&grid, &whole, here);
             }
             self.done = vec![false; self.pattern.len()];
         }

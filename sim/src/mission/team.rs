@@ -229,7 +229,7 @@ pub fn team_planners(
     Ok(rank
         .iter()
         .enumerate()
-        .map(|(k, r)| Box::new(StripLawnmower::new(band(k), strips(&grid, axis, *r, starts.len()))) as Box<dyn Planner + Send>)
+        .map(|(k, r)| Box::new(StripLawnmower::in_region(band(k), strips(&grid, axis, *r, starts.len()))) as Box<dyn Planner + Send>)
         .collect())
 }
 
