@@ -112,6 +112,33 @@ mod tests {
     }
 
     #[test]
+    fn closest_approach_matches_dense_sampling_of_random_steps() {
+        use rand::{RngExt, SeedableRng};
+        // Judged without the formula: both drones placed at 10,001 instants of the step. The
+        // sampled minimum is at or above the exact one, and at most half a sample's relative
+        // motion above it.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut pt = |r: &mut rand_chacha::ChaCha8Rng| {
+            Point3::new(r.random_range(-20.0..20.0), r.random_range(-20.0..20.0), r.random_range(5.0..15.0))
+        };
+        for _ in 0..2000 {
+            let (a0, a1, b0, b1) = (pt(&mut rng), pt(&mut rng), pt(&mut rng), pt(&mut rng));
+            let (gap, s) = closest_approach(a0, a1, b0, b1);
+            let n = 10_000;
+            let sampled = (0..=n)
+                .map(|i| {
+                    let t = i as f64 / n as f64;
+                    ((a0 + (a1 - a0) * t) - (b0 + (b1 - b0) * t)).norm()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let rel = ((a1 - a0) - (b1 - b0)).norm();
+            assert!(sampled >= gap - 1e-9, "sampled {sampled} below the exact {gap}");
+            assert!(sampled <= gap + rel / n as f64, "exact {gap} too small: sampled {sampled}");
+            assert!((0.0..=1.0).contains(&s));
+        }
+    }
+
+    #[test]
     fn a_stretch_too_close_is_one_breach_with_its_closest_approach() {
         let mut r = SeparationReferee::new(3, 5.0);
         let steps = [(30.0, 20.0), (20.0, 3.0), (3.0, 2.0), (2.0, 4.0), (4.0, 30.0), (30.0, 40.0)];
