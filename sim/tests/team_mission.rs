@@ -125,3 +125,25 @@ fn every_team_planner_flies_three_drones_and_repeats_itself() {
         assert!((0.0..=1.0).contains(&a.duplicated_coverage) && a.seen_cells > 0);
     }
 }
+
+/// The fingerprints of a team of two on the small world (60 s), one per team planner that
+/// existed before the Dec-MCTS planner and the decentralised belief: options added since must
+/// leave these runs bit for bit as they were (re-bless only for an intended change, and say so).
+#[test]
+fn the_existing_team_planners_fly_as_before() {
+    let mut world = bundled("small");
+    world.mission.time_limit_s = 60.0;
+    let setup = MissionSetup::new(&world).unwrap();
+    let expected: [(TeamPlannerKind, u64); 4] = [
+        (TeamPlannerKind::Coordinated, 12875228188523280102),
+        (TeamPlannerKind::Independent, 17214612282236847310),
+        (TeamPlannerKind::Strips, 16471293181938343641),
+        (TeamPlannerKind::Greedy, 1717226052857959833),
+    ];
+    let mut got = Vec::new();
+    for (planner, _) in expected {
+        let opts = MissionOptions { seed: 7, ..Default::default() };
+        got.push((planner, setup.fly_team(&opts, &TeamOptions { drones: 2, planner }).unwrap().fingerprint()));
+    }
+    assert_eq!(got, expected.to_vec());
+}
