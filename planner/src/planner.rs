@@ -94,4 +94,12 @@ pub trait Planner {
     /// Tells the planner how the targets move over one planning step (a cell transition
     /// kernel; None = they stand still). Planners without a motion model ignore it.
     fn set_target_motion(&mut self, _kernel: Option<std::sync::Arc<crate::TargetKernel>>) {}
+    /// Tells the planner what the other drones of its team intend (what each last published,
+    /// see [`crate::dec_mcts`]), for its next plans; planners that do not coordinate ignore it.
+    fn set_team_intents(&mut self, _others: &[crate::Intent]) {}
+    /// What this planner intends after its last plan (its published sequences), when it
+    /// publishes any: the Dec-MCTS-style planner does once told the team's intents.
+    fn intent(&self) -> Option<&crate::Intent> {
+        None
+    }
 }

@@ -25,7 +25,7 @@ use crate::pomcp::Pomcp;
 use crate::reuse::EmittedPlan;
 use crate::rollout::DistanceCache;
 use crate::search_pomdp::{LeafMemo, SearchObs, SearchPomdp, SearchState};
-use crate::{BeliefReading, Cell, PlannerError};
+use crate::{BeliefReading, Cell, Intent, PlannerError};
 use std::cell::RefCell;
 use std::sync::Arc;
 use std::time::Instant;
@@ -119,6 +119,11 @@ pub struct ShrinkingPomcp {
     fields_needed: Vec<((u64, u64, u64), Vec<bool>)>,
     /// The targets' motion over one planning step, used when `target_motion_model` is on.
     target_motion: Option<Arc<crate::TargetKernel>>,
+    /// The other drones' published intents (Dec-MCTS-style), once a team has told any: every
+    /// simulation then claims one sampled sequence of each, and the planner publishes its own.
+    team: Option<Vec<Intent>>,
+    /// What this planner published after its last search (with `team` set).
+    intent: Option<Intent>,
 }
 
 impl ShrinkingPomcp {
@@ -139,6 +144,8 @@ impl ShrinkingPomcp {
             last: None,
             fields_needed: Vec::new(),
             target_motion: None,
+            team: None,
+            intent: None,
         })
     }
     /// Shares a shortest-path cache with other planners flying the same world (every seed of an
@@ -193,11 +200,25 @@ pub fn action_sequence<T: crate::Pomdp<State = SearchState, Obs = SearchObs>>(
     p_eps: f64,
     max_level: usize,
 ) -> (Vec<usize>, Vec<Cell>) {
+    sequence_from(tree, model, root_cell, None, p_eps, max_level)
+}
+
+/// The sequence GetActionSequence would emit had the root's best action been `first` (the
+/// root's `argmax_a Q` when None): `first`, then the rule of [`action_sequence`].
+pub fn sequence_from<T: crate::Pomdp<State = SearchState, Obs = SearchObs>>(
+    tree: &Pomcp<T>,
+    model: &SearchPomdp<'_>,
+    root_cell: Cell,
+    first: Option<usize>,
+    p_eps: f64,
+    max_level: usize,
+) -> (Vec<usize>, Vec<Cell>) {
     let mut node = Pomcp::<T>::ROOT;
     let mut cell = root_cell;
     let (mut actions, mut cells) = (Vec::new(), Vec::new());
     while actions.len() < max_level {
-        let Some(a) = tree.best_action(node) else { break };
+        let chosen = if actions.is_empty() { first.or_else(|| tree.best_action(node)) } else { tree.best_action(node) };
+        let Some(a) = chosen else { break };
         let Some(next) = model.target_cell(cell, a) else { break };
         actions.push(a);
         cells.push(next);
@@ -225,10 +246,19 @@ impl Planner for ShrinkingPomcp {
         self.target_motion = kernel;
     }
 
+    fn set_team_intents(&mut self, others: &[Intent]) {
+        self.team = Some(others.to_vec());
+    }
+
+    fn intent(&self) -> Option<&Intent> {
+        self.intent.as_ref()
+    }
+
     fn plan(&mut self, obs: &Observation<'_>, rng: &mut SimRng) -> Result<Plan, PlannerError> {
         let start = Instant::now();
         // Whatever happens below, the last plan is only good for this one epoch.
         let last = self.last.take();
+        self.intent = None;
         let Some((root_cell, cells)) = begin_epoch(obs, &mut self.cells, &self.cfg.height)? else { return Ok(Plan::default()) };
         let grid = *obs.belief.grid();
         let no_fly = cells.no_fly_count();
@@ -315,10 +345,28 @@ impl Planner for ShrinkingPomcp {
                 }
                 sampler.sample_distinct(m, r, &mut scratch);
                 s.targets.extend_from_slice(&scratch);
+                // Dec-MCTS-style: this simulation's draw of the others' plans, claimed.
+                for other in self.team.iter().flatten() {
+                    for c in other.sample(r) {
+                        if c.i < grid.n && c.j < grid.n {
+                            let k = grid.index(*c);
+                            s.visited[k / 64] |= 1 << (k % 64);
+                        }
+                    }
+                }
                 s
             },
             rng,
         );
+        if self.team.is_some() {
+            let max_level = self.cfg.max_sequence_len();
+            let published = (0..4).filter_map(|a| {
+                let (n, _) = tree.action_stats(Pomcp::<SearchPomdp<'static>>::ROOT, a)?;
+                let cells = sequence_from(tree, &model, root_cell, Some(a), self.cfg.p_eps, max_level).1;
+                Some((cells, f64::from(n)))
+            });
+            self.intent = Some(Intent::from_weighted(published));
+        }
         let (actions, mut seq) = action_sequence(tree, &model, root_cell, self.cfg.p_eps, self.cfg.max_sequence_len());
         if seq.is_empty() {
             // The search never tried an action (a zero-iteration budget): take the first legal move.

@@ -8,6 +8,9 @@
 //! - **Coordinated** (sequential allocation): the drones plan in turn, and each treats the cells
 //!   of the earlier drones' current plans as *claimed* ([`claim`]): a claimed cell pays no
 //!   belief token, exactly as a visited cell does in the planner's simulations.
+//! - **Dec-MCTS** (after Best et al., IJRR 2019; see [`crate::dec_mcts`]): each drone publishes
+//!   a distribution over its Shrinking sequences, and every simulation of another drone's
+//!   search samples one of them and claims its cells.
 //! - **Strips**: the map split into one strip per drone ([`strips`]), a boustrophedon in each
 //!   ([`StripLawnmower`], the lawnmower restricted to its strip).
 
@@ -24,12 +27,20 @@ pub enum TeamPlannerKind {
     Strips,
     /// Each drone moves to its adjacent cell of highest shared belief.
     Greedy,
+    /// Shrinking POMCP, Dec-MCTS-style: each simulation claims a sequence sampled from each
+    /// other drone's published distribution ([`crate::dec_mcts`]).
+    DecMcts,
 }
 
 impl TeamPlannerKind {
     /// Every team planner, the coordinated one first.
-    pub const ALL: [TeamPlannerKind; 4] =
-        [TeamPlannerKind::Coordinated, TeamPlannerKind::Independent, TeamPlannerKind::Strips, TeamPlannerKind::Greedy];
+    pub const ALL: [TeamPlannerKind; 5] = [
+        TeamPlannerKind::Coordinated,
+        TeamPlannerKind::Independent,
+        TeamPlannerKind::Strips,
+        TeamPlannerKind::Greedy,
+        TeamPlannerKind::DecMcts,
+    ];
 
     /// Lower-case name used on the command line and in files.
     pub fn name(self) -> &'static str {
@@ -38,6 +49,7 @@ impl TeamPlannerKind {
             TeamPlannerKind::Coordinated => "coordinated",
             TeamPlannerKind::Strips => "strips",
             TeamPlannerKind::Greedy => "greedy",
+            TeamPlannerKind::DecMcts => "dec-mcts",
         }
     }
 
@@ -49,6 +61,16 @@ impl TeamPlannerKind {
     /// True when a drone is told the cells of the others' current plans.
     pub fn claims(self) -> bool {
         self == TeamPlannerKind::Coordinated
+    }
+
+    /// True when the drones publish their intents and sample the others' (Dec-MCTS-style).
+    pub fn shares_intents(self) -> bool {
+        self == TeamPlannerKind::DecMcts
+    }
+
+    /// Every name, comma-separated (for messages).
+    pub fn names() -> String {
+        Self::ALL.map(Self::name).join(", ")
     }
 }
 
@@ -130,6 +152,7 @@ mod tests {
         for k in TeamPlannerKind::ALL {
             assert_eq!(TeamPlannerKind::parse(k.name()), Some(k));
         }
-        assert_eq!(TeamPlannerKind::parse("dec-mcts"), None);
+        assert_eq!(TeamPlannerKind::parse("Dec-MCTS"), Some(TeamPlannerKind::DecMcts));
+        assert_eq!(TeamPlannerKind::parse("decmcts"), None);
     }
 }

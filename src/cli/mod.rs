@@ -287,7 +287,7 @@ pub(crate) struct RunArgs {
     /// list in the world the starts spread along the launch edge (README, "Several drones").
     #[arg(long, value_name = "K", conflicts_with = "config")]
     pub(crate) drones: Option<usize>,
-    /// With --drones: how the team plans: coordinated (default), independent, strips or greedy.
+    /// With --drones: how the team plans: coordinated (default), independent, strips, greedy or dec-mcts.
     #[arg(long, value_parser = parse_team_planner, requires = "drones")]
     pub(crate) team_planner: Option<TeamPlannerKind>,
 }
@@ -480,7 +480,7 @@ pub(crate) struct CompareArgs {
     /// across K and team planners (README, "Several drones").
     #[arg(long, value_delimiter = ',', value_name = "K,...")]
     pub(crate) drones: Vec<usize>,
-    /// With --drones: team planners, comma-separated: coordinated, independent, strips, greedy
+    /// With --drones: team planners, comma-separated: coordinated, independent, strips, greedy, dec-mcts
     /// (default coordinated,independent; the first at the smallest K is the baseline).
     #[arg(long, value_delimiter = ',', value_parser = parse_team_planner, requires = "drones")]
     pub(crate) team_planners: Vec<TeamPlannerKind>,
@@ -656,7 +656,7 @@ pub(crate) fn parse_planner(s: &str) -> Result<PlannerKind, String> {
 }
 
 pub(crate) fn parse_team_planner(s: &str) -> Result<TeamPlannerKind, String> {
-    TeamPlannerKind::parse(s).ok_or_else(|| format!("unknown team planner `{s}`; expected one of coordinated, independent, strips, greedy"))
+    TeamPlannerKind::parse(s).ok_or_else(|| format!("unknown team planner `{s}`; expected one of {}", TeamPlannerKind::names()))
 }
 
 pub(crate) fn parse_seed(s: &str) -> Result<u64, String> {

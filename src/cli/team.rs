@@ -24,7 +24,7 @@ fn team_fail(e: TeamError) -> Fail {
 pub(super) fn run(a: &RunArgs, drones: usize) -> Res {
     if a.planner.is_some() {
         return Err(Fail::Input(anyhow!(
-            "with --drones the team's planner is --team-planner (coordinated, independent, strips or greedy), not --planner"
+            "with --drones the team's planner is --team-planner (coordinated, independent, strips, greedy or dec-mcts), not --planner"
         )));
     }
     let arg = a.world.clone().unwrap_or_else(|| bundled::DEFAULT_WORLD.to_string());

@@ -6,7 +6,8 @@
 //! every simulation step, drones 0, 1, ..., K-1 in turn:
 //!   the drone takes the fused half of the sensing (world model, tracks, COP) into its observer,
 //!   advances one step (deciding first if its epoch is due: its planner sees the shared belief,
-//!   the cells any drone visited and, coordinated, the others' current plans as claimed),
+//!   the cells any drone visited and, coordinated, the others' current plans as claimed, or,
+//!   dec-mcts, the others' last published intents to sample from),
 //!   senses into the fused world model, and hands the fused half on
 //! then the separation referee judges every pair over the step (team_referee.rs)
 //! ```
@@ -49,7 +50,7 @@ use crate::metrics::cop::CopMetrics;
 use crate::world::MAX_DRONES;
 use sarbox_planner::geom::AtHeight;
 use sarbox_planner::team::{StripAxis, StripLawnmower, TeamPlannerKind, claim, strips};
-use sarbox_planner::{Cell, Observation, Planner, PlannerKind, Point2, Point3};
+use sarbox_planner::{Cell, Intent, Observation, Planner, PlannerKind, Point2, Point3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -95,7 +96,7 @@ pub enum TeamError {
 pub struct TeamOptions {
     /// Drones, 1 to [`MAX_DRONES`].
     pub drones: usize,
-    /// How they plan (by name: `coordinated`, `independent`, `strips`, `greedy`).
+    /// How they plan (by name: `coordinated`, `independent`, `strips`, `greedy`, `dec-mcts`).
     #[serde(with = "team_kind")]
     pub planner: TeamPlannerKind,
 }
@@ -195,7 +196,7 @@ pub fn team_planners(
 ) -> Result<Vec<Box<dyn Planner + Send>>, TeamError> {
     let mut cfg = setup.world.planner_config();
     cfg.kind = match kind {
-        TeamPlannerKind::Independent | TeamPlannerKind::Coordinated => PlannerKind::Shrinking,
+        TeamPlannerKind::Independent | TeamPlannerKind::Coordinated | TeamPlannerKind::DecMcts => PlannerKind::Shrinking,
         TeamPlannerKind::Greedy => PlannerKind::Greedy,
         TeamPlannerKind::Strips => PlannerKind::Lawnmower,
     };
@@ -344,6 +345,8 @@ pub struct TeamMission<'a> {
     referee: SeparationReferee,
     /// The cells of each drone's last plan (what the coordinated planner claims for it).
     plans: Vec<Vec<Cell>>,
+    /// What each drone last published (Dec-MCTS-style; empty until it has planned).
+    intents: Vec<Intent>,
     ended: Option<EndReason>,
 }
 
@@ -382,6 +385,7 @@ impl<'a> TeamMission<'a> {
             fused: Observer::new(setup, opts),
             referee: SeparationReferee::new(starts.len(), setup.world.mission.separation()),
             plans: vec![Vec::new(); starts.len()],
+            intents: vec![Intent::default(); starts.len()],
             members,
             sinks,
             ended: None,
@@ -461,9 +465,17 @@ impl<'a> TeamMission<'a> {
             let mut visited = d.observation.visited.to_vec();
             visited.iter_mut().zip(&others).for_each(|(v, o)| *v |= *o);
             let obs = Observation { visited: &visited, ..d.observation };
+            if self.kind.shares_intents() {
+                let others: Vec<Intent> = (0..self.intents.len()).filter(|j| *j != k).map(|j| self.intents[j].clone()).collect();
+                planner.set_team_intents(&others);
+            }
             let plan = planner.plan(&obs, d.rng);
             if let Ok(p) = &plan {
                 self.plans[k] = p.steps.iter().map(|s| s.cell).collect();
+            }
+            if self.kind.shares_intents() {
+                // A failed search publishes nothing: the others stop counting on its old plan.
+                self.intents[k] = planner.intent().cloned().unwrap_or_default();
             }
             // Cannot fail: the drone has just handed out a decision.
             let _ = self.members[k].submit(plan);
