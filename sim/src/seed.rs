@@ -27,6 +27,8 @@ pub enum Stream {
     Children = 4,
     /// The wind's gusts ([`crate::physics::wind::WindField`]).
     Gusts = 5,
+    /// A decentralised team's link: which frames are dropped ([`crate::worldmodel::exchange`]).
+    Exchange = 6,
 }
 
 /// The generator of `stream` under `seed`.

@@ -37,6 +37,7 @@
 //! twice (`Track::duplicate_of`): it is never reported, so one target is not counted twice
 //! and the mission does not end with a target still unfound.
 
+pub mod exchange;
 pub mod motion;
 
 use crate::sensing::perception::Detection;
@@ -444,6 +445,11 @@ impl WorldModel {
             }
         }
         out
+    }
+
+    /// The world model's settings.
+    pub fn config(&self) -> &WorldModelConfig {
+        &self.cfg
     }
 
     /// Number of tracks that have been reported.

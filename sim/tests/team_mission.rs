@@ -3,8 +3,9 @@
 
 use sarbox_planner::geom::AtHeight;
 use sarbox_planner::{Cell, Observation, Plan, PlanStep, Planner, PlannerError, PlannerKind, SimRng, TeamPlannerKind};
-use sarbox_sim::mission::{MissionOptions, MissionSetup, TeamMission, TeamOptions, altitude_band, team_starts};
+use sarbox_sim::mission::{MissionOptions, MissionSetup, TeamMission, TeamOptions, TeamReport, altitude_band, team_starts};
 use sarbox_sim::world::{Start, World};
+use sarbox_sim::worldmodel::exchange::TeamBelief;
 use std::path::PathBuf;
 
 fn bundled(name: &str) -> World {
@@ -146,4 +147,107 @@ fn the_existing_team_planners_fly_as_before() {
         got.push((planner, setup.fly_team(&opts, &TeamOptions { drones: 2, planner }).unwrap().fingerprint()));
     }
     assert_eq!(got, expected.to_vec());
+}
+
+/// The small world without obstacles, two drones hovering far apart in opposite corners
+/// (127 m: each camera's 60 m reach sees nothing of the other's corner), the team's belief as
+/// given. Returns both drones' beliefs at mission time `t_s`, and the prior.
+fn hover_apart(team_belief: Option<TeamBelief>, t_s: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, TeamReport) {
+    let mut world = bundled("small");
+    world.buildings.clear();
+    world.polygon_buildings.clear();
+    world.trees.clear();
+    world.mission.time_limit_s = t_s;
+    world.mission.team_belief = team_belief;
+    world.mission.drones = vec![
+        Start { position: sarbox_planner::Point2::new(5.0, 5.0), heading_deg: 0.0 },
+        Start { position: sarbox_planner::Point2::new(95.0, 95.0), heading_deg: 180.0 },
+    ];
+    let setup = MissionSetup::new(&world).unwrap();
+    let starts = team_starts(&setup, 2).unwrap();
+    let grid = *setup.grid();
+    let mut planners: Vec<Box<dyn Planner + Send>> =
+        starts.iter().map(|(p, _)| Box::new(ToCell(grid.cell_of(p.xy()).unwrap(), p.z)) as Box<dyn Planner + Send>).collect();
+    let mut team =
+        TeamMission::new(&setup, &MissionOptions::default(), &starts, TeamPlannerKind::Independent, &["to-cell", "to-cell"]).unwrap();
+    team.run(&mut planners);
+    let (b0, b1) = (team.belief(0).values().to_vec(), team.belief(1).values().to_vec());
+    (b0, b1, setup.world_model().belief.values().to_vec(), team.finish())
+}
+
+#[test]
+fn a_drone_learns_another_drones_frames_only_in_range_and_after_the_delay() {
+    let link = |range_m| Some(TeamBelief::Decentralised { range_m, delay_s: 2.0, drop: 0.0 });
+    // The cells drone 0 has searched by 4 s, near its corner (drone 1 cannot see them).
+    let (b0, b1, prior, far) = hover_apart(link(50.0), 4.0);
+    let grid = sarbox_planner::Grid::new(10, 100.0);
+    let near0: Vec<usize> = (0..grid.len()).filter(|k| grid.center(grid.cell(*k)).coords.norm() < 30.0 && b0[*k] < prior[*k]).collect();
+    assert!(near0.len() >= 2, "drone 0 searched {near0:?}");
+    // Out of range (127 m > 50 m): drone 1 never hears of them.
+    assert!(
+        near0.iter().all(|k| b1[*k] == prior[*k]),
+        "out of range, drone 1 learnt {:?}",
+        near0.iter().map(|k| b1[*k]).collect::<Vec<_>>()
+    );
+    assert_eq!(far.exchange.map(|x| x.frames_sent), Some(0));
+    // In range (200 m): nothing before the 2 s delay has passed since the first frame ...
+    let (_, early, _, _) = hover_apart(link(200.0), 1.9);
+    assert!(near0.iter().all(|k| early[*k] == prior[*k]));
+    // ... then drone 0's "nothing found" reaches drone 1's belief.
+    let (_, late, _, near) = hover_apart(link(200.0), 4.0);
+    assert!(near0.iter().all(|k| late[*k] < prior[*k]), "{:?}", near0.iter().map(|k| (late[*k], prior[*k])).collect::<Vec<_>>());
+    let x = near.exchange.unwrap();
+    assert!(x.frames_delivered > 0 && x.frames_delivered < x.frames_sent, "frames of the last 2 s still in flight: {x:?}");
+}
+
+#[test]
+fn a_link_that_drops_every_frame_is_no_link_at_all() {
+    let drop_all = hover_apart(Some(TeamBelief::Decentralised { range_m: 1000.0, delay_s: 0.5, drop: 1.0 }), 6.0);
+    let out_of_range = hover_apart(Some(TeamBelief::Decentralised { range_m: 1.0, delay_s: 0.5, drop: 0.0 }), 6.0);
+    assert_eq!((&drop_all.0, &drop_all.1), (&out_of_range.0, &out_of_range.1), "beliefs differ");
+    assert_eq!(drop_all.3.cop, out_of_range.3.cop);
+    assert_eq!(
+        drop_all.3.members.iter().map(|m| m.fingerprint()).collect::<Vec<_>>(),
+        out_of_range.3.members.iter().map(|m| m.fingerprint()).collect::<Vec<_>>()
+    );
+    // And each drone's belief is what it would hold alone: drone 0's own searching shows in
+    // its belief, not in drone 1's, whose corner drone 0's camera never reached.
+    assert!(drop_all.0 != drop_all.1);
+    let x = drop_all.3.exchange.unwrap();
+    assert!(x.frames_sent > 0 && x.frames_delivered == 0, "{x:?}");
+}
+
+/// A planner that always fails: its drone flies the lawnmower fallback every epoch.
+struct Failing;
+
+impl Planner for Failing {
+    fn name(&self) -> &str {
+        "failing"
+    }
+    fn plan(&mut self, _obs: &Observation<'_>, _rng: &mut SimRng) -> Result<Plan, PlannerError> {
+        Err(PlannerError::param("test", "always fails"))
+    }
+}
+
+#[test]
+fn a_team_drone_falling_back_on_the_lawnmower_flies_in_its_own_band() {
+    let mut world = bundled("small");
+    world.mission.time_limit_s = 30.0;
+    let setup = MissionSetup::new(&world).unwrap();
+    let starts = team_starts(&setup, 3).unwrap();
+    let mut planners: Vec<Box<dyn Planner + Send>> = (0..3).map(|_| Box::new(Failing) as Box<dyn Planner + Send>).collect();
+    let mut team = TeamMission::new(&setup, &MissionOptions::default(), &starts, TeamPlannerKind::Independent, &["failing"; 3]).unwrap();
+    team.run(&mut planners);
+    let report = team.finish();
+    for (k, m) in report.members.iter().enumerate() {
+        let (lo, hi) = altitude_band(&setup, k, 3);
+        let fell_back: Vec<_> = m.epochs.iter().filter(|e| e.fallback.is_some()).collect();
+        assert!(!fell_back.is_empty(), "drone {k} never fell back");
+        for e in fell_back {
+            for w in &e.waypoints {
+                assert!((lo - 1e-9..=hi + 1e-9).contains(&w.z), "drone {k}: lawnmower waypoint {w:?} outside its band [{lo}, {hi}]");
+            }
+        }
+    }
+    assert!(altitude_band(&setup, 1, 3).0 > world.mission.h_init_m, "the bands differ");
 }

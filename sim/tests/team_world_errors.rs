@@ -61,3 +61,34 @@ fn more_than_eight_drones_are_refused() {
     assert_eq!(line, 6, "{e}");
     assert!(msg.contains("a team flies 1 to 8"), "{msg}");
 }
+
+#[test]
+fn a_decentralised_link_with_a_bad_range_delay_or_drop_is_refused_at_its_field() {
+    let link = |range: &str, delay: &str, drop: &str| {
+        edit_once(
+            BASE,
+            "separation_m: 5,",
+            &format!("separation_m: 5, team_belief: Decentralised(range_m: {range}, delay_s: {delay}, drop: {drop}),"),
+        )
+    };
+    let ok = sarbox_sim::world::World::from_str(&link("50", "0.5", "0.1"), "t.ron").unwrap();
+    assert!(ok.mission.team_belief.is_some());
+    for (text, field, bad, why) in [
+        (link("0", "0.5", "0.1"), "range_m", "0", "must be finite and > 0"),
+        (link("-10", "0.5", "0.1"), "range_m", "-10", "must be finite and > 0"),
+        (link("50", "-1", "0.1"), "delay_s", "-1", "must be finite and >= 0"),
+        (link("50", "0.5", "1.5"), "drop", "1.5", "must be a probability in [0, 1]"),
+        (link("50", "0.5", "-0.2"), "drop", "-0.2", "must be a probability in [0, 1]"),
+    ] {
+        let e = err(&text);
+        let (line, col, msg) = located(&e, &format!("mission.team_belief.{field}"));
+        assert_eq!(line, 6, "{e}");
+        assert_eq!(col, column_of(&text, 6, &format!("{field}: {bad}")) + field.len() + 2, "{e}");
+        assert!(msg.contains(why), "{msg}");
+    }
+}
+
+/// 1-based column of `needle` on 1-based `line` of `text`.
+fn column_of(text: &str, line: usize, needle: &str) -> usize {
+    text.lines().nth(line - 1).unwrap().find(needle).unwrap_or_else(|| panic!("`{needle}` not on line {line}")) + 1
+}

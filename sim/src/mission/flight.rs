@@ -241,17 +241,21 @@ impl<'a> Mission<'a> {
         Self::new(Held::Borrowed(setup), opts, start)
     }
 
-    /// A mission whose drone takes off from `start` heading `yaw_rad` and whose navigator climbs
-    /// over obstacles to `ceiling_m` at most (a team's drone, kept to its altitude band).
+    /// A mission whose drone takes off from `start` heading `yaw_rad` and searches in the
+    /// altitude band `(lowest, highest)` metres (a team's drone): its navigator climbs over
+    /// obstacles to the band's top at most, and its lawnmower fallback flies within the band.
     pub(super) fn borrowed_at(
         setup: &'a MissionSetup,
         opts: &MissionOptions,
         start: Point3,
         yaw_rad: f64,
-        ceiling_m: f64,
+        (lowest_m, highest_m): (f64, f64),
     ) -> Result<Self, MissionError> {
         let mut m = Self::new(Held::Borrowed(setup), opts, (start, yaw_rad))?;
-        m.nav = Navigator::new(setup.limits, NavigatorConfig { ceiling_m: Some(ceiling_m), ..setup.navigator })?;
+        m.nav = Navigator::new(setup.limits, NavigatorConfig { ceiling_m: Some(highest_m), ..setup.navigator })?;
+        let mut fallback = setup.fallback.clone();
+        (fallback.height.h_init_m, fallback.height.h_max_m) = (lowest_m, highest_m);
+        m.fallback = Lawnmower::new(fallback);
         Ok(m)
     }
 

@@ -61,7 +61,7 @@ pub use report::{FlightView, MAX_DISAGREEMENTS, MissionReport, PlanningSummary, 
 pub use session::{SearchSession, SessionEpoch};
 pub use setup::{MissionOptions, MissionSetup};
 pub use start::{BoxedIn, BoxedInReason, StartCheck, ZoneExit};
-pub use team::{TeamError, TeamMission, TeamOptions, TeamReport, altitude_band, drone_seed, team_planners, team_starts};
+pub use team::{ExchangeStats, TeamError, TeamMission, TeamOptions, TeamReport, altitude_band, drone_seed, team_planners, team_starts};
 pub use team_referee::{SeparationBreach, SeparationReferee, closest_approach};
 pub use tracking::{CrossTrack, distance_to_segment};
 

@@ -14,6 +14,7 @@ use crate::seed::{self, Stream};
 use crate::sensing::camera::{Camera, CoverageSampling};
 use crate::world::Vehicle;
 use crate::worldmodel::WorldModel;
+use crate::worldmodel::exchange::{SharedFrame, merge_target};
 use sarbox_planner::{Cell, Point3, SimRng};
 use std::time::Instant;
 
@@ -26,6 +27,9 @@ pub(super) struct Observer {
     perception_rng: SimRng,
     coverage: CoverageSampling,
     next_frame: f64,
+    /// A decentralised team's drone: the frames taken since the team last collected them (to
+    /// send to the others), and the COP is the ground station's, merging the team's reports.
+    pub(super) outbox: Option<Vec<SharedFrame>>,
 }
 
 impl Observer {
@@ -40,6 +44,7 @@ impl Observer {
             perception_rng: seed::rng(opts.seed, Stream::Perception),
             coverage: opts.coverage,
             next_frame: 0.0,
+            outbox: None,
         }
     }
 
@@ -50,6 +55,46 @@ impl Observer {
         std::mem::swap(&mut self.wm, &mut other.wm);
         std::mem::swap(&mut self.cop, &mut other.cop);
         std::mem::swap(&mut self.cop_ids, &mut other.cop_ids);
+    }
+
+    /// Exchanges the COP alone with `other`'s (a decentralised team: each drone keeps its own
+    /// world model and its tracks' report ids; the COP is the ground station's).
+    pub(super) fn swap_cop(&mut self, other: &mut Observer) {
+        std::mem::swap(&mut self.cop, &mut other.cop);
+    }
+
+    /// Takes a frame another drone sent as one of this drone's own at mission time `t` (its
+    /// arrival): the world model updates on it and new reports are scored. Not a frame of this
+    /// drone's camera: nothing is sent on, and the sink hears only of the reports.
+    pub(super) fn absorb(&mut self, setup: &MissionSetup, t: f64, f: &SharedFrame, sink: &mut dyn MissionSink) {
+        let new_reports = self.wm.update(t, &f.seen, &f.detections, setup.noise);
+        self.score(&new_reports);
+        if !new_reports.is_empty() {
+            sink.reports(&new_reports);
+        }
+    }
+
+    /// Scores the world model's new reports in the COP (a track's first report, or its correction).
+    fn score(&mut self, new_reports: &[crate::worldmodel::ModelReport]) {
+        for r in new_reports {
+            if self.cop_ids.len() <= r.track {
+                self.cop_ids.resize(r.track + 1, None);
+            }
+            let item = Report { time_s: r.time_s, class: r.class, colour: r.colour, position: r.position };
+            // A decentralised team's ground station: another drone's report of the same target
+            // is corrected, not doubled.
+            if self.outbox.is_some() && self.cop_ids[r.track].is_none() {
+                let radius = self.wm.config().assoc_radius_m;
+                self.cop_ids[r.track] = merge_target(&self.cop.latest(), &self.cop_ids, r.position, radius);
+            }
+            // A report the COP refuses (e.g. past the limit) is simply not scored.
+            match self.cop_ids[r.track] {
+                None => self.cop_ids[r.track] = self.cop.report(item).ok(),
+                Some(id) => {
+                    let _ = self.cop.update(id, item);
+                }
+            }
+        }
     }
 
     /// Mission time of the next camera frame, seconds.
@@ -98,18 +143,9 @@ impl Observer {
         timing.perception_s += (t2 - t1).as_secs_f64();
         let new_reports = self.wm.update(t, &seen, &dets, setup.noise);
         timing.belief_s += t2.elapsed().as_secs_f64();
-        for r in &new_reports {
-            if self.cop_ids.len() <= r.track {
-                self.cop_ids.resize(r.track + 1, None);
-            }
-            let item = Report { time_s: r.time_s, class: r.class, colour: r.colour, position: r.position };
-            // A report the COP refuses (e.g. past the limit) is simply not scored.
-            match self.cop_ids[r.track] {
-                None => self.cop_ids[r.track] = self.cop.report(item).ok(),
-                Some(id) => {
-                    let _ = self.cop.update(id, item);
-                }
-            }
+        self.score(&new_reports);
+        if let Some(out) = self.outbox.as_mut() {
+            out.push(SharedFrame { t_s: t, position: p, seen: seen.clone(), detections: dets.clone() });
         }
         sink.frame(&Frame { t_s: t, position: p, seen: &seen, detections: &dets });
         if !new_reports.is_empty() {

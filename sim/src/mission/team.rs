@@ -29,8 +29,8 @@
 //! bands a separation apart vertically; it takes off at its band's floor and its planner's
 //! height adjustment climbs within the band only (a cell that needs more is no-fly for it). Two
 //! drones in different bands keep the separation whatever their paths; the separation referee
-//! still judges every pair (drones sharing a band, a navigator path climbing out of its band,
-//! or the lawnmower fallback at the world's `h_init`).
+//! still judges every pair (drones sharing a band, or a navigator path climbing out of its
+//! band). The lawnmower a drone falls back on when its planner fails flies in its band too.
 //!
 //! # What the team reads
 //! [`TeamReport`]: the team's COP (completeness, accuracy, latency, time to find all), every
@@ -47,7 +47,9 @@ use super::setup::{MissionOptions, MissionSetup};
 use super::start::BoxedIn;
 use super::team_referee::{SeparationBreach, SeparationReferee};
 use crate::metrics::cop::CopMetrics;
+use crate::seed::{self, Stream};
 use crate::world::MAX_DRONES;
+use crate::worldmodel::exchange::{Exchange, TeamBelief};
 use sarbox_planner::geom::AtHeight;
 use sarbox_planner::team::{StripAxis, StripLawnmower, TeamPlannerKind, claim, strips};
 use sarbox_planner::{Cell, Intent, Observation, Planner, PlannerKind, Point2, Point3};
@@ -261,6 +263,18 @@ pub struct TeamReport {
     pub seen_cells: usize,
     /// Share of those seen by more than one drone (0 for a team of one).
     pub duplicated_coverage: f64,
+    /// A decentralised team's link: frames sent to drones in range, and those delivered.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exchange: Option<ExchangeStats>,
+}
+
+/// What a decentralised team's link carried.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExchangeStats {
+    /// Camera frames sent to another drone within range (each receiver counted; dropped ones too).
+    pub frames_sent: usize,
+    /// Frames that arrived (the rest were dropped or still in flight at the end).
+    pub frames_delivered: usize,
 }
 
 impl TeamReport {
@@ -347,6 +361,8 @@ pub struct TeamMission<'a> {
     plans: Vec<Vec<Cell>>,
     /// What each drone last published (Dec-MCTS-style; empty until it has planned).
     intents: Vec<Intent>,
+    /// A decentralised team's link (None: one world model fuses every camera).
+    exchange: Option<Exchange>,
     ended: Option<EndReason>,
 }
 
@@ -363,13 +379,24 @@ impl<'a> TeamMission<'a> {
         if !(1..=MAX_DRONES).contains(&starts.len()) {
             return Err(TeamError::Size(starts.len()));
         }
+        let exchange = match setup.world.mission.team_belief {
+            Some(TeamBelief::Decentralised { range_m, delay_s, drop }) => {
+                Some(Exchange::new(range_m, delay_s, drop, seed::rng(opts.seed, Stream::Exchange)))
+            }
+            Some(TeamBelief::Centralised) | None => None,
+        };
         let mut members = Vec::with_capacity(starts.len());
         let mut sinks = Vec::with_capacity(starts.len());
         for (k, (p, yaw)) in starts.iter().enumerate() {
             let o = MissionOptions { seed: drone_seed(opts.seed, k), ..opts.clone() };
-            // The navigator keeps to the drone's band too (a team of one: `h_max`, as alone).
-            let (_, top) = altitude_band(setup, k, starts.len());
-            let m = Mission::borrowed_at(setup, &o, *p, *yaw, top)?;
+            // The navigator and the lawnmower fallback keep to the drone's band too (a team of
+            // one: `[h_init, h_max]`, as alone).
+            let band = altitude_band(setup, k, starts.len());
+            let mut m = Mission::borrowed_at(setup, &o, *p, *yaw, band)?;
+            if exchange.is_some() {
+                // Its own world model; its frames go out over the link.
+                m.observer.outbox = Some(Vec::new());
+            }
             let name = planner_names.get(k).copied().unwrap_or(kind.name());
             sinks.push(DroneSink {
                 recorder: ReportRecorder::new(&m, name, &o),
@@ -386,6 +413,7 @@ impl<'a> TeamMission<'a> {
             referee: SeparationReferee::new(starts.len(), setup.world.mission.separation()),
             plans: vec![Vec::new(); starts.len()],
             intents: vec![Intent::default(); starts.len()],
+            exchange,
             members,
             sinks,
             ended: None,
@@ -407,6 +435,14 @@ impl<'a> TeamMission<'a> {
         self.members.iter().map(Mission::position).collect()
     }
 
+    /// The belief drone `k` plans on: its own world model's (decentralised), else the fused one.
+    pub fn belief(&self, k: usize) -> &sarbox_planner::Belief {
+        match (&self.exchange, self.members.get(k)) {
+            (Some(_), Some(m)) => m.belief(),
+            _ => &self.fused.wm.belief,
+        }
+    }
+
     /// Why the team's mission ended, once it has.
     pub fn ended(&self) -> Option<EndReason> {
         self.ended
@@ -421,12 +457,33 @@ impl<'a> TeamMission<'a> {
         let before = self.positions();
         let mut ends = 0;
         for k in 0..self.members.len() {
-            self.members[k].observer.swap_fused(&mut self.fused);
-            let end = self.advance_drone(k, planners[k].as_mut());
-            self.members[k].observer.swap_fused(&mut self.fused);
+            let end = if let Some(x) = self.exchange.as_mut() {
+                // Decentralised: its own world model, the ground station's COP; first the
+                // frames that have arrived for it.
+                let t = self.members[k].time_s();
+                let arrived = x.receive(k, t);
+                self.members[k].observer.swap_cop(&mut self.fused);
+                for f in &arrived {
+                    self.members[k].observer.absorb(self.setup, t, f, &mut self.sinks[k]);
+                }
+                let end = self.advance_drone(k, planners[k].as_mut());
+                self.members[k].observer.swap_cop(&mut self.fused);
+                end
+            } else {
+                self.members[k].observer.swap_fused(&mut self.fused);
+                let end = self.advance_drone(k, planners[k].as_mut());
+                self.members[k].observer.swap_fused(&mut self.fused);
+                end
+            };
             ends += usize::from(end.is_some());
         }
         let after = self.positions();
+        if let Some(x) = self.exchange.as_mut() {
+            for (k, m) in self.members.iter_mut().enumerate() {
+                let frames = m.observer.outbox.as_mut().map(std::mem::take).unwrap_or_default();
+                x.send(k, frames, &after);
+            }
+        }
         self.referee.check(self.time_s(), &before, &after);
         if ends == self.members.len() {
             self.ended = self.members.iter().find_map(Mission::ended);
@@ -513,6 +570,7 @@ impl<'a> TeamMission<'a> {
             members: self.sinks.into_iter().map(|s| s.recorder.finish()).collect(),
             seen_cells,
             duplicated_coverage: if seen_cells > 0 { dup as f64 / seen_cells as f64 } else { 0.0 },
+            exchange: self.exchange.as_ref().map(|x| ExchangeStats { frames_sent: x.sent(), frames_delivered: x.delivered() }),
         }
     }
 }

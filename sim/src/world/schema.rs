@@ -206,6 +206,11 @@ pub struct MissionSpec {
     /// at `start`, or the starts a team of `--drones K` spreads along the launch edge.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub drones: Vec<Start>,
+    /// How a team's world models are kept: `Centralised` (one fuses every camera) or
+    /// `Decentralised(range_m: .., delay_s: .., drop: ..)` (one per drone, the others' frames
+    /// over a lossy link; see [`crate::worldmodel::exchange`]); None = `Centralised`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub team_belief: Option<crate::worldmodel::exchange::TeamBelief>,
 }
 
 impl MissionSpec {
@@ -254,6 +259,7 @@ impl Default for MissionSpec {
             ceiling_m: None,
             separation_m: None,
             drones: Vec::new(),
+            team_belief: None,
         }
     }
 }

@@ -803,6 +803,17 @@ fn team(v: &mut V, w: &World) {
     if m.drones.len() > MAX_DRONES {
         v.err("mission.drones", format!("lists {} drones; a team flies 1 to {}", m.drones.len(), MAX_DRONES));
     }
+    if let Some(crate::worldmodel::exchange::TeamBelief::Decentralised { range_m, delay_s, drop }) = m.team_belief {
+        if !(range_m.is_finite() && range_m > 0.0) {
+            v.err("mission.team_belief.range_m", format!("is {range_m} m; must be finite and > 0 (the drones' communication range)"));
+        }
+        if !(delay_s.is_finite() && delay_s >= 0.0) {
+            v.err("mission.team_belief.delay_s", format!("is {delay_s} s; must be finite and >= 0 (the link's delay)"));
+        }
+        if !(0.0..=1.0).contains(&drop) {
+            v.err("mission.team_belief.drop", format!("is {drop}; must be a probability in [0, 1] (of losing a frame)"));
+        }
+    }
     let sep = m.separation();
     if sep.is_finite() && sep > 0.0 {
         for (b, db) in m.drones.iter().enumerate() {
