@@ -12,6 +12,11 @@
 //! then the separation referee judges every pair over the step (team_referee.rs)
 //! ```
 //!
+//! With `mission.team_belief: Decentralised(..)` each drone keeps its own world model instead
+//! and only the COP (the ground station's) passes from drone to drone; before its turn a drone
+//! takes the others' camera frames that have arrived over the link, and after every drone's
+//! turn the frames taken in the step are sent ([`crate::worldmodel::exchange`]).
+//!
 //! Each drone keeps the single-drone mission's rules: its own referee against the world, its own
 //! planning-cost clock and epochs. Drone 0 flies the mission's seed; drone `k > 0` the seed's
 //! child `k` ([`crate::seed::child_seed`]), so a team of one is the single-drone mission exactly.
