@@ -118,7 +118,7 @@ mod tests {
         // sampled minimum is at or above the exact one, and at most half a sample's relative
         // motion above it.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut pt = |r: &mut rand_chacha::ChaCha8Rng| {
+        let pt = |r: &mut rand_chacha::ChaCha8Rng| {
             Point3::new(r.random_range(-20.0..20.0), r.random_range(-20.0..20.0), r.random_range(5.0..15.0))
         };
         for _ in 0..2000 {
