@@ -7,6 +7,8 @@
 //! Every timed call starts from an empty shortest-path cache (a fresh planner and a fresh
 //! [`DistanceCache`]), so it pays for the obstacle raster and every shortest-path field the
 //! first search needs: what a mission's first decision costs before any field is shared.
+//! Before timing it prints one cold decision each way: the default cache (one field per cell
+//! with mass) and [`DistanceCache::with_point_fields`].
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
@@ -43,14 +45,17 @@ fn first_decision(c: &mut Criterion) {
             let planner = build_planner_sharing(&cfg, &grid, &cache).expect("planner");
             (planner, cache)
         };
-        {
-            let (mut planner, cache) = cold();
+        // Once each way: one field per cell with mass (the default), and point fields allowed.
+        for points in [false, true] {
+            let cache = Arc::new(if points { DistanceCache::new().with_point_fields() } else { DistanceCache::new() });
+            let mut planner = build_planner_sharing(&cfg, &grid, &cache).expect("planner");
             let t0 = std::time::Instant::now();
             let c0 = process_cpu_s();
             let plan = planner.plan(&obs, &mut SimRng::seed_from_u64(1)).expect("first decision");
             let cpu = c0.zip(process_cpu_s()).map_or(f64::NAN, |(a, b)| b - a);
             eprintln!(
-                "N = {n}: cold first decision {:.3} s wall, {cpu:.2} s CPU (all threads, 10 ms ticks), {} fields ({} pixels each), plan of {} cells",
+                "N = {n}{}: cold first decision {:.3} s wall, {cpu:.2} s CPU (all threads, 10 ms ticks), {} fields ({} pixels each), plan of {} cells",
+                if points { " (point fields)" } else { "" },
                 t0.elapsed().as_secs_f64(),
                 cache.fields_computed(),
                 plan.stats.field_pixels / u64::from(plan.stats.fields_computed.max(1)),

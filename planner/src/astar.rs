@@ -229,10 +229,11 @@ impl RasterSearch {
             buckets[0].push(k as u32);
             pending += 1;
         }
+        // Offsets and costs of the eight moves, in the bit order of [`PaddedRaster::moves`].
         let pwi = pw as isize;
-        let straight: [isize; 4] = [1, -1, pwi, -pwi];
-        // Diagonal offset with the two straight offsets whose pixels must be free (no corner cutting).
-        let diag: [(isize, isize, isize); 4] = [(pwi + 1, 1, pwi), (pwi - 1, -1, pwi), (-pwi + 1, 1, -pwi), (-pwi - 1, -1, -pwi)];
+        let off: [isize; 8] = [1, -1, pwi, -pwi, pwi + 1, pwi - 1, -pwi + 1, -pwi - 1];
+        let cost: [u32; 8] = [STRAIGHT, STRAIGHT, STRAIGHT, STRAIGHT, DIAGONAL, DIAGONAL, DIAGONAL, DIAGONAL];
+        let moves = &padded.moves;
         let mut d: u32 = 0;
         let mut cur = std::mem::take(&mut self.current);
         while pending > 0 {
@@ -245,21 +246,18 @@ impl RasterSearch {
                     continue; // stale: settled cheaper already
                 }
                 let ki = k as isize;
-                for off in straight {
-                    let nk = (ki + off) as usize;
-                    let nd = d + STRAIGHT;
-                    if !blocked[nk] && nd < dist[nk] {
+                // Only the moves the raster allows from here (free target, no corner cut).
+                let mut m = moves[k];
+                while m != 0 {
+                    let j = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let nk = (ki + off[j]) as usize;
+                    let nd = d + cost[j];
+                    if nd < dist[nk] {
                         dist[nk] = nd;
-                        buckets[nd as usize % nb].push(nk as u32);
-                        pending += 1;
-                    }
-                }
-                for (off, a, c) in diag {
-                    let nk = (ki + off) as usize;
-                    let nd = d + DIAGONAL;
-                    if !blocked[nk] && !blocked[(ki + a) as usize] && !blocked[(ki + c) as usize] && nd < dist[nk] {
-                        dist[nk] = nd;
-                        buckets[nd as usize % nb].push(nk as u32);
+                        // (d + c) mod nb, from d mod nb = b without a division (c < nb)
+                        let nbk = b + cost[j] as usize;
+                        buckets[if nbk >= nb { nbk - nb } else { nbk }].push(nk as u32);
                         pending += 1;
                     }
                 }
@@ -282,6 +280,12 @@ pub struct PaddedRaster {
     pub pw: usize,
     /// Blocked flags, row-major over the padded raster.
     pub blocked: Vec<bool>,
+    /// Per padded pixel, the moves a path may take from it: bits 0-3 the straight steps
+    /// (+x, -x, +y, -y), bits 4-7 the diagonals (+x+y, -x+y, +x-y, -x-y), each set when the pixel
+    /// reached is free and, for a diagonal, both straight pixels beside it are free (no corner
+    /// cutting). Read once per settled pixel instead of up to 16 blocked flags; 0 on blocked
+    /// pixels and the border.
+    pub moves: Vec<u8>,
 }
 
 impl PaddedRaster {
@@ -293,7 +297,28 @@ impl PaddedRaster {
         for y in 0..w {
             blocked[(y + 1) * pw + 1..(y + 1) * pw + 1 + w].copy_from_slice(&r.blocked[y * w..(y + 1) * w]);
         }
-        Self { pw, blocked }
+        let mut moves = vec![0u8; pw * pw];
+        let p = pw as isize;
+        // (offset, the two straight offsets that must be free; 0 = none for a straight step)
+        let steps: [(isize, isize, isize); 8] =
+            [(1, 0, 0), (-1, 0, 0), (p, 0, 0), (-p, 0, 0), (p + 1, 1, p), (p - 1, -1, p), (-p + 1, 1, -p), (-p - 1, -1, -p)];
+        for y in 1..pw - 1 {
+            for x in 1..pw - 1 {
+                let k = (y * pw + x) as isize;
+                if blocked[k as usize] {
+                    continue;
+                }
+                let free = |o: isize| !blocked[(k + o) as usize];
+                let mut m = 0u8;
+                for (j, &(o, a, c)) in steps.iter().enumerate() {
+                    if free(o) && (a == 0 || (free(a) && free(c))) {
+                        m |= 1 << j;
+                    }
+                }
+                moves[k as usize] = m;
+            }
+        }
+        Self { pw, blocked, moves }
     }
     /// Padded index of raster pixel (x, y), None off the raster.
     pub fn index(&self, x: usize, y: usize) -> Option<usize> {

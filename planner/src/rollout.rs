@@ -10,6 +10,14 @@
 //! lattice point (A* and Dijkstra agree exactly on these integer costs —
 //! tested), and every later lookup is O(1).
 //!
+//! The same lengths can be had the other way round: one Dijkstra from a lattice point gives
+//! its length to every cell (the raster's paths are reversible, so the numbers are equal bit
+//! for bit). The expected-A* leaf needs every cell with belief mass from each lattice point it
+//! evaluates; a first search on a fine grid evaluates fewer points than there are such cells
+//! (the 1 km town at N = 80: 112 points, 700 cells), so with
+//! [`DistanceCache::with_point_fields`] it asks for points' fields there (see `LeafMemo` in
+//! `search_pomdp.rs` for the rule; off by default, see that method for why).
+//!
 //! A [`DistanceCache`] keeps one [`DistanceTable`] per airspace version (a no-fly window
 //! that opens and closes again finds its old table) and is shared, thread-safe, by every
 //! planner that flies the same world: one mission's epochs, and every seed of an
@@ -36,6 +44,7 @@ pub struct DistanceCache {
     tables: Mutex<Vec<Arc<DistanceTable>>>,
     computed: Arc<AtomicUsize>,
     sequential: bool,
+    point_fields: bool,
 }
 
 impl DistanceCache {
@@ -49,6 +58,17 @@ impl DistanceCache {
     /// see fields computed on other threads. Same values, more wall time.
     pub fn sequential() -> Self {
         Self { sequential: true, ..Self::default() }
+    }
+
+    /// This cache, letting a search take one field from each lattice point its leaves need
+    /// instead of one per cell with belief mass where that is expected to be fewer fields (see
+    /// `LeafMemo` in `search_pomdp.rs`): the same lengths bit for bit, a faster first decision on
+    /// a fine grid (the 1 km town at N = 80: 112 fields instead of 700), but over a whole mission
+    /// up to twice the field work (later searches need new points until the cells' fields are
+    /// taken after all), so off by default.
+    pub fn with_point_fields(mut self) -> Self {
+        self.point_fields = true;
+        self
     }
 
     /// The table of this airspace (its version at `t_s`), grid, lattice of `k` x `k` points per
@@ -73,6 +93,7 @@ impl DistanceCache {
             ObstacleRaster::from_airspace(air, res_m, h, t_s),
             Arc::clone(&self.computed),
             self.sequential,
+            self.point_fields,
         ));
         tables.push(Arc::clone(&t));
         if tables.len() > TABLES_KEPT {
@@ -81,7 +102,8 @@ impl DistanceCache {
         t
     }
 
-    /// Number of target-cell fields computed so far by all tables (each is one full Dijkstra).
+    /// Number of shortest-path fields (of a target cell or from a lattice point) computed so far
+    /// by all tables (each is one full Dijkstra).
     pub fn fields_computed(&self) -> usize {
         self.computed.load(Ordering::Relaxed)
     }
@@ -103,13 +125,26 @@ pub struct DistanceTable {
     sources: Vec<Vec<u32>>,
     /// Per target cell: metres from each lattice point (cell-major, k*k per cell); NaN = unreachable.
     fields: Vec<OnceLock<Box<[f32]>>>,
+    /// Per lattice point: metres to each cell (row-major); NaN = unreachable. The same numbers
+    /// as `fields`, read the other way round: one Dijkstra from the point answers every cell.
+    from_fields: Vec<OnceLock<Box<[f32]>>>,
     computed: Arc<AtomicUsize>,
     /// Fill missing fields on the calling thread only ([`DistanceCache::sequential`]).
     sequential: bool,
+    /// Searches may take lattice points' fields ([`DistanceCache::with_point_fields`]).
+    point_fields: bool,
 }
 
 impl DistanceTable {
-    fn new(grid: Grid, k: usize, key: TableKey, raster: ObstacleRaster, computed: Arc<AtomicUsize>, sequential: bool) -> Self {
+    fn new(
+        grid: Grid,
+        k: usize,
+        key: TableKey,
+        raster: ObstacleRaster,
+        computed: Arc<AtomicUsize>,
+        sequential: bool,
+        point_fields: bool,
+    ) -> Self {
         let k = k.max(1);
         let padded = PaddedRaster::new(&raster);
         let cs = grid.cell_size();
@@ -141,6 +176,7 @@ impl DistanceTable {
             }
             sources.push(src);
         }
+        let points = lattice_px.len();
         Self {
             grid,
             k,
@@ -150,8 +186,10 @@ impl DistanceTable {
             lattice_px,
             sources,
             fields: (0..grid.len()).map(|_| OnceLock::new()).collect(),
+            from_fields: (0..points).map(|_| OnceLock::new()).collect(),
             computed,
             sequential,
+            point_fields,
         }
     }
 
@@ -178,6 +216,50 @@ impl DistanceTable {
     /// Number of this table's fields computed so far.
     pub fn fields_ready(&self) -> usize {
         self.fields.iter().filter(|f| f.get().is_some()).count()
+    }
+
+    /// True when searches may take lattice points' fields ([`DistanceCache::with_point_fields`]).
+    pub fn point_fields(&self) -> bool {
+        self.point_fields
+    }
+
+    /// True when the field of target cell `t` (row-major) is computed.
+    pub fn has_field(&self, t: usize) -> bool {
+        self.fields.get(t).is_some_and(|f| f.get().is_some())
+    }
+
+    /// True when the lengths from lattice point `li` to every cell are computed.
+    pub fn has_from(&self, li: usize) -> bool {
+        self.from_fields.get(li).is_some_and(|f| f.get().is_some())
+    }
+
+    /// Computes, if missing, the lengths from lattice point `li` (see
+    /// [`DistanceTable::lattice_index`]) to every cell: one Dijkstra from the point instead of one
+    /// per cell, for a search that needs many cells from few points. Paths on the raster are
+    /// reversible (a step costs the same both ways and the corner rule reads the same two
+    /// pixels), so each length equals the one the target cell's own field holds at `li`, bit for
+    /// bit; [`DistanceTable::length_at`] then reads it from here.
+    pub fn fill_from(&self, li: usize, search: &mut RasterSearch) {
+        if li < self.from_fields.len() {
+            self.from_fields[li].get_or_init(|| {
+                self.computed.fetch_add(1, Ordering::Relaxed);
+                self.compute_from_field(li, search)
+            });
+        }
+    }
+
+    fn compute_from_field(&self, li: usize, search: &mut RasterSearch) -> Box<[f32]> {
+        let px = self.lattice_px[li];
+        let dist = search.padded_field(&self.padded, (px != u32::MAX).then_some(px as usize));
+        let res = self.raster.res_m;
+        // A cell's length is that of its nearest free pixel, as its field's sources are.
+        self.sources
+            .iter()
+            .map(|src| match src.iter().map(|&i| dist[i as usize]).min() {
+                Some(d) if d != UNREACHED => cost_to_m(d, res) as f32,
+                _ => f32::NAN,
+            })
+            .collect()
     }
 
     /// What the table was built for (airspace version and geometry, raster, height, grid,
@@ -229,7 +311,11 @@ impl DistanceTable {
     /// The length from `from` to `target` if its field is already computed (no work, no mutation).
     pub fn lookup(&self, from: Point2, target: Cell) -> Option<f64> {
         let li = self.lattice_index(from)?;
-        let d = self.fields[self.grid.index(target)].get()?[li];
+        let t = self.grid.index(target);
+        let d = match self.from_fields[li].get() {
+            Some(row) => row[t],
+            None => self.fields[t].get()?[li],
+        };
         Some(if d.is_nan() { distance(&from, &self.grid.center(target)) } else { d as f64 })
     }
 
@@ -246,7 +332,10 @@ impl DistanceTable {
     /// [`DistanceTable::length_m`] with `from`'s lattice index `li` (see
     /// [`DistanceTable::lattice_index`]) already known and the target as a row-major index.
     pub fn length_at(&self, li: usize, from: Point2, target: usize, search: &mut RasterSearch) -> f64 {
-        let d = self.field(target, search)[li];
+        let d = match self.from_fields[li].get() {
+            Some(row) => row[target],
+            None => self.field(target, search)[li],
+        };
         if d.is_nan() { distance(&from, &self.grid.center(self.grid.cell(target))) } else { d as f64 }
     }
 }

@@ -115,22 +115,102 @@ struct Reach {
 #[derive(Debug, Default)]
 pub struct LeafMemo {
     reach: RefCell<HashMap<usize, Rc<Reach>>>,
-    /// Target cells whose shortest-path field this search asked for (true = asked).
-    fields: RefCell<Vec<bool>>,
+    /// The fields the planner needed before and during this search (what its clock pays for).
+    needed: RefCell<FieldsNeeded>,
+    /// Fields this search needed that the planner had not needed before.
+    new_fields: std::cell::Cell<u32>,
+    /// How many distinct lattice points this search is expected to evaluate leaves at.
+    expected_points: usize,
+}
+
+/// Distinct lattice points a search of `iterations` is expected to evaluate leaves at: 4% of the
+/// iterations (3000 iterations evaluated 97 / 140 / 112 points on the 1 km town at N = 20 / 40 / 80
+/// and 111 on the neighbourhood), unbounded for a search without an iteration budget. Only
+/// which fields are computed follows from it, never a length.
+pub fn expected_leaf_points(iterations: u32) -> usize {
+    if iterations == 0 { usize::MAX } else { (iterations as usize).div_ceil(25) }
+}
+
+/// The shortest-path fields a planner has needed from one distance table: what a modelled clock
+/// has charged it, whatever a shared cache already held (so the charge is the same on any
+/// thread count and in any order of the missions sharing the cache).
+#[derive(Clone, Debug, Default)]
+pub struct FieldsNeeded {
+    /// Per target cell (row-major): its field (lengths from every lattice point) was needed.
+    targets: Vec<bool>,
+    /// Lattice points whose field (lengths to every cell) was needed.
+    points: std::collections::HashSet<usize>,
+}
+
+impl FieldsNeeded {
+    /// Number of fields needed: target cells plus lattice points.
+    pub fn len(&self) -> usize {
+        self.targets.iter().filter(|t| **t).count() + self.points.len()
+    }
+    /// True when no field was needed.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    fn has_target(&self, k: usize) -> bool {
+        self.targets.get(k).copied().unwrap_or(false)
+    }
 }
 
 impl LeafMemo {
-    /// Row-major indices of the cells whose shortest-path field the search asked for, ascending
-    /// (what it needed, whether or not a shared cache already held it).
+    /// A memo for a planner that needed `needed` in its earlier searches on the same table and
+    /// expects this search to evaluate leaves at about `expected_points` distinct lattice points
+    /// (see [`expected_leaf_points`]).
+    pub fn after(needed: FieldsNeeded, expected_points: usize) -> Self {
+        Self { needed: RefCell::new(needed), expected_points, ..Self::default() }
+    }
+    /// Everything needed so far (the earlier searches' and this one's), for the next search.
+    pub fn into_needed(self) -> FieldsNeeded {
+        self.needed.into_inner()
+    }
+    /// Fields this search needed that the planner had not needed before (each one Dijkstra over
+    /// the raster): what a modelled clock charges the search for its shortest paths.
+    pub fn new_fields(&self) -> u32 {
+        self.new_fields.get()
+    }
+    /// Row-major indices of the target cells whose field the planner has needed, ascending.
     pub fn fields_asked(&self) -> Vec<usize> {
-        self.fields.borrow().iter().enumerate().filter(|(_, a)| **a).map(|(k, _)| k).collect()
+        self.needed.borrow().targets.iter().enumerate().filter(|(_, a)| **a).map(|(k, _)| k).collect()
     }
     fn ask_field(&self, k: usize, cells: usize) {
-        let mut f = self.fields.borrow_mut();
-        if f.len() < cells {
-            f.resize(cells, false);
+        let mut n = self.needed.borrow_mut();
+        if n.targets.len() < cells {
+            n.targets.resize(cells, false);
         }
-        f[k] = true;
+        if !n.targets[k] {
+            n.targets[k] = true;
+            self.new_fields.set(self.new_fields.get() + 1);
+        }
+    }
+    fn ask_point(&self, li: usize) {
+        if self.needed.borrow_mut().points.insert(li) {
+            self.new_fields.set(self.new_fields.get() + 1);
+        }
+    }
+    /// How the lengths from lattice point `li` to the cells `mass` are best had: true = one
+    /// field from the point, false = the cells' own fields (each field is one Dijkstra). Free
+    /// routes first (fields already needed). Otherwise points while more cell fields are missing
+    /// than the points needed so far and than this search is expected to need: a search that
+    /// needs fewer points than there are cells with mass (the 1 km town at N = 40: ~140 points,
+    /// 182 cells) pays for points only, one whose cells are few pays for the cells at once, and
+    /// whatever the searches ask later the planner's field work stays within twice the cheaper
+    /// of the two ways (once the points reach the missing cells, it pays for the cells). Decided
+    /// on what this planner needed, never on the shared cache, so the charge does not depend
+    /// on other missions.
+    fn route_from_point(&self, li: usize, mass: &[usize], allowed: bool) -> bool {
+        if !allowed {
+            return false;
+        }
+        let n = self.needed.borrow();
+        let missing = mass.iter().filter(|&&k| !n.has_target(k)).count();
+        if missing == 0 {
+            return false;
+        }
+        n.points.contains(&li) || missing > n.points.len().max(self.expected_points)
     }
 }
 
@@ -178,15 +258,25 @@ impl SearchPomdp<'_> {
             return Some(Rc::clone(r));
         }
         let cs = self.grid.cell_size();
-        // Every cell with mass is needed at once: compute the missing fields in parallel.
         let mass: Vec<usize> = self.p_norm.iter().enumerate().filter(|(_, p)| **p > 0.0).map(|(k, _)| k).collect();
-        self.distances.fill(&mass);
-        {
-            let mut asked = self.leaf_memo.fields.borrow_mut();
-            asked.resize(self.grid.len(), false);
-            mass.iter().for_each(|&k| asked[k] = true);
-        }
         let mut search = self.search.borrow_mut();
+        // The route decides what this search is charged; the table computes only what it lacks
+        // (a shared cache may hold either kind already, with the same lengths).
+        let from_point = self.leaf_memo.route_from_point(li, &mass, self.distances.point_fields());
+        if from_point {
+            self.leaf_memo.ask_point(li);
+        } else {
+            mass.iter().for_each(|&k| self.leaf_memo.ask_field(k, self.grid.len()));
+        }
+        if !self.distances.has_from(li) && mass.iter().any(|&k| !self.distances.has_field(k)) {
+            if from_point {
+                self.distances.fill_from(li, &mut search);
+            } else {
+                // Every cell with mass is needed at once: compute the missing fields in parallel.
+                self.distances.fill(&mass);
+            }
+        }
+        // The same lengths by either route (`length_at` reads the point's field where it has one).
         let mut v: Vec<(f64, u32, f64)> = mass
             .iter()
             .map(|&k| (self.distances.length_at(li, pos, k, &mut search) / cs, k as u32, self.p_norm[k]))

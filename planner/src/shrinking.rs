@@ -24,7 +24,7 @@ use crate::planner::{Observation, Plan, PlanStats, PlanStep, Planner, SimRng};
 use crate::pomcp::Pomcp;
 use crate::reuse::EmittedPlan;
 use crate::rollout::DistanceCache;
-use crate::search_pomdp::{LeafMemo, SearchObs, SearchPomdp, SearchState};
+use crate::search_pomdp::{FieldsNeeded, LeafMemo, SearchObs, SearchPomdp, SearchState};
 use crate::{BeliefReading, Cell, PlannerError};
 use std::cell::RefCell;
 use std::sync::Arc;
@@ -116,7 +116,7 @@ pub struct ShrinkingPomcp {
     last: Option<EmittedPlan>,
     /// Per distance table this planner has used: the fields it has needed so far (what a
     /// modelled clock has charged it for).
-    fields_needed: Vec<((u64, u64, u64), Vec<bool>)>,
+    fields_needed: Vec<((u64, u64, u64), FieldsNeeded)>,
     /// The targets' motion over one planning step, used when `target_motion_model` is on.
     target_motion: Option<Arc<crate::TargetKernel>>,
 }
@@ -158,28 +158,16 @@ impl ShrinkingPomcp {
 }
 
 impl ShrinkingPomcp {
-    /// Notes the fields a search asked of `table`; returns how many this planner had not needed before.
-    fn note_fields(&mut self, table: &crate::rollout::DistanceTable, asked: &[usize]) -> u32 {
-        let key = table.key();
-        let i = match self.fields_needed.iter().position(|(k, _)| *k == key) {
-            Some(i) => i,
-            None => {
-                self.fields_needed.push((key, Vec::new()));
-                self.fields_needed.len() - 1
-            }
-        };
-        let seen = &mut self.fields_needed[i].1;
-        let mut new = 0;
-        for &k in asked {
-            if seen.len() <= k {
-                seen.resize(k + 1, false);
-            }
-            if !seen[k] {
-                seen[k] = true;
-                new += 1;
-            }
+    /// The fields this planner has needed from the table with `key` so far (taken out; put back
+    /// with [`ShrinkingPomcp::keep_needed`] after the search).
+    fn take_needed(&mut self, key: (u64, u64, u64)) -> FieldsNeeded {
+        self.fields_needed.iter_mut().find(|(k, _)| *k == key).map(|(_, n)| std::mem::take(n)).unwrap_or_default()
+    }
+    fn keep_needed(&mut self, key: (u64, u64, u64), needed: FieldsNeeded) {
+        match self.fields_needed.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, n)) => *n = needed,
+            None => self.fields_needed.push((key, needed)),
         }
-        new
     }
 }
 
@@ -240,6 +228,7 @@ impl Planner for ShrinkingPomcp {
             self.cfg.height.h_init_m,
             obs.time_s,
         );
+        let needed = self.take_needed(table.key());
         // With no belief mass left, search as if every unvisited cell were equally likely.
         let mut weights_belief = obs.belief.clone();
         if obs.belief.mass() <= 0.0 {
@@ -259,7 +248,7 @@ impl Planner for ShrinkingPomcp {
             BeliefReading::Initial if initial.len() == p_norm.len() => initial,
             BeliefReading::Initial => &p_norm,
         };
-        let memo = LeafMemo::default();
+        let memo = LeafMemo::after(needed, crate::search_pomdp::expected_leaf_points(self.cfg.pomcp.iterations));
         let model = SearchPomdp {
             grid,
             cells: &cells,
@@ -293,6 +282,8 @@ impl Planner for ShrinkingPomcp {
             entered: Vec::new(),
         };
         if !(0..4).any(|a| model.target_cell(root_cell, a).is_some()) {
+            drop(model);
+            self.keep_needed(table.key(), memo.into_needed());
             return Err(PlannerError::Boxed { i: root_cell.i, j: root_cell.j });
         }
         let history = if self.cfg.reuse_tree { last.and_then(|l| l.history(&grid, root_cell, obs.targets_remaining)) } else { None };
@@ -327,7 +318,8 @@ impl Planner for ShrinkingPomcp {
             }
         }
         let steps = waypoints(&cells, obs.position.xy(), &seq);
-        let fields_computed = self.note_fields(&table, &memo.fields_asked());
+        let fields_computed = memo.new_fields();
+        self.keep_needed(table.key(), memo.into_needed());
         if self.cfg.reuse_tree && !actions.is_empty() && steps.len() == actions.len() {
             self.last = Some(EmittedPlan { root: root_cell, actions, cells: seq, targets_remaining: obs.targets_remaining });
         }

@@ -523,3 +523,87 @@ fn a_sequential_cache_fills_nothing_ahead_and_gives_the_same_lengths() {
     }
     assert_eq!(ts.fields_ready(), grid.len());
 }
+
+/// The lengths read from one lattice point's field (one Dijkstra from the point) are the target
+/// cells' own fields read at that point, bit for bit, on a raster with walls, a cell walled in
+/// (no path: the straight-line fallback) and lattice points inside obstacles.
+#[test]
+fn a_points_field_gives_the_target_fields_lengths_bit_for_bit() {
+    let mut raster = ObstacleRaster::free(60.0, 1.0);
+    let w = raster.w;
+    let mut block = |x: usize, y: usize| raster.blocked[y * w + x] = true;
+    for y in 0..45 {
+        block(20, y); // a wall with a gap at the top
+    }
+    for x in 38..52 {
+        block(x, 38); // a closed box around (40..50, 40..50) at x, y = 38 and 51
+        block(x, 51);
+    }
+    for y in 38..52 {
+        block(38, y);
+        block(51, y);
+    }
+    for (x, y) in [(3, 3), (4, 3), (3, 4), (4, 4), (30, 12), (31, 12), (30, 13), (31, 13)] {
+        block(x, y); // obstacles under some lattice points
+    }
+    let air = RasterAirspace { raster, radius_m: 0.5 };
+    let grid = Grid::new(6, 60.0);
+    let (by_target, by_point) = (DistanceCache::new(), DistanceCache::new());
+    let (tt, tp) = (by_target.table(&air, &grid, 3, 1.0, 10.0, 0.0), by_point.table(&air, &grid, 3, 1.0, 10.0, 0.0));
+    tt.fill(&(0..grid.len()).collect::<Vec<_>>());
+    let mut search = RasterSearch::new();
+    let (mut mismatched, mut blocked_start) = (0, 0);
+    for ci in 0..grid.len() {
+        let c = grid.cell(ci);
+        for (a, b) in [(0.5, 0.5), (1.5, 0.5), (2.5, 2.5), (0.5, 2.5)] {
+            let from = Point2::new((c.i as f64 + a / 3.0) * 10.0, (c.j as f64 + b / 3.0) * 10.0);
+            let li = tp.lattice_index(from).expect("on the map");
+            tp.fill_from(li, &mut search);
+            blocked_start += usize::from(air.raster.is_blocked(from.x as usize, from.y as usize));
+            for t in 0..grid.len() {
+                let (x, y) = (tt.length_at(li, from, t, &mut search), tp.length_at(li, from, t, &mut search));
+                assert_eq!(x.to_bits(), y.to_bits(), "from {from:?} to cell {t}: {x} vs {y}");
+                mismatched += usize::from(tt.lookup(from, grid.cell(t)) != Some(x));
+            }
+        }
+    }
+    assert_eq!(tp.fields_ready(), 0, "the point route computed no target field");
+    assert!(blocked_start > 0, "some starts lie inside obstacles");
+    assert_eq!(mismatched, 0, "lookup reads the same lengths");
+    // The walled-in cell (4, 4) is reached by no raster path: both give the straight line.
+    let from = Point2::new(5.0, 5.0);
+    let d = tp.length_m(from, Cell::new(4, 4), &mut search);
+    assert!((d - (from - grid.center(Cell::new(4, 4))).norm()).abs() < 1e-9, "{d}");
+}
+
+/// With point fields allowed, a cold first decision whose leaves stand on fewer lattice points
+/// than there are cells with mass computes fewer fields, and plans exactly what the default
+/// cache (one field per cell) plans, on every later epoch too.
+#[test]
+fn point_fields_plan_the_same_with_fewer_fields_at_the_cold_start() {
+    let air = open_air(100.0);
+    let grid = Grid::new(20, 100.0);
+    let belief = Belief::from_probabilities(&grid, vec![1.0; grid.len()]).unwrap();
+    let visited = vec![false; grid.len()];
+    let obs = Observation {
+        time_s: 0.0,
+        position: Point3::new(2.0, 3.0, 10.0),
+        belief: &belief,
+        visited: &visited,
+        targets_remaining: 2,
+        unreachable: &[],
+        airspace: &air,
+    };
+    let cfg = PlannerConfig::of(PlannerKind::Shrinking);
+    let (cells, points) = (std::sync::Arc::new(DistanceCache::new()), std::sync::Arc::new(DistanceCache::new().with_point_fields()));
+    let (mut a, mut b) = (build_planner_sharing(&cfg, &grid, &cells).unwrap(), build_planner_sharing(&cfg, &grid, &points).unwrap());
+    let (pa, pb) = (a.plan(&obs, &mut SimRng::seed_from_u64(3)).unwrap(), b.plan(&obs, &mut SimRng::seed_from_u64(3)).unwrap());
+    assert_eq!(pa.steps, pb.steps);
+    assert_eq!(cells.fields_computed(), grid.len(), "one field per cell with mass");
+    assert!(points.fields_computed() < grid.len() / 2, "{} point fields", points.fields_computed());
+    assert_eq!(pb.stats.fields_computed as usize, points.fields_computed(), "charged what it needed");
+    for seed in 4..7 {
+        let (pa, pb) = (a.plan(&obs, &mut SimRng::seed_from_u64(seed)).unwrap(), b.plan(&obs, &mut SimRng::seed_from_u64(seed)).unwrap());
+        assert_eq!(pa.steps, pb.steps, "seed {seed}");
+    }
+}
