@@ -218,3 +218,52 @@ fn a_world_of_polygon_buildings_flies_exports_and_replays() {
     assert_eq!((pb[0]["h"].as_f64(), pb[0]["src"].as_str()), (Some(16.0), Some("sketch:l-block")));
     assert_eq!(pb[3]["min"].as_f64(), Some(6.0), "the footbridge");
 }
+
+/// A team run's page: every drone's path, footprints and epochs, the drones' detections and
+/// reports merged, the team's COP, and the flight is the one `fly_team` flies.
+#[test]
+fn a_team_run_writes_the_replay_with_every_drone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = sarbox(&["run", "small", "--drones", "3", "--seed", "1", "--out", "t"], tmp.path());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let html = std::fs::read_to_string(tmp.path().join("t/replay.html")).unwrap();
+    assert!(html.contains("3 drones, coordinated"), "the title names the team");
+    let d = data_of(&html);
+    let team: sarbox_sim::mission::TeamReport =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("t/team.json")).unwrap()).unwrap();
+    assert_eq!(d["v"], 1);
+    assert!(d.get("traj").is_none() && d.get("fov").is_none(), "a team page has `drones`, not one drone's track");
+    let drones = d["drones"].as_array().unwrap();
+    assert_eq!(drones.len(), 3);
+    let mut starts = Vec::new();
+    for (k, (dd, m)) in drones.iter().zip(&team.members).enumerate() {
+        assert_eq!(dd["k"], k + 1);
+        let t = dd["traj"]["t"].as_array().unwrap();
+        assert!(t.len() <= m.trajectory.len() && t.len() >= m.trajectory.len().min(sarbox::replay::team::MIN_TEAM_TRAJECTORY));
+        assert_eq!(dd["fov"].as_array().unwrap().len(), t.len(), "drone {}: one footprint per sample", k + 1);
+        assert!(dd["fov"].as_array().unwrap().iter().any(|f| f.as_array().unwrap().len() == 32), "footprints of 16 points");
+        assert_eq!(dd["epochs"].as_array().unwrap().len(), m.epochs.len(), "drone {}", k + 1);
+        assert_eq!(dd["traj"]["x"][0].as_f64().unwrap(), (m.trajectory[0].position.x * 10.0).round() / 10.0);
+        starts.push((dd["traj"]["x"][0].as_f64().unwrap(), dd["traj"]["y"][0].as_f64().unwrap()));
+    }
+    assert!(starts[0] != starts[1] && starts[1] != starts[2], "each drone its own path: {starts:?}");
+    let dets = d["detections"].as_array().unwrap();
+    assert_eq!(dets.len(), team.members.iter().map(|m| m.detections.len()).sum::<usize>());
+    assert!(dets.windows(2).all(|w| w[0][0].as_f64() <= w[1][0].as_f64()), "merged in time order");
+    assert!(dets.iter().all(|q| (1..=3).contains(&q[6].as_u64().unwrap())), "each detection names its drone");
+    assert_eq!(d["reports"].as_array().unwrap().len(), team.members.iter().map(|m| m.reports.len()).sum::<usize>());
+    assert_eq!(d["cop"]["completeness"].as_f64(), team.cop.completeness);
+    assert_eq!(d["team"]["breaches"].as_array().unwrap().len(), team.separation_breaches.len());
+    assert!(d["belief"]["t"].as_array().unwrap().len() > 20, "dense fused belief frames");
+
+    // Recording the frames does not change the flight: it is the team `fly_team` flies.
+    let world = sarbox::bundled::load_world("small").unwrap();
+    let setup = sarbox_sim::mission::MissionSetup::new(&world).unwrap();
+    let again = setup
+        .fly_team(
+            &sarbox_sim::mission::MissionOptions { seed: 1, ..Default::default() },
+            &sarbox_sim::mission::TeamOptions { drones: 3, planner: sarbox_planner::TeamPlannerKind::Coordinated },
+        )
+        .unwrap();
+    assert_eq!(again.fingerprint(), team.fingerprint());
+}

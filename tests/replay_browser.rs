@@ -261,3 +261,47 @@ fn damaged_data_shows_its_error_on_the_page() {
         assert!(errors.contains("The replay could not be shown") && errors.contains(shown), "{what}: the body shows the message {shown:?}");
     }
 }
+
+/// A team run's page: it says ok, reports one marker per drone, and each drone's marker is drawn
+/// in its own colour where the page says it is.
+#[test]
+fn a_team_replay_renders_every_drone_in_its_colour() {
+    let Some(chrome) = chromium() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sarbox"))
+        .args(["run", "small", "--drones", "3", "--seed", "1", "--out"])
+        .arg(tmp.path().join("team"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let page = tmp.path().join("team/replay.html");
+    let hash = "#t=25";
+    let (b, text, attrs) = dump(&chrome, &page, hash);
+    assert_eq!(text, "ok", "status: {text}; attributes {attrs:?}");
+    assert!(b.console.is_empty(), "console output from the team page: {:?}", b.console);
+    assert_eq!(attrs["data-drones"], "3");
+    let png = tmp.path().join("team.png");
+    let b = browse(
+        &chrome,
+        &url(&page, hash),
+        &["--virtual-time-budget=5000", "--window-size=1200,800", &format!("--screenshot={}", png.display())],
+    );
+    assert!(b.console.is_empty(), "console output while taking the screenshot: {:?}", b.console);
+    let img = decode(&png);
+    // The page's palette: drone 1 #1f77b4, drone 2 #ff7f0e, drone 3 #2ca02c.
+    let palette = [[31u8, 119, 180], [255, 127, 14], [44, 160, 44]];
+    for (k, c) in palette.iter().enumerate() {
+        let x: f64 = attrs[&format!("data-drone-{}-x", k + 1)].parse().unwrap();
+        let y: f64 = attrs[&format!("data-drone-{}-y", k + 1)].parse().unwrap();
+        let mut n = 0;
+        for yy in (y as i64 - 8).max(0)..(y as i64 + 8).min(img.1 as i64) {
+            for xx in (x as i64 - 8).max(0)..(x as i64 + 8).min(img.0 as i64) {
+                let q = ((yy * img.0 as i64 + xx) * 4) as usize;
+                if img.2[q..q + 3].iter().zip(c).all(|(a, b)| a.abs_diff(*b) <= 6) {
+                    n += 1;
+                }
+            }
+        }
+        assert!(n > 10, "drone {}'s marker in its colour at ({x}, {y}): {n} pixels", k + 1);
+    }
+}

@@ -323,6 +323,14 @@ pub(super) fn plot(a: PlotArgs) -> Res {
     let files = if experiments::is_experiment_folder(&a.dir) || a.dir.join("experiment.ron").is_file() {
         let outcome = experiments::load_folder(&a.dir).input()?;
         redraw_into(&a.dir, |tmp| sarbox::plot::experiment_figures(tmp, &outcome))?
+    } else if a.dir.join("records.json").is_file() && !a.dir.join("report.json").is_file() {
+        // A team comparison (`compare --drones`): its K-scaling figure.
+        let path = a.dir.join("records.json");
+        let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display())).input()?;
+        let records: Vec<sarbox_sim::experiments::team::TeamRecord> = serde_json::from_str(&text)
+            .map_err(|e| anyhow!("{}:{}:{}: not the records of a team comparison: {e}", path.display(), e.line(), e.column()))
+            .input()?;
+        redraw_into(&a.dir, |tmp| sarbox::plot::k_scaling_figure(&tmp.join("k_scaling"), &records))?
     } else {
         let run = SavedRun::load(&a.dir).map_err(folder_fail)?;
         redraw_into(&a.dir, |tmp| sarbox::plot::run_figures(tmp, &run.config.world, &run.report))?

@@ -19,8 +19,9 @@ fn team_fail(e: TeamError) -> Fail {
     }
 }
 
-/// `sarbox run WORLD --drones K`: one team mission, its folder with team.json, summary.txt and,
-/// for a world with a geographic origin, path-1.plan ... and paths.geojson.
+/// `sarbox run WORLD --drones K`: one team mission, its folder with team.json, summary.txt,
+/// replay.html (every drone) and, for a world with a geographic origin, path-1.plan ... and
+/// paths.geojson.
 pub(super) fn run(a: &RunArgs, drones: usize) -> Res {
     if a.planner.is_some() {
         return Err(Fail::Input(anyhow!(
@@ -48,13 +49,22 @@ pub(super) fn run(a: &RunArgs, drones: usize) -> Res {
     let writer = RunFolderWriter::create_with_marker(&out, "team.json").map_err(folder_fail)?;
     eprintln!("flying `{}` with {drones} drone(s), {}, seed {seed}", world.name, planner.name());
     let wall = Instant::now();
-    let report = setup.fly_team(&MissionOptions { seed, ..Default::default() }, &TeamOptions { drones, planner }).map_err(team_fail)?;
+    let (report, frames) = sarbox::replay::team::fly_team_with_frames(
+        &setup,
+        &MissionOptions { seed, ..Default::default() },
+        &TeamOptions { drones, planner },
+    )
+    .map_err(team_fail)?;
     let wall_s = wall.elapsed().as_secs_f64();
     eprintln!("flown: {:.1} s sim time in {wall_s:.2} s wall ({:.0}x real time)", report.duration_s, report.duration_s / wall_s.max(1e-9));
     let json = serde_json::to_string_pretty(&report).context("cannot encode the team report").failed()?;
     writer.write("team.json", json.as_bytes()).map_err(folder_fail)?;
     let summary = sarbox::team_export::team_summary(&report);
     writer.write("summary.txt", summary.as_bytes()).map_err(folder_fail)?;
+    match sarbox::replay::team::team_page(&world, &report, Some(&frames)) {
+        Ok(html) => writer.write("replay.html", html.as_bytes()).map_err(folder_fail)?,
+        Err(e) => eprintln!("warning: replay.html not written: {e}"),
+    }
     if world.map.origin.is_some() {
         match sarbox::team_export::team_exports(&world, &report) {
             Ok(files) => {
@@ -75,7 +85,8 @@ pub(super) fn run(a: &RunArgs, drones: usize) -> Res {
 }
 
 /// `sarbox compare --sim 3d --drones 1,2,4`: the team comparison, paired on the seeds across K
-/// and team planners; writes records.csv (with the `drones` column), records.json and table.md.
+/// and team planners; writes records.csv (with the `drones` column), records.json, table.md and
+/// the K-scaling figure k_scaling.png/.svg (latency and completeness against K).
 pub(super) fn compare(a: &CompareArgs) -> Res {
     let c = &a.common;
     if c.spec.is_some()
@@ -141,6 +152,11 @@ pub(super) fn compare(a: &CompareArgs) -> Res {
     let json = serde_json::to_string_pretty(&records).context("cannot encode the records").failed()?;
     writer.write("records.json", json.as_bytes()).map_err(folder_fail)?;
     writer.write("table.md", table.as_bytes()).map_err(folder_fail)?;
+    if !a.no_figures
+        && let Err(e) = sarbox::plot::k_scaling_figure(&writer.dir().join("k_scaling"), &records)
+    {
+        eprintln!("warning: figures not drawn: {e}");
+    }
     let dir = writer.commit().map_err(folder_fail)?;
     print!("{table}");
     println!("folder: {}", dir.display());

@@ -84,10 +84,12 @@ macro_rules! render_both {
 pub mod experiment;
 pub mod frontier;
 pub mod run;
+pub mod team;
 
 pub use experiment::*;
 pub use frontier::*;
 pub use run::*;
+pub use team::*;
 
 // ------------------------------------------------------------------------------------------
 // Colours and small geometry helpers

@@ -22,16 +22,20 @@ use crate::runfolder::{RunConfig, RunFolderError, RunFolderWriter, SavedRun};
 use sarbox_planner::{Point2, Point3};
 use sarbox_sim::experiments::Outcome;
 use sarbox_sim::experiments::mission3d::Compare3dSpec;
-use sarbox_sim::metrics::cop::targets_of_interest;
+use sarbox_sim::metrics::cop::{CopMetrics, targets_of_interest};
 use sarbox_sim::mission::{
-    EndReason, Mission, MissionError, MissionOptions, MissionReport, MissionSetup, MissionSink, Progress, ProgressSink,
+    EndReason, Mission, MissionError, MissionOptions, MissionReport, MissionSetup, MissionSink, Progress, ProgressSink, TrajectorySample,
 };
 use sarbox_sim::sensing::camera::Camera;
+use sarbox_sim::sensing::perception::Detection;
 use sarbox_sim::world::{BeliefSpec, NoFlyShape, World};
+use sarbox_sim::worldmodel::ModelReport;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
+
+pub mod team;
 
 /// The page's script, embedded in every page.
 const SCRIPT: &str = include_str!("replay.js");
@@ -135,18 +139,28 @@ impl BeliefFrames {
     }
 }
 
-impl MissionSink for BeliefFrames {
-    fn step(&mut self, m: &Mission<'_>) {
-        let t = m.time_s();
-        if t + 1e-9 >= self.next_s {
-            self.frames.push(BeliefFrame::quantise(t, m.belief().values()));
-            while self.next_s <= t + 1e-9 {
+impl BeliefFrames {
+    /// A flight step ended at mission time `t_s` with `belief`: a frame when one is due.
+    pub fn step_at(&mut self, t_s: f64, belief: &[f64]) {
+        if t_s + 1e-9 >= self.next_s {
+            self.frames.push(BeliefFrame::quantise(t_s, belief));
+            while self.next_s <= t_s + 1e-9 {
                 self.next_s += self.every_s;
             }
         }
     }
+    /// The mission ended at `t_s` with `belief`: the last frame.
+    pub fn end_at(&mut self, t_s: f64, belief: &[f64]) {
+        self.frames.push(BeliefFrame::quantise(t_s, belief));
+    }
+}
+
+impl MissionSink for BeliefFrames {
+    fn step(&mut self, m: &Mission<'_>) {
+        self.step_at(m.time_s(), m.belief().values());
+    }
     fn end(&mut self, m: &Mission<'_>, _end: EndReason) {
-        self.frames.push(BeliefFrame::quantise(m.time_s(), m.belief().values()));
+        self.end_at(m.time_s(), m.belief().values());
     }
 }
 
@@ -219,14 +233,14 @@ pub fn write_for_folder(dir: &Path) -> Result<(PathBuf, Option<String>), ReplayE
 }
 
 /// Rounds to 0.1 (metres).
-fn r1(x: f64) -> f64 {
+pub(crate) fn r1(x: f64) -> f64 {
     (x * 10.0).round() / 10.0
 }
 /// Rounds to 0.01 (seconds, probabilities).
-fn r2(x: f64) -> f64 {
+pub(crate) fn r2(x: f64) -> f64 {
     (x * 100.0).round() / 100.0
 }
-fn xy(p: Point2) -> Value {
+pub(crate) fn xy(p: Point2) -> Value {
     json!([r1(p.x), r1(p.y)])
 }
 
@@ -293,6 +307,80 @@ fn base64(bytes: &[u8]) -> String {
     s
 }
 
+/// A trajectory for the page, thinned evenly to `cap` samples (the last one kept), and the
+/// camera's ground footprint at each kept sample: `({"t", "x", "y", "z", "yaw"}, [footprint])`.
+pub(crate) fn track(cam: &mut Camera, tr: &[TrajectorySample], cap: usize) -> (Value, Value) {
+    let stride = tr.len().div_ceil(cap.max(1)).max(1);
+    let keep: Vec<usize> =
+        (0..tr.len()).step_by(stride).chain((!tr.is_empty() && !(tr.len() - 1).is_multiple_of(stride)).then(|| tr.len() - 1)).collect();
+    let mut traj = [Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+    let mut fov = Vec::with_capacity(keep.len());
+    for &k in &keep {
+        let s = &tr[k];
+        traj[0].push(json!(r2(s.t_s)));
+        traj[1].push(json!(r1(s.position.x)));
+        traj[2].push(json!(r1(s.position.y)));
+        traj[3].push(json!(r1(s.position.z)));
+        traj[4].push(json!((s.yaw_rad.to_degrees()).round()));
+        let flat: Vec<Value> = footprint(cam, s.position, s.yaw_rad).into_iter().flat_map(|p| [json!(r1(p.x)), json!(r1(p.y))]).collect();
+        fov.push(Value::Array(flat));
+    }
+    let [t, x, y, z, yaw] = traj;
+    (json!({"t": t, "x": x, "y": y, "z": z, "yaw": yaw}), Value::Array(fov))
+}
+
+/// Every decision epoch of a report: time, position, planned cells and waypoints, iterations,
+/// fallback reason, planned while flying.
+pub(crate) fn epochs_json(report: &MissionReport) -> Vec<Value> {
+    report
+        .epochs
+        .iter()
+        .map(|e| {
+            json!({"t": r2(e.t_s), "p": [r1(e.position.x), r1(e.position.y), r1(e.position.z)],
+                   "cells": e.cells.iter().map(|c| json!([c.i, c.j])).collect::<Vec<_>>(),
+                   "wp": e.waypoints.iter().map(|w| json!([r1(w.x), r1(w.y), r1(w.z)])).collect::<Vec<_>>(),
+                   "it": e.stats.iterations, "fb": e.fallback.as_ref().map(|f| f.to_string()), "pwf": e.while_flying})
+        })
+        .collect()
+}
+
+/// One detection: `[t, x, y, class, colour, true vehicle]`.
+pub(crate) fn detection_json(d: &Detection) -> Value {
+    json!([
+        r2(d.time_s),
+        r1(d.position_estimate.x),
+        r1(d.position_estimate.y),
+        format!("{:?}", d.class),
+        format!("{:?}", d.colour),
+        d.true_vehicle
+    ])
+}
+
+/// One COP report: time, track, class, colour, position, confidence.
+pub(crate) fn report_json(r: &ModelReport) -> Value {
+    json!({"t": r2(r.time_s), "track": r.track, "class": format!("{:?}", r.class), "colour": format!("{:?}", r.colour),
+                "p": xy(r.position), "conf": r2(r.confidence)})
+}
+
+/// The running COP completeness, one value a second (null before the first target is in scope).
+pub(crate) fn completeness_json(c: &CopMetrics) -> Vec<Value> {
+    c.completeness_series.iter().map(|c| json!(c.map(|v| (v * 1000.0).round() / 1000.0))).collect()
+}
+
+/// The final COP metrics the page shows.
+pub(crate) fn cop_json(c: &CopMetrics) -> Value {
+    json!({"completeness": c.completeness, "accuracy": c.accuracy, "latency": c.latency_mean_s, "found": c.found,
+           "targets": c.targets, "reports": c.reports, "correct": c.reports_correct, "all_found": c.time_to_find_all_s})
+}
+
+/// Why a mission ended, in the page's words.
+pub(crate) fn end_text(end: EndReason) -> &'static str {
+    match end {
+        EndReason::AllReported => "all targets reported",
+        EndReason::TimeLimit => "time limit",
+    }
+}
+
 /// The page's data: everything the script draws, as one JSON value.
 pub fn data(world: &World, report: &MissionReport, frames: Option<&BeliefFrames>) -> Result<Value, ReplayError> {
     let n = world.map.grid_n as usize;
@@ -339,26 +427,8 @@ pub fn data(world: &World, report: &MissionReport, frames: Option<&BeliefFrames>
         _ => Vec::new(),
     };
 
-    // Trajectory, thinned evenly to MAX_TRAJECTORY samples (the last one kept).
-    let tr = &report.trajectory;
-    let stride = tr.len().div_ceil(MAX_TRAJECTORY).max(1);
-    let keep: Vec<usize> =
-        (0..tr.len()).step_by(stride).chain((!tr.is_empty() && !(tr.len() - 1).is_multiple_of(stride)).then(|| tr.len() - 1)).collect();
     let mut cam = Camera::new(&world.camera).map_err(|e| ReplayError::Mission(MissionError::from(e)))?;
-    let mut traj = [Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new()];
-    let mut fov = Vec::with_capacity(keep.len());
-    for &k in &keep {
-        let s = &tr[k];
-        traj[0].push(json!(r2(s.t_s)));
-        traj[1].push(json!(r1(s.position.x)));
-        traj[2].push(json!(r1(s.position.y)));
-        traj[3].push(json!(r1(s.position.z)));
-        traj[4].push(json!((s.yaw_rad.to_degrees()).round()));
-        let flat: Vec<Value> =
-            footprint(&mut cam, s.position, s.yaw_rad).into_iter().flat_map(|p| [json!(r1(p.x)), json!(r1(p.y))]).collect();
-        fov.push(Value::Array(flat));
-    }
-    let [t, x, y, z, yaw] = traj;
+    let (traj, fov) = track(&mut cam, &report.trajectory, MAX_TRAJECTORY);
 
     // Belief frames: the report's snapshots, and the recorder's where it has one at the same time.
     let mut bf: Vec<BeliefFrame> = report.belief_snapshots.iter().map(|(t, v)| BeliefFrame::quantise(*t, v)).collect();
@@ -375,38 +445,9 @@ pub fn data(world: &World, report: &MissionReport, frames: Option<&BeliefFrames>
         "every": frames.map(|f| f.every_s()),
     });
 
-    let epochs: Vec<Value> = report
-        .epochs
-        .iter()
-        .map(|e| {
-            json!({"t": r2(e.t_s), "p": [r1(e.position.x), r1(e.position.y), r1(e.position.z)],
-                   "cells": e.cells.iter().map(|c| json!([c.i, c.j])).collect::<Vec<_>>(),
-                   "wp": e.waypoints.iter().map(|w| json!([r1(w.x), r1(w.y), r1(w.z)])).collect::<Vec<_>>(),
-                   "it": e.stats.iterations, "fb": e.fallback.as_ref().map(|f| f.to_string()), "pwf": e.while_flying})
-        })
-        .collect();
-    let detections: Vec<Value> = report
-        .detections
-        .iter()
-        .map(|d| {
-            json!([
-                r2(d.time_s),
-                r1(d.position_estimate.x),
-                r1(d.position_estimate.y),
-                format!("{:?}", d.class),
-                format!("{:?}", d.colour),
-                d.true_vehicle
-            ])
-        })
-        .collect();
-    let reports: Vec<Value> = report
-        .reports
-        .iter()
-        .map(|r| {
-            json!({"t": r2(r.time_s), "track": r.track, "class": format!("{:?}", r.class), "colour": format!("{:?}", r.colour),
-                        "p": xy(r.position), "conf": r2(r.confidence)})
-        })
-        .collect();
+    let epochs = epochs_json(report);
+    let detections: Vec<Value> = report.detections.iter().map(detection_json).collect();
+    let reports: Vec<Value> = report.reports.iter().map(report_json).collect();
     let targets = targets_of_interest(&world.vehicles, &world.interest);
     let truth: Vec<Value> = world
         .vehicles
@@ -430,12 +471,8 @@ pub fn data(world: &World, report: &MissionReport, frames: Option<&BeliefFrames>
         })
         .collect();
     let success: Vec<Value> = report.success_curve.iter().map(|(t, p)| json!([r2(*t), (p * 1000.0).round() / 1000.0])).collect();
-    let completeness: Vec<Value> = report.cop.completeness_series.iter().map(|c| json!(c.map(|v| (v * 1000.0).round() / 1000.0))).collect();
-    let c = &report.cop;
-    let end = match report.end {
-        EndReason::AllReported => "all targets reported",
-        EndReason::TimeLimit => "time limit",
-    };
+    let completeness = completeness_json(&report.cop);
+    let end = end_text(report.end);
     Ok(json!({
         "v": DATA_VERSION,
         "sarbox": report.sarbox_version,
@@ -446,17 +483,16 @@ pub fn data(world: &World, report: &MissionReport, frames: Option<&BeliefFrames>
         "start": xy(world.start.position),
         "interest": world.interest.iter().map(|e| format!("{:?} {:?}", e.colour, e.class)).collect::<Vec<_>>(),
         "buildings": buildings, "pbuildings": pbuildings, "trees": trees, "nofly": nofly, "rois": rois,
-        "traj": {"t": t, "x": x, "y": y, "z": z, "yaw": yaw}, "fov": fov,
+        "traj": traj, "fov": fov,
         "belief": belief, "epochs": epochs, "detections": detections, "reports": reports, "truth": truth,
         "success": success, "completeness": completeness,
-        "cop": {"completeness": c.completeness, "accuracy": c.accuracy, "latency": c.latency_mean_s, "found": c.found,
-                "targets": c.targets, "reports": c.reports, "correct": c.reports_correct, "all_found": c.time_to_find_all_s},
+        "cop": cop_json(&report.cop),
         "violations": report.violations.len(),
     }))
 }
 
 /// Escapes text for HTML element content and attribute values.
-fn html_escape(s: &str) -> String {
+pub(crate) fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 

@@ -48,11 +48,30 @@
     need(d && typeof d === 'object', 'not an object');
     need(d.v === 1, 'unknown data version ' + d.v + ' (this page reads version 1)');
     need(d.map && d.map.size > 0 && d.map.n > 0, 'map size and grid');
-    var T = d.traj;
-    need(T && isArr(T.t) && T.t.length > 0, 'no trajectory');
-    ['x', 'y', 'z', 'yaw'].forEach(function (k) { need(isArr(T[k], T.t.length), 'trajectory.' + k + ' has another length than trajectory.t'); });
-    need(isArr(d.fov, T.t.length), 'one camera footprint per trajectory sample');
-    ['buildings', 'trees', 'nofly', 'rois', 'epochs', 'detections', 'reports', 'truth', 'success', 'completeness'].forEach(function (k) {
+    // One drone, or a team (`drones`: one entry per drone): the page draws a fleet of either.
+    d.multi = d.drones !== undefined;
+    if (d.multi) {
+      need(isArr(d.drones) && d.drones.length > 0, 'drones is not a list of drones');
+      d.fleet = d.drones;
+    } else {
+      d.fleet = [{ k: 1, traj: d.traj, fov: d.fov, epochs: d.epochs }];
+    }
+    d.fleet.forEach(function (D, n) {
+      var who = d.multi ? 'drone ' + (n + 1) + ': ' : '';
+      need(D && typeof D === 'object', who + 'not an object');
+      var T = D.traj;
+      need(T && isArr(T.t) && T.t.length > 0, who + 'no trajectory');
+      ['x', 'y', 'z', 'yaw'].forEach(function (k) { need(isArr(T[k], T.t.length), who + 'trajectory.' + k + ' has another length than trajectory.t'); });
+      need(isArr(D.fov, T.t.length), who + 'one camera footprint per trajectory sample');
+      need(isArr(D.epochs), who + 'epochs is not a list');
+      D.epochs.forEach(function (e, k) { need(e && isArr(e.cells) && isArr(e.p, 3) && typeof e.t === 'number', who + 'epoch ' + k); });
+      D.colour = d.multi ? PALETTE[n % PALETTE.length] : null;
+    });
+    // Every drone's epoch times, in order: what the epoch buttons step through.
+    d.epochTimes = [];
+    d.fleet.forEach(function (D) { D.epochs.forEach(function (e) { d.epochTimes.push(e.t); }); });
+    d.epochTimes.sort(function (a, b) { return a - b; });
+    ['buildings', 'trees', 'nofly', 'rois', 'detections', 'reports', 'truth', 'success', 'completeness'].forEach(function (k) {
       need(isArr(d[k]), k + ' is not a list');
     });
     var B = d.belief;
@@ -69,7 +88,6 @@
     d.pbuildings = d.pbuildings || [];
     need(isArr(d.pbuildings), 'pbuildings is not a list');
     d.pbuildings.forEach(function (b, k) { need(b && isArr(b.rings) && b.rings.length > 0 && typeof b.h === 'number', 'polygon building ' + k); });
-    d.epochs.forEach(function (e, k) { need(e && isArr(e.cells) && isArr(e.p, 3) && typeof e.t === 'number', 'epoch ' + k); });
     d.truth.forEach(function (v, k) { need(v && isArr(v.p) && v.p.length > 0, 'vehicle ' + k); });
     return d;
   }
@@ -84,6 +102,13 @@
     return ans;
   }
   function ident(x) { return x; }
+
+  // One colour per drone of a team (a single drone keeps the page's own colours).
+  var PALETTE = ['#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b', '#e377c2', '#17becf'];
+  function rgba(hex, a) {
+    var v = parseInt(hex.slice(1), 16);
+    return 'rgba(' + ((v >> 16) & 255) + ',' + ((v >> 8) & 255) + ',' + (v & 255) + ',' + a + ')';
+  }
 
   var d = null;
   var canvas = document.getElementById('map');
@@ -105,8 +130,8 @@
 
   function layer(id) { return document.getElementById(id).checked; }
 
-  function dronePose(t) {
-    var T = d.traj;
+  function dronePose(D, t) {
+    var T = D.traj;
     var k = lastAtOrBefore(T.t, t, ident);
     if (k < 0) k = 0;
     var k2 = Math.min(k + 1, T.t.length - 1);
@@ -115,7 +140,7 @@
     return { k: k, x: lerp(T.x), y: lerp(T.y), z: lerp(T.z), yaw: T.yaw[f < 0.5 ? k : k2] };
   }
 
-  function currentEpoch(t) { return lastAtOrBefore(d.epochs, t, function (e) { return e.t; }); }
+  function currentEpoch(D, t) { return lastAtOrBefore(D.epochs, t, function (e) { return e.t; }); }
 
   function vehicleAt(v, t) {
     var k = lastAtOrBefore(v.p, t, function (s) { return s[0]; });
@@ -242,49 +267,11 @@
       ctx.setLineDash([]);
     });
 
-    var pose = dronePose(t);
-    var T = d.traj;
-    // The path ahead, faint, then the path flown so far.
-    ctx.lineWidth = 1; ctx.strokeStyle = 'rgba(200,150,0,0.25)';
-    ctx.beginPath();
-    for (var a = 0; a < T.t.length; a++) { if (a === 0) ctx.moveTo(px(T.x[a]), py(T.y[a])); else ctx.lineTo(px(T.x[a]), py(T.y[a])); }
-    ctx.stroke();
-    ctx.lineWidth = 2.5; ctx.strokeStyle = '#e0a800';
-    ctx.beginPath();
-    for (var b2 = 0; b2 <= pose.k; b2++) { if (b2 === 0) ctx.moveTo(px(T.x[b2]), py(T.y[b2])); else ctx.lineTo(px(T.x[b2]), py(T.y[b2])); }
-    ctx.lineTo(px(pose.x), py(pose.y));
-    ctx.stroke();
-
-    if (layer('show-fov')) {
-      var f = d.fov[pose.k];
-      if (f.length >= 6) {
-        ctx.beginPath();
-        for (var m = 0; m < f.length; m += 2) { if (m === 0) ctx.moveTo(px(f[m]), py(f[m + 1])); else ctx.lineTo(px(f[m]), py(f[m + 1])); }
-        ctx.closePath();
-        ctx.fillStyle = 'rgba(255,200,0,0.22)'; ctx.fill();
-        ctx.strokeStyle = 'rgba(200,140,0,0.8)'; ctx.lineWidth = 1; ctx.stroke();
-      }
-    }
-
-    // The current epoch's plan: the chain of planned cells from where the planner was called.
-    var ek = currentEpoch(t);
-    if (layer('show-plan') && ek >= 0) {
-      var e = d.epochs[ek];
-      ctx.strokeStyle = e.fb ? '#c01818' : '#7b2cbf';
-      ctx.lineWidth = 2;
-      if (e.fb) ctx.setLineDash([5, 4]);
-      ctx.beginPath();
-      ctx.moveTo(px(e.p[0]), py(e.p[1]));
-      e.cells.forEach(function (c) { var p = cellCentre(c); ctx.lineTo(px(p[0]), py(p[1])); });
-      ctx.stroke();
-      ctx.setLineDash([]);
-      e.cells.forEach(function (c, i) {
-        var p = cellCentre(c);
-        ctx.beginPath(); ctx.arc(px(p[0]), py(p[1]), i === 0 ? 5 : 3.5, 0, 2 * Math.PI);
-        ctx.fillStyle = i === 0 ? '#7b2cbf' : '#ffffff'; ctx.fill();
-        ctx.strokeStyle = '#7b2cbf'; ctx.lineWidth = 1.5; ctx.stroke();
-      });
-    }
+    var poses = d.fleet.map(function (D) { return dronePose(D, t); });
+    var eks = d.fleet.map(function (D) { return currentEpoch(D, t); });
+    d.fleet.forEach(function (D, n) { drawTrack(D, poses[n]); });
+    d.fleet.forEach(function (D, n) { if (layer('show-fov')) drawFov(D, poses[n]); });
+    d.fleet.forEach(function (D, n) { if (layer('show-plan') && eks[n] >= 0) drawPlan(D, D.epochs[eks[n]]); });
 
     var truth = layer('show-truth');
     if (truth) {
@@ -325,16 +312,71 @@
       ctx.fillText(String(i + 1), px(r.p[0]), py(r.p[1]));
     });
 
-    // Start and the drone: a triangle pointing along its heading.
-    ctx.beginPath(); ctx.rect(px(d.start[0]) - 4, py(d.start[1]) - 4, 8, 8); ctx.strokeStyle = '#000'; ctx.lineWidth = 1.5; ctx.stroke();
+    // Starts (a team: each drone's first position) and the drones: triangles along their headings.
+    var starts = d.multi ? d.fleet.map(function (D) { return [D.traj.x[0], D.traj.y[0]]; }) : [d.start];
+    starts.forEach(function (s0) {
+      ctx.beginPath(); ctx.rect(px(s0[0]) - 4, py(s0[1]) - 4, 8, 8); ctx.strokeStyle = '#000'; ctx.lineWidth = 1.5; ctx.stroke();
+    });
+    d.fleet.forEach(function (D, n) { drawDrone(D, poses[n], n); });
+    return { poses: poses, epochs: eks, pose: poses[0], epoch: eks[0], belief: bk, reported: order.length };
+  }
+
+  // The path ahead, faint, then the path flown so far.
+  function drawTrack(D, pose) {
+    var T = D.traj;
+    ctx.lineWidth = 1; ctx.strokeStyle = D.colour ? rgba(D.colour, 0.25) : 'rgba(200,150,0,0.25)';
+    ctx.beginPath();
+    for (var a = 0; a < T.t.length; a++) { if (a === 0) ctx.moveTo(px(T.x[a]), py(T.y[a])); else ctx.lineTo(px(T.x[a]), py(T.y[a])); }
+    ctx.stroke();
+    ctx.lineWidth = 2.5; ctx.strokeStyle = D.colour || '#e0a800';
+    ctx.beginPath();
+    for (var b2 = 0; b2 <= pose.k; b2++) { if (b2 === 0) ctx.moveTo(px(T.x[b2]), py(T.y[b2])); else ctx.lineTo(px(T.x[b2]), py(T.y[b2])); }
+    ctx.lineTo(px(pose.x), py(pose.y));
+    ctx.stroke();
+  }
+
+  function drawFov(D, pose) {
+    var f = D.fov[pose.k];
+    if (f.length >= 6) {
+      ctx.beginPath();
+      for (var m = 0; m < f.length; m += 2) { if (m === 0) ctx.moveTo(px(f[m]), py(f[m + 1])); else ctx.lineTo(px(f[m]), py(f[m + 1])); }
+      ctx.closePath();
+      ctx.fillStyle = D.colour ? rgba(D.colour, 0.18) : 'rgba(255,200,0,0.22)'; ctx.fill();
+      ctx.strokeStyle = D.colour ? rgba(D.colour, 0.8) : 'rgba(200,140,0,0.8)'; ctx.lineWidth = 1; ctx.stroke();
+    }
+  }
+
+  // An epoch's plan: the chain of planned cells from where the planner was called.
+  function drawPlan(D, e) {
+    var c0 = D.colour || '#7b2cbf';
+    ctx.strokeStyle = e.fb ? '#c01818' : c0;
+    ctx.lineWidth = 2;
+    if (e.fb || D.colour) ctx.setLineDash(e.fb ? [5, 4] : [2, 3]);
+    ctx.beginPath();
+    ctx.moveTo(px(e.p[0]), py(e.p[1]));
+    e.cells.forEach(function (c) { var p = cellCentre(c); ctx.lineTo(px(p[0]), py(p[1])); });
+    ctx.stroke();
+    ctx.setLineDash([]);
+    e.cells.forEach(function (c, i) {
+      var p = cellCentre(c);
+      ctx.beginPath(); ctx.arc(px(p[0]), py(p[1]), i === 0 ? 5 : 3.5, 0, 2 * Math.PI);
+      ctx.fillStyle = i === 0 ? c0 : '#ffffff'; ctx.fill();
+      ctx.strokeStyle = c0; ctx.lineWidth = 1.5; ctx.stroke();
+    });
+  }
+
+  function drawDrone(D, pose, n) {
     var h = pose.yaw * Math.PI / 180, X = px(pose.x), Y = py(pose.y);
     ctx.beginPath();
     ctx.moveTo(X + 11 * Math.cos(h), Y - 11 * Math.sin(h));
     ctx.lineTo(X + 7 * Math.cos(h + 2.5), Y - 7 * Math.sin(h + 2.5));
     ctx.lineTo(X + 7 * Math.cos(h - 2.5), Y - 7 * Math.sin(h - 2.5));
     ctx.closePath();
-    ctx.fillStyle = '#e4002b'; ctx.fill(); ctx.strokeStyle = '#000'; ctx.lineWidth = 1.5; ctx.stroke();
-    return { pose: pose, epoch: ek, belief: bk, reported: order.length };
+    ctx.fillStyle = D.colour || '#e4002b'; ctx.fill(); ctx.strokeStyle = '#000'; ctx.lineWidth = 1.5; ctx.stroke();
+    if (d.multi) {
+      ctx.fillStyle = '#000'; ctx.font = 'bold 11px sans-serif'; ctx.textAlign = 'left'; ctx.textBaseline = 'middle';
+      ctx.fillText(String(n + 1), X + 9, Y + 9);
+    }
   }
 
   function seriesAt(list, t) { var k = lastAtOrBefore(list, t, function (s) { return s[0]; }); return k < 0 ? null : list[k][1]; }
@@ -381,19 +423,25 @@
   function render() {
     var r = drawMap(now);
     drawChart(now);
-    var e = r.epoch >= 0 ? d.epochs[r.epoch] : null;
+    var D0 = d.fleet[0];
+    var e = r.epoch >= 0 ? D0.epochs[r.epoch] : null;
     var dets = lastAtOrBefore(d.detections, now, function (q) { return q[0]; }) + 1;
     var B = d.belief;
     document.getElementById('clock').textContent = 't = ' + now.toFixed(1) + ' s of ' + d.duration.toFixed(1) + ' s (limit ' + d.limit + ' s)';
-    document.getElementById('info').textContent =
-      'epoch       ' + (r.epoch + 1) + ' of ' + d.epochs.length + (e ? ' at t = ' + e.t.toFixed(1) + ' s: ' + e.cells.length + ' cell(s), ' + e.it + ' iterations' + (e.pwf ? ', planned while flying' : '') : '') + '\n' +
+    var who = d.multi ? d.fleet.map(function (D, n) {
+      var p = r.poses[n], k = r.epochs[n], en = k >= 0 ? D.epochs[k] : null;
+      return 'drone ' + (n + 1) + '     x ' + p.x.toFixed(0) + ', y ' + p.y.toFixed(0) + ', z ' + p.z.toFixed(0) + ' m, epoch ' + (k + 1) + ' of ' + D.epochs.length +
+        (en && en.fb ? ' (fallback)' : '') + '\n';
+    }).join('') : 'epoch       ' + (r.epoch + 1) + ' of ' + D0.epochs.length + (e ? ' at t = ' + e.t.toFixed(1) + ' s: ' + e.cells.length + ' cell(s), ' + e.it + ' iterations' + (e.pwf ? ', planned while flying' : '') : '') + '\n' +
       (e && e.fb ? 'fallback    ' + e.fb + '\n' : '') +
-      'drone       x ' + r.pose.x.toFixed(1) + ' m, y ' + r.pose.y.toFixed(1) + ' m, z ' + r.pose.z.toFixed(1) + ' m\n' +
+      'drone       x ' + r.pose.x.toFixed(1) + ' m, y ' + r.pose.y.toFixed(1) + ' m, z ' + r.pose.z.toFixed(1) + ' m\n';
+    document.getElementById('info').textContent = who +
       'detections  ' + dets + ' of ' + d.detections.length + '\n' +
       'COP         ' + r.reported + ' target(s) reported of ' + d.expected + ' expected\n' +
       'PoS         ' + fmt(seriesAt(d.success, now), 3) + '   completeness ' + fmt(completenessAt(now), 2) + '\n' +
       'belief      frame at t = ' + (r.belief >= 0 ? B.t[r.belief].toFixed(1) : '-') + ' s (' + B.t.length + ' frames' + (B.every ? ', every ' + B.every + ' s' : ', the report\'s snapshots') + '), max ' + (r.belief >= 0 ? B.max[r.belief].toPrecision(3) : '-') + '\n' +
       'end         ' + d.end + ' at ' + d.duration.toFixed(1) + ' s; completeness ' + fmt(d.cop.completeness, 2) + ', accuracy ' + fmt(d.cop.accuracy, 2) + ', latency ' + fmt(d.cop.latency, 1) + ' s' +
+      (d.multi && d.team ? '\nseparation  ' + d.team.separation_m + ' m, ' + d.team.breaches.length + ' breach(es); ' + Math.round(100 * d.team.duplicated) + '% of ' + d.team.seen + ' cells seen by more than one drone' : '') +
       (d.violations ? '\nviolations  ' + d.violations : '');
     slider.value = String(now);
     document.getElementById('play').textContent = playing ? 'Pause' : 'Play';
@@ -404,6 +452,13 @@
     statusEl.setAttribute('data-epoch', String(r.epoch));
     statusEl.setAttribute('data-drone-x', (rect.left + window.scrollX + px(r.pose.x) * sx).toFixed(1));
     statusEl.setAttribute('data-drone-y', (rect.top + window.scrollY + py(r.pose.y) * sy).toFixed(1));
+    statusEl.setAttribute('data-drones', String(d.fleet.length));
+    if (d.multi) {
+      r.poses.forEach(function (p, n) {
+        statusEl.setAttribute('data-drone-' + (n + 1) + '-x', (rect.left + window.scrollX + px(p.x) * sx).toFixed(1));
+        statusEl.setAttribute('data-drone-' + (n + 1) + '-y', (rect.top + window.scrollY + py(p.y) * sy).toFixed(1));
+      });
+    }
     if (lastMouse) hover(lastMouse);
   }
 
@@ -437,9 +492,12 @@
   }
 
   function legend() {
-    var items = [['#c8c8c8', 'building (darker = taller; hover for height)'], ['rgba(46,139,58,0.55)', 'tree'], ['rgba(220,30,30,0.28)', 'no-fly zone (dashed: outside its time window)'],
-      ['#e0a800', 'path flown'], ['rgba(255,200,0,0.35)', 'camera footprint'], ['#7b2cbf', 'planned cells of the current epoch'], ['rgba(60,90,200,0.7)', 'belief (scaled to the frame maximum)'],
-      ['#ffffff', 'COP report (numbered)'], ['#d62728', 'ground truth vehicle (large: target of interest)']];
+    var own = d.multi ? d.fleet.map(function (D, n) {
+      return [D.colour, 'drone ' + (n + 1) + ' (' + D.planner + '): path, camera footprint, plan (dotted)'];
+    }) : [['#e0a800', 'path flown'], ['rgba(255,200,0,0.35)', 'camera footprint'], ['#7b2cbf', 'planned cells of the current epoch']];
+    var items = [['#c8c8c8', 'building (darker = taller; hover for height)'], ['rgba(46,139,58,0.55)', 'tree'], ['rgba(220,30,30,0.28)', 'no-fly zone (dashed: outside its time window)']]
+      .concat(own, [['rgba(60,90,200,0.7)', 'belief (' + (d.multi ? 'fused from every camera, ' : '') + 'scaled to the frame maximum)'],
+        ['#ffffff', 'COP report (numbered)'], ['#d62728', 'ground truth vehicle (large: target of interest)']]);
     var el = document.getElementById('legend');
     items.forEach(function (it) {
       var sw = document.createElement('span'); sw.className = 'sw'; sw.style.background = it[0];
@@ -473,9 +531,10 @@
     render();
   }
   function jumpEpoch(dir) {
-    var k = currentEpoch(now);
-    var target = dir > 0 ? d.epochs[k + 1] : (k >= 0 && now - d.epochs[k].t > 0.05 ? d.epochs[k] : d.epochs[k - 1]);
-    now = target ? target.t : (dir > 0 ? d.duration : 0);
+    var E = d.epochTimes;
+    var k = lastAtOrBefore(E, now, ident);
+    var target = dir > 0 ? E[k + 1] : (k >= 0 && now - E[k] > 0.05 ? E[k] : E[k - 1]);
+    now = target !== undefined ? target : (dir > 0 ? d.duration : 0);
     playing = false;
     render();
   }
