@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import importlib
 import json
-from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, cast
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union, cast, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -47,8 +47,10 @@ from .typing import (
     PairedRow,
     Planner,
     PlannerLike,
+    OtherPlan,
     PlanningSummary,
     RunRecord,
+    SeparationBreach,
     WorldLike,
     end_reason_3d,
 )
@@ -61,6 +63,7 @@ __all__ = [
     "MissionError",
     "Observation",
     "MissionReport",
+    "TeamReport",
     "Comparison",
     "run_mission",
     "compare",
@@ -77,6 +80,8 @@ __all__ = [
     "END_REASONS_2D",
     "CopMetrics",
     "RunRecord",
+    "OtherPlan",
+    "SeparationBreach",
     "Planner",
     "PlannerLike",
     "WorldLike",
@@ -217,8 +222,99 @@ class MissionReport:
         )
 
 
-def run_mission(world: WorldLike, planner: PlannerLike = None, seed: int = 0, **options: Any) -> MissionReport:
-    """Flies one mission of ``world`` and returns its :class:`MissionReport`.
+class TeamReport:
+    """One flown team mission: what ``sarbox run WORLD --drones K`` writes to ``team.json``.
+
+    Attributes: ``cop`` (the team's COP: every drone's reports into the one world model),
+    ``members`` (one :class:`MissionReport` per drone: its trajectory, epochs, distance,
+    violations against the world), ``separation_breaches``, ``distance_per_drone_m``,
+    ``planning_s_per_drone`` (each drone's planner time, a measurement), ``summary`` and
+    ``data`` (the whole report as ``team.json`` has it).
+    """
+
+    def __init__(self, data: Dict[str, Any], summary: str, fallbacks: Sequence[Sequence[Optional[str]]], planning_s: Sequence[float]):
+        #: The whole report as ``team.json`` has it.
+        self.data: Dict[str, Any] = data
+        #: The team's summary (``summary.txt`` of a team run).
+        self.summary: str = summary
+        #: The team's COP metrics.
+        self.cop: CopMetrics = data["cop"]
+        #: Each drone's own report, drone 0 first.
+        self.members: List[MissionReport] = [MissionReport(m, "", f) for m, f in zip(data["members"], fallbacks)]
+        #: Each drone's planner time, seconds (a measurement, not part of a result).
+        self.planning_s_per_drone: List[float] = [float(x) for x in planning_s]
+
+    @property
+    def world(self) -> str:
+        """World name."""
+        return cast(str, self.data["world"])
+
+    @property
+    def planner(self) -> str:
+        """The team planner's name (a Python planner's own name)."""
+        return cast(str, self.data["planner"])
+
+    @property
+    def seed(self) -> int:
+        """Master seed (drone 0's; drone k flies its child seed k)."""
+        return cast(int, self.data["seed"])
+
+    @property
+    def drones(self) -> int:
+        """Drones flown."""
+        return cast(int, self.data["drones"])
+
+    @property
+    def end(self) -> EndReason3d:
+        """Why the mission ended: ``"all_reported"`` or ``"time_limit"``."""
+        return end_reason_3d(self.data["end"])
+
+    @property
+    def duration_s(self) -> float:
+        """Mission time at the end, seconds."""
+        return cast(float, self.data["duration_s"])
+
+    @property
+    def distance_per_drone_m(self) -> List[float]:
+        """Distance each drone flew, metres."""
+        return [m.distance_m for m in self.members]
+
+    @property
+    def separation_m(self) -> float:
+        """The separation refereed between every pair, metres."""
+        return cast(float, self.data["separation_m"])
+
+    @property
+    def separation_breaches(self) -> List[SeparationBreach]:
+        """Stretches in which two drones were closer than the separation (a violation each)."""
+        return cast(List[SeparationBreach], self.data["separation_breaches"])
+
+    @property
+    def duplicated_coverage(self) -> float:
+        """Share of the cells seen by any drone that more than one drone saw."""
+        return cast(float, self.data["duplicated_coverage"])
+
+    @property
+    def violations(self) -> int:
+        """Violations in all: every drone's against the world, and the separation breaches."""
+        return sum(len(m.violations) for m in self.members) + len(self.separation_breaches)
+
+    def __repr__(self) -> str:
+        c = self.cop
+        return (
+            f"TeamReport(world={self.world!r}, planner={self.planner!r}, drones={self.drones}, seed={self.seed}, "
+            f"end={self.end}, duration_s={self.duration_s:.1f}, completeness={c.get('completeness')}, "
+            f"separation_breaches={len(self.separation_breaches)})"
+        )
+
+
+@overload
+def run_mission(world: WorldLike, planner: PlannerLike = None, seed: int = 0, *, drones: None = None, **options: Any) -> MissionReport: ...
+@overload
+def run_mission(world: WorldLike, planner: PlannerLike = None, seed: int = 0, *, drones: int, **options: Any) -> TeamReport: ...
+def run_mission(world: WorldLike, planner: PlannerLike = None, seed: int = 0, *, drones: Optional[int] = None, **options: Any) -> Union[MissionReport, TeamReport]:
+    """Flies one mission of ``world`` and returns its :class:`MissionReport` (or, with
+    ``drones=K``, its :class:`TeamReport`).
 
     ``world``: a :class:`World`, a bundled name or a path. ``planner``: None (the world's own
     planner, Shrinking POMCP in every bundled world), a built-in name (``shrinking``, ``mcts``,
@@ -228,9 +324,19 @@ def run_mission(world: WorldLike, planner: PlannerLike = None, seed: int = 0, **
     ``planning_cost`` (``"free"``, ``"measured:1"``, ``"flat:0.5"``, ... as ``--planning-cost``),
     ``plan_while_flying``, ``plan_ahead_start`` (``"just-in-time"`` or ``"leg-start"``),
     ``trajectory_every_s``, ``belief_snapshots``.
+
+    ``drones=K`` (1 to 8) flies a team as ``sarbox run WORLD --drones K`` does: ``planner`` is
+    then None (``coordinated``), a team planner's name (``coordinated``, ``independent``,
+    ``strips``, ``greedy``) or one Python planner object that plans for every drone: its
+    observation also has ``drone`` (which one, from 0), ``drones`` and ``others`` (every other
+    drone's last plan, :class:`~sarbox.typing.OtherPlan`). A team of one flies the single
+    mission exactly.
     """
-    text, summary, fallbacks = _sarbox.run_mission_json(world, planner, int(seed), **options)
-    return MissionReport(json.loads(text), summary, fallbacks)
+    if drones is not None:
+        text, summary, fallbacks, planning = _sarbox.run_team_json(world, int(drones), planner, int(seed), **options)
+        return TeamReport(json.loads(text), summary, fallbacks, planning)
+    text, summary, fallbacks1 = _sarbox.run_mission_json(world, planner, int(seed), **options)
+    return MissionReport(json.loads(text), summary, fallbacks1)
 
 
 class Comparison:

@@ -10,7 +10,7 @@ from typing import Any, Dict, Iterable, List, Optional, Tuple, Union, final
 import numpy as np
 import numpy.typing as npt
 
-from .typing import HeightParams, PlannerLike, WorldIssue
+from .typing import HeightParams, OtherPlan, PlannerLike, WorldIssue
 
 __all__ = [
     "WorldError",
@@ -22,6 +22,7 @@ __all__ = [
     "Session2d",
     "run_mission_json",
     "compare_json",
+    "run_team_json",
     "planner_names",
 ]
 
@@ -114,6 +115,15 @@ class Observation:
     @property
     def time_s(self) -> float:
         """Mission time, seconds."""
+    @property
+    def drone(self) -> int:
+        """The drone this observation is for, counted from 0 (0 in a single mission)."""
+    @property
+    def drones(self) -> int:
+        """Drones in the team (1 in a single mission)."""
+    @property
+    def others(self) -> List[OtherPlan]:
+        """The other drones' last plans (empty when alone)."""
     @property
     def targets_remaining(self) -> int:
         """Targets of interest still to be found."""
@@ -250,6 +260,11 @@ def compare_json(
     planning_cost: Optional[str] = None,
 ) -> Tuple[str, str, str, str, str]:
     """The paired 3D comparison: (records JSON lines, summary.md, table JSON, summary.csv, paired.csv)."""
+
+def run_team_json(
+    world: _WorldArg, drones: int, planner: PlannerLike = None, seed: int = 0, **options: Any
+) -> Tuple[str, str, List[List[Optional[str]]], List[float]]:
+    """Flies a team; returns (team report JSON, summary, each drone's fallback reasons, each drone's planner time)."""
 
 def planner_names() -> List[str]:
     """Names of the built-in planners."""

@@ -44,6 +44,8 @@ __all__ = [
     "StepInfo",
     "HeightParams",
     "WorldIssue",
+    "OtherPlan",
+    "SeparationBreach",
 ]
 
 # --- Arguments -----------------------------------------------------------------------------
@@ -397,3 +399,34 @@ class WorldIssue(TypedDict):
     line: Optional[int]
     #: Column in the source (None when unknown).
     column: Optional[int]
+
+
+# --- Teams ---------------------------------------------------------------------------------
+
+
+class OtherPlan(TypedDict):
+    """Another drone's last plan, as a team drone's planner sees it (``Observation.others``)."""
+
+    #: The drone, counted from 0.
+    drone: int
+    #: Mission time it planned at, seconds.
+    time_s: float
+    #: Where it was then (x, y, z), metres.
+    position: Tuple[float, float, float]
+    #: The plan's cells (i, j), in flight order.
+    cells: List[Tuple[int, int]]
+
+
+class SeparationBreach(TypedDict):
+    """Two drones closer than the separation over a stretch of steps (``team.json``)."""
+
+    #: The two drones (counted from 0, the lower first).
+    drones: Tuple[int, int]
+    #: Mission time of the stretch's first step, seconds.
+    t_s: float
+    #: Mission time of its last step, seconds.
+    end_t_s: float
+    #: The first drone's position at the closest approach.
+    position: Tuple[float, float, float]
+    #: The least distance between the two drones' centres, metres.
+    closest_m: float

@@ -18,6 +18,7 @@ use sarbox_sim::world::{World, WorldError as SimWorldError};
 
 mod env;
 mod pyplanner;
+mod team;
 
 pyo3::create_exception!(
     sarbox,
@@ -494,6 +495,7 @@ fn _sarbox(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::Session2d>()?;
     m.add_function(wrap_pyfunction!(run_mission_json, m)?)?;
     m.add_function(wrap_pyfunction!(compare_json, m)?)?;
+    m.add_function(wrap_pyfunction!(team::run_team_json, m)?)?;
     m.add_function(wrap_pyfunction!(planner_names, m)?)?;
     Ok(())
 }

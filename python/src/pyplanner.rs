@@ -95,10 +95,16 @@ impl PyPlanner {
         PlannerError::Failed { planner: self.name.clone(), message }
     }
 
+    /// The same Python object planning for one drone of a team, whose height adjustment keeps
+    /// to `height` (the drone's altitude band).
+    pub fn for_drone(&self, py: Python<'_>, height: HeightParams) -> Self {
+        Self { obj: self.obj.clone_ref(py), name: self.name.clone(), grid: self.grid, height }
+    }
+
     /// Calls `plan` and reads the cells it returns.
-    fn call(&self, py: Python<'_>, obs: &Observation<'_>) -> Result<Vec<(i64, i64)>, PlannerError> {
+    fn call(&self, py: Python<'_>, obs: &Observation<'_>, team: &TeamView) -> Result<Vec<(i64, i64)>, PlannerError> {
         let alive = Rc::new(StdCell::new(true));
-        let o = PyObservation::new(obs, &self.height, alive.clone());
+        let o = PyObservation::new(obs, &self.height, alive.clone(), team.clone());
         let o = Py::new(py, o).map_err(|e| self.failed(traceback_last_line(py, &e)))?;
         let res = self.obj.bind(py).call_method1("plan", (o,));
         // The airspace borrowed by the observation ends with this call.
@@ -124,8 +130,47 @@ impl Planner for PyPlanner {
     }
 
     fn plan(&mut self, obs: &Observation<'_>, _rng: &mut SimRng) -> Result<Plan, PlannerError> {
+        self.plan_in_team(obs, &TeamView::alone())
+    }
+}
+
+/// What a drone of a team is told of the others when it plans: which drone it is, how many fly,
+/// and each other drone's last plan. A single mission is a team of one that is told nothing.
+#[derive(Clone, Debug, Default)]
+pub struct TeamView {
+    /// This drone, counted from 0.
+    pub drone: usize,
+    /// Drones in the team.
+    pub drones: usize,
+    /// The other drones' last plans.
+    pub others: Vec<OtherPlan>,
+}
+
+impl TeamView {
+    /// A drone flying alone.
+    pub fn alone() -> Self {
+        Self { drone: 0, drones: 1, others: Vec::new() }
+    }
+}
+
+/// Another drone's last plan: the cells it chose at its last decision epoch.
+#[derive(Clone, Debug)]
+pub struct OtherPlan {
+    /// The drone, counted from 0.
+    pub drone: usize,
+    /// Mission time it planned at, seconds.
+    pub time_s: f64,
+    /// Where it was then.
+    pub position: Point3,
+    /// The cells of that plan, in flight order.
+    pub cells: Vec<Cell>,
+}
+
+impl PyPlanner {
+    /// Plans with `plan(observation)` where the observation also carries `team`.
+    pub fn plan_in_team(&mut self, obs: &Observation<'_>, team: &TeamView) -> Result<Plan, PlannerError> {
         let t0 = Instant::now();
-        let cells = Python::attach(|py| self.call(py, obs))?;
+        let cells = Python::attach(|py| self.call(py, obs, team))?;
         let n = self.grid.n;
         let mut from = obs.position;
         let mut steps = Vec::with_capacity(cells.len());
@@ -196,10 +241,11 @@ pub struct PyObservation {
     /// The observation's airspace; only dereferenced while `alive` (during the plan call).
     airspace: *const (dyn Airspace + 'static),
     alive: Rc<StdCell<bool>>,
+    team: TeamView,
 }
 
 impl PyObservation {
-    fn new(obs: &Observation<'_>, height: &HeightParams, alive: Rc<StdCell<bool>>) -> Self {
+    fn new(obs: &Observation<'_>, height: &HeightParams, alive: Rc<StdCell<bool>>, team: TeamView) -> Self {
         // SAFETY (of later dereferences): the pointer is used only while `alive` is true, and
         // `PyPlanner::call` sets it false before `obs` (and the airspace it borrows) goes away.
         // The class is `unsendable`, so no other thread can reach it.
@@ -216,6 +262,7 @@ impl PyObservation {
             height: height.clone(),
             airspace,
             alive,
+            team,
         }
     }
 
@@ -232,6 +279,36 @@ impl PyObservation {
 
 #[pymethods]
 impl PyObservation {
+    /// The drone this observation is for, counted from 0 (0 in a single mission).
+    #[getter]
+    fn drone(&self) -> usize {
+        self.team.drone
+    }
+    /// Drones in the team (1 in a single mission).
+    #[getter]
+    fn drones(&self) -> usize {
+        self.team.drones
+    }
+    /// The other drones' last plans, one dict per drone that has planned: `drone` (from 0),
+    /// `time_s` (when it planned), `position` (where it was then) and `cells` (the plan's
+    /// cells, (i, j) in flight order; `visited` says which are flown). Empty when alone.
+    #[getter]
+    fn others<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let items: Vec<Bound<'py, pyo3::types::PyDict>> = self
+            .team
+            .others
+            .iter()
+            .map(|o| {
+                let d = pyo3::types::PyDict::new(py);
+                d.set_item("drone", o.drone)?;
+                d.set_item("time_s", o.time_s)?;
+                d.set_item("position", (o.position.x, o.position.y, o.position.z))?;
+                d.set_item("cells", o.cells.iter().map(|c| (c.i, c.j)).collect::<Vec<_>>())?;
+                Ok(d)
+            })
+            .collect::<PyResult<_>>()?;
+        PyList::new(py, items)
+    }
     /// The drone's position (x east, y north, z up), metres.
     #[getter]
     fn position(&self) -> (f64, f64, f64) {

@@ -85,6 +85,8 @@ def test_typed_use_runs():
     assert completeness is None or 0.0 <= completeness <= 1.0
     assert len(usage.comparison()) == 2
     assert usage.episode() in ("all_found", "epoch_limit")
+    drones, team_completeness, _ = usage.team()
+    assert drones == 2 and (team_completeness is None or 0.0 <= team_completeness <= 1.0)
 
 
 def test_end_reasons_are_the_documented_strings():

@@ -70,3 +70,11 @@ def episode() -> EndReason:
 
 if __name__ == "__main__":
     print(mission(), len(comparison()), episode())
+
+
+def team() -> Tuple[int, Optional[float], int]:
+    """A team of two: the overload gives a TeamReport, whose planner sees the others' plans."""
+    r: sarbox.TeamReport = sarbox.run_mission("small", planner=East(), seed=1, drones=2, time_limit_s=20.0)
+    breaches: List[sarbox.SeparationBreach] = r.separation_breaches
+    one: sarbox.MissionReport = sarbox.run_mission("small", seed=1)
+    return r.drones, r.cop["completeness"], len(breaches) + len(one.epoch_cells) * 0
