@@ -36,11 +36,12 @@ pub fn fly_team_with_frames(
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut mission = TeamMission::new(setup, opts, &starts, team.planner, &names)?;
     let mut frames = BeliefFrames::for_world(setup.world());
-    // The frames only read the belief between steps: the flight is `fly_team`'s.
+    // The frames only read the belief between steps: the flight is `fly_team`'s. With the
+    // decentralised team belief there is no fused belief: the page shows drone 1's own.
     while mission.step(&mut planners).is_none() {
-        frames.step_at(mission.time_s(), mission.belief().values());
+        frames.step_at(mission.time_s(), mission.belief(0).values());
     }
-    frames.end_at(mission.time_s(), mission.belief().values());
+    frames.end_at(mission.time_s(), mission.belief(0).values());
     Ok((mission.finish(), frames))
 }
 

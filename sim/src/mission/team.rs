@@ -453,11 +453,6 @@ impl<'a> TeamMission<'a> {
         self.ended
     }
 
-    /// The fused belief between two steps (what every drone's planner sees).
-    pub fn belief(&self) -> &sarbox_planner::Belief {
-        &self.fused.wm.belief
-    }
-
     /// Flies one simulation step of every drone (each deciding first if its epoch is due, with
     /// `planners[k]`), then referees the separation; returns the end once the mission is over.
     pub fn step(&mut self, planners: &mut [Box<dyn Planner + Send>]) -> Option<EndReason> {
