@@ -281,7 +281,21 @@ fn a_copied_binary_runs_the_bundled_worlds_and_exports_them() {
     std::fs::copy(env!("CARGO_BIN_EXE_sarbox"), &bin).unwrap();
     let here = tmp.path().join("elsewhere");
     std::fs::create_dir(&here).unwrap();
-    let run = |args: &[&str]| Command::new(&bin).args(args).current_dir(&here).output().unwrap();
+    // Another test thread may fork while the copy's write descriptor is still open; until that
+    // child execs (the descriptor is close-on-exec), running the copy fails with "text file
+    // busy" (ETXTBSY). That window is microseconds: try again briefly instead of failing.
+    let run = |args: &[&str]| {
+        let mut tries = 0;
+        loop {
+            match Command::new(&bin).args(args).current_dir(&here).output() {
+                Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy && tries < 100 => {
+                    tries += 1;
+                    std::thread::sleep(std::time::Duration::from_millis(10));
+                }
+                r => break r.unwrap(),
+            }
+        }
+    };
     let out = run(&["check", "small", "two_peaks"]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let out = run(&["run", "small", "--no-figures", "--out", "r"]);
