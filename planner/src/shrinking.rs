@@ -340,8 +340,7 @@ impl Planner for ShrinkingPomcp {
                 for other in self.team.iter().flatten() {
                     for c in other.sample(r) {
                         if c.i < grid.n && c.j < grid.n {
-                            let k = grid.index(*c);
-                            s.visited[k / 64] |= 1 << (k % 64);
+                            s.visit(grid.index(*c));
                         }
                     }
                 }

@@ -109,8 +109,7 @@ pub(crate) fn run_team_json(
         Some(p) => match p.extract::<String>() {
             Ok(name) => {
                 kind = TeamPlannerKind::parse(&name).ok_or_else(|| {
-                    let names: Vec<&str> = TeamPlannerKind::ALL.iter().map(|k| k.name()).collect();
-                    PyValueError::new_err(format!("unknown team planner {name:?}; team planners: {}", names.join(", ")))
+                    PyValueError::new_err(format!("unknown team planner {name:?}; team planners: {}", TeamPlannerKind::names()))
                 })?
             }
             Err(_) => user = Some(PyPlanner::new(p, &world)?),

@@ -97,15 +97,13 @@ where
             .draw_series(LineSeries::new(pts.clone(), c.stroke_width(3)))?
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
-        for ((k, s), (x, y)) in curve.iter().zip(&pts) {
+        for ((_, s), &(x, y)) in curve.iter().zip(&pts) {
             let (a, b) = ci(s);
-            let _ = k;
-            chart.draw_series(std::iter::once(PathElement::new(vec![(*x, a), (*x, b)], c.stroke_width(2))))?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(vec![(*x - spread * 0.4, a), (*x + spread * 0.4, a)], c.stroke_width(2))))?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(vec![(*x - spread * 0.4, b), (*x + spread * 0.4, b)], c.stroke_width(2))))?;
-            chart.draw_series(std::iter::once(Circle::new((*x, *y), 4, c.filled())))?;
+            // The interval as a bar with a cap at each end.
+            let cap = |v: f64| vec![(x - spread * 0.4, v), (x + spread * 0.4, v)];
+            let bar = [vec![(x, a), (x, b)], cap(a), cap(b)];
+            chart.draw_series(bar.into_iter().map(|l| PathElement::new(l, c.stroke_width(2))))?;
+            chart.draw_series(std::iter::once(Circle::new((x, y), 4, c.filled())))?;
         }
     }
     if legend {
