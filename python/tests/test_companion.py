@@ -48,7 +48,10 @@ def test_companion_flies_neighborhood_end_to_end_near_the_in_process_cop(tmp_pat
     assert "completeness" in done.stdout and "sent home (RTL)" in done.stdout
     got = report(out)
     assert got["end"] in ("AllReported", "TimeLimit")
-    assert got["duration_s"] <= 300.0 + 1e-6
+    # The companion knows the mission time only from the vehicle's position messages, so it sees
+    # the 300 s limit at the first message at or after it: at most one message interval late
+    # (speed 20 x 1/50 s = 0.4 simulated seconds). A CI run ended at 300.1 s.
+    assert got["duration_s"] <= 300.0 + 20 / 50 + 1e-6
     assert len(got["reports"]) > 0
     assert got["violations"] == []
     assert len(got["epochs"]) > 3
